@@ -1,0 +1,37 @@
+# CAVES: `make setup` installs everything (Debian packages, .venv, catkin build); `make test` runs
+# every test; see README.md. Each target is idempotent and fast when there is nothing to do.
+SHELL := /bin/bash
+.DEFAULT_GOAL := help
+VENV_STAMP := .venv/.installed-requirements
+
+.PHONY: help setup apt venv build test lint clean
+
+help:
+	@echo "make setup   install Debian packages, .venv and build the workspace"
+	@echo "make test    setup, then catkin_lint, pytest, gtest and rostest"
+	@echo "make clean   remove build/, devel/ and .venv/"
+
+setup: apt venv build
+
+apt:
+	@scripts/setup_apt.sh
+
+venv: apt $(VENV_STAMP)
+
+$(VENV_STAMP): requirements.txt
+	/usr/bin/python3 -m venv --system-site-packages .venv
+	.venv/bin/pip install --quiet --disable-pip-version-check -r requirements.txt
+	touch .venv/CATKIN_IGNORE
+	cp requirements.txt $@
+
+build: apt
+	@scripts/build.sh
+
+lint: setup
+	@scripts/run_tests.sh lint
+
+test: setup
+	@scripts/run_tests.sh all
+
+clean:
+	rm -rf build devel .venv

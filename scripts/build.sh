@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# Configures (once) and builds the catkin workspace in build/ with the devel space in devel/.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+export PATH="/usr/bin:/bin:$PATH"
+mkdir -p build
+touch build/CATKIN_IGNORE
+if [ ! -f build/CMakeCache.txt ]; then
+  cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DCATKIN_DEVEL_PREFIX="$PWD/devel" \
+    -DPYTHON_EXECUTABLE=/usr/bin/python3 -DCATKIN_ENABLE_TESTING=ON > build/configure.log 2>&1 \
+    || { cat build/configure.log; rm -f build/CMakeCache.txt; exit 1; }
+fi
+cmake --build build -- -j"$(nproc)" > build/build.log 2>&1 || { tail -50 build/build.log; exit 1; }
+touch devel/CATKIN_IGNORE
+echo "build: ok (devel space in devel/)"

@@ -1,0 +1,59 @@
+#!/usr/bin/env bash
+# Runs the test suites and prints one closing line "N passed, N failed, N skipped" read from the
+# JUnit files of every suite. Exits non-zero if any test failed or errored, if a suite could not
+# run, or if no test ran at all. Usage: run_tests.sh all | lint
+set -uo pipefail
+cd "$(dirname "$0")/.."
+source scripts/ros_env.sh
+results=build/test_results
+status=0
+
+run_lint() {
+  echo "== catkin_lint"
+  catkin_lint -W2 --strict src tests/caves_tests || status=1
+}
+
+run_pytest() {
+  echo "== pytest (pure logic)"
+  python -m pytest -q tests/unit --junitxml="$results/pytest/unit.xml" -p no:cacheprovider
+  local rc=$?
+  [ $rc = 0 ] || status=1
+}
+
+run_gtest() {
+  echo "== gtest"
+  cmake --build build --target tests -- -j"$(nproc)" > build/gtest_build.log 2>&1 \
+    || { tail -30 build/gtest_build.log; status=1; return; }
+  local found=0
+  for t in build/*/gtest_*; do
+    [ -x "$t" ] || continue
+    found=1
+    "$t" --gtest_output="xml:$results/gtest/$(basename "$t").xml" || status=1
+  done
+  [ $found = 1 ] || echo "(no gtest binaries)"
+}
+
+run_rostest() {
+  echo "== rostest"
+  for t in tests/caves_tests/*.test; do
+    echo "-- $t"
+    local name
+    name=$(basename "$t" .test)
+    rostest --results-filename="rostest-$name.xml" --results-base-dir="$PWD/$results" \
+      "$t" > "build/rostest-$name.log" 2>&1
+    local rc=$?
+    if [ $rc != 0 ]; then
+      status=1
+      echo "FAILED (exit $rc): $t, log in build/rostest-$name.log"; tail -40 "build/rostest-$name.log"
+    fi
+  done
+}
+
+rm -rf "$results"; mkdir -p "$results"
+case "${1:-all}" in
+  lint) run_lint; exit $status ;;
+  all) run_lint; run_pytest; run_gtest; run_rostest ;;
+  *) echo "usage: $0 all | lint" >&2; exit 2 ;;
+esac
+python scripts/test_summary.py "$results" || status=1
+exit $status

@@ -1,0 +1,251 @@
+"""The VET configuration (config/vet.yaml): parsed into typed objects and validated at start-up.
+
+Every error is a ConfigError naming the offending key by its dotted path, e.g.
+``parameter_sets.tank.tether.k_safe_p: K_s|p (0.9) must be below K_e|p (0.8)``.
+"""
+import math
+from dataclasses import dataclass
+from typing import Any, Dict, Mapping, Sequence, Tuple
+
+import yaml
+
+from caves_control.frames import PinholeCamera, Pose
+from caves_control.tether_law import TetherGains
+
+ROBOTS = ("auv", "asv")
+AUV_AXES = ("x", "y", "z", "roll", "pitch", "yaw")
+ASV_AXES = ("x", "y", "yaw")
+
+
+class ConfigError(ValueError):
+    pass
+
+
+def _mapping(node: Any, path: str, required: Sequence[str], optional: Sequence[str] = ()
+             ) -> Mapping[str, Any]:
+    if not isinstance(node, Mapping):
+        raise ConfigError("%s: expected a mapping, got %r" % (path or "<root>", node))
+    prefix = path + "." if path else ""
+    for key in node:
+        if key not in required and key not in optional:
+            raise ConfigError("%s%s: unknown key (allowed: %s)"
+                              % (prefix, key, ", ".join(list(required) + list(optional))))
+    for key in required:
+        if key not in node:
+            raise ConfigError("%s%s: missing" % (prefix, key))
+    return node
+
+
+def _number(node: Mapping[str, Any], key: str, path: str, minimum: float = -math.inf,
+            positive: bool = False) -> float:
+    value = node[key]
+    where = "%s.%s" % (path, key) if path else key
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ConfigError("%s: expected a finite number, got %r" % (where, value))
+    if positive and value <= 0.0:
+        raise ConfigError("%s: must be > 0, got %r" % (where, value))
+    if value < minimum:
+        raise ConfigError("%s: must be >= %g, got %r" % (where, minimum, value))
+    return float(value)
+
+
+def _integer(node: Mapping[str, Any], key: str, path: str, minimum: int = 0) -> int:
+    value = node[key]
+    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+        raise ConfigError("%s.%s: expected an integer >= %d, got %r" % (path, key, minimum, value))
+    return value
+
+
+def _vector(node: Mapping[str, Any], key: str, path: str, size: int) -> Tuple[float, ...]:
+    value = node[key]
+    where = "%s.%s" % (path, key)
+    if not isinstance(value, (list, tuple)) or len(value) != size:
+        raise ConfigError("%s: expected a list of %d numbers, got %r" % (where, size, value))
+    return tuple(_number({str(i): v for i, v in enumerate(value)}, str(i), where)
+                 for i in range(size))
+
+
+def _boolean(node: Mapping[str, Any], key: str, path: str) -> bool:
+    value = node[key]
+    if not isinstance(value, bool):
+        raise ConfigError("%s.%s: expected true or false, got %r" % (path, key, value))
+    return value
+
+
+def _mounting(node: Any, path: str) -> Pose:
+    node = _mapping(node, path, ("xyz", "rpy"))
+    return Pose.from_xyz_rpy(_vector(node, "xyz", path, 3), _vector(node, "rpy", path, 3))
+
+
+@dataclass(frozen=True)
+class Gains:
+    """One of the paper's parameter sets."""
+    k_safe_p: float
+    k_elastic_p: float
+    k_elastic_d: float
+    k_yaw: float
+    auv_kp: float
+    auv_kd: float
+    asv_kp: float
+    asv_kd: float
+
+
+@dataclass(frozen=True)
+class TetherTiming:
+    lost_grace_s: float       # hold the last tether command this long after the tag is lost
+    rate_filter_tau_s: float  # low-pass time constant of c_tag_dot
+    rate_max_gap_s: float     # a longer gap between detections restarts c_tag_dot at 0
+    stale_timeout_s: float    # no detection message this long: safe command
+    min_tag_area_px2: float   # smaller tags are degenerate and rejected
+
+
+@dataclass(frozen=True)
+class RobotConfig:
+    name: str                  # "auv" (U, BlueROV2) or "asv" (S, MallARD)
+    namespace: str
+    tag_id: int                # the tag this robot carries
+    camera_mount: Pose         # base_link <- camera optical frame
+    tag_mount: Pose            # base_link <- tag frame
+    u_max: Dict[str, float]    # per body axis
+    self_state_timeout_s: float
+
+
+@dataclass(frozen=True)
+class AuvConfig(RobotConfig):
+    setpoint: Tuple[float, float, float]   # z_d (m, up), phi_d, theta_d (rad)
+
+
+@dataclass(frozen=True)
+class AsvConfig(RobotConfig):
+    waypoint_radius_m: float
+    wait_when_lost: bool
+
+
+@dataclass(frozen=True)
+class VetConfig:
+    camera: PinholeCamera
+    tag_size_m: float
+    parameter_sets: Dict[str, Gains]
+    tether: TetherTiming
+    auv: AuvConfig
+    asv: AsvConfig
+
+    def robot(self, name: str) -> RobotConfig:
+        if name not in ROBOTS:
+            raise ConfigError("robot: expected one of %s, got %r" % (", ".join(ROBOTS), name))
+        return self.auv if name == "auv" else self.asv
+
+    def other(self, name: str) -> RobotConfig:
+        return self.asv if self.robot(name) is self.auv else self.auv
+
+    def gains(self, parameter_set: str) -> Gains:
+        if parameter_set not in self.parameter_sets:
+            raise ConfigError("parameter_set: %r is not one of %s"
+                              % (parameter_set, ", ".join(sorted(self.parameter_sets))))
+        return self.parameter_sets[parameter_set]
+
+    def tether_gains(self, robot: str, parameter_set: str) -> TetherGains:
+        g, u = self.gains(parameter_set), self.robot(robot).u_max
+        return TetherGains(g.k_safe_p, g.k_elastic_p, g.k_elastic_d, g.k_yaw,
+                           u["x"], u["y"], u["yaw"])
+
+
+def _camera(node: Any) -> PinholeCamera:
+    node = _mapping(node, "camera", ("width", "height", "fx", "fy", "cx", "cy"))
+    return PinholeCamera(_integer(node, "width", "camera", 1), _integer(node, "height", "camera", 1),
+                         *(_number(node, k, "camera", positive=True) for k in ("fx", "fy", "cx", "cy")))
+
+
+def _gains(node: Any, path: str) -> Gains:
+    node = _mapping(node, path, ("tether", "auv", "asv"))
+    t = _mapping(node["tether"], path + ".tether", ("k_safe_p", "k_elastic_p", "k_elastic_d", "k_yaw"))
+    tp = path + ".tether"
+    values = {k: _number(t, k, tp, positive=(k != "k_elastic_d"), minimum=0.0) for k in t}
+    if not values["k_safe_p"] < values["k_elastic_p"]:
+        raise ConfigError("%s.k_safe_p: K_s|p (%g) must be below K_e|p (%g), Algorithm I"
+                          % (tp, values["k_safe_p"], values["k_elastic_p"]))
+    sub = {}
+    for robot in ROBOTS:
+        rp = "%s.%s" % (path, robot)
+        r = _mapping(node[robot], rp, ("kp", "kd"))
+        sub[robot] = (_number(r, "kp", rp, minimum=0.0), _number(r, "kd", rp, minimum=0.0))
+    return Gains(values["k_safe_p"], values["k_elastic_p"], values["k_elastic_d"], values["k_yaw"],
+                 sub["auv"][0], sub["auv"][1], sub["asv"][0], sub["asv"][1])
+
+
+def _timing(node: Any) -> TetherTiming:
+    keys = ("lost_grace_s", "rate_filter_tau_s", "rate_max_gap_s", "stale_timeout_s",
+            "min_tag_area_px2")
+    node = _mapping(node, "tether", keys)
+    return TetherTiming(*(_number(node, k, "tether", minimum=0.0,
+                                  positive=k != "rate_filter_tau_s") for k in keys))
+
+
+_ROBOT_KEYS = ("namespace", "tag_id", "camera_mount", "tag_mount", "u_max", "self_state_timeout_s")
+
+
+def _robot_common(node: Mapping[str, Any], name: str, axes: Sequence[str]) -> Dict[str, Any]:
+    namespace = node["namespace"]
+    if not isinstance(namespace, str) or not namespace.isidentifier():
+        raise ConfigError("%s.namespace: expected a ROS name such as 'bluerov', got %r"
+                          % (name, namespace))
+    u_max = _mapping(node["u_max"], name + ".u_max", axes)
+    return dict(name=name, namespace=namespace, tag_id=_integer(node, "tag_id", name),
+                camera_mount=_mounting(node["camera_mount"], name + ".camera_mount"),
+                tag_mount=_mounting(node["tag_mount"], name + ".tag_mount"),
+                u_max={a: _number(u_max, a, name + ".u_max", positive=True) for a in axes},
+                self_state_timeout_s=_number(node, "self_state_timeout_s", name, positive=True))
+
+
+def _auv(node: Any) -> AuvConfig:
+    node = _mapping(node, "auv", _ROBOT_KEYS + ("setpoint",))
+    sp = _mapping(node["setpoint"], "auv.setpoint", ("z", "roll", "pitch"))
+    setpoint = tuple(_number(sp, k, "auv.setpoint") for k in ("z", "roll", "pitch"))
+    if setpoint[0] > 0.0:
+        raise ConfigError("auv.setpoint.z: depth is z up with the surface at 0, so it must be "
+                          "<= 0, got %g" % setpoint[0])
+    return AuvConfig(setpoint=setpoint, **_robot_common(node, "auv", AUV_AXES))
+
+
+def _asv(node: Any) -> AsvConfig:
+    node = _mapping(node, "asv", _ROBOT_KEYS + ("waypoint_radius_m", "wait_when_lost"))
+    return AsvConfig(waypoint_radius_m=_number(node, "waypoint_radius_m", "asv", positive=True),
+                     wait_when_lost=_boolean(node, "wait_when_lost", "asv"),
+                     **_robot_common(node, "asv", ASV_AXES))
+
+
+def parse_config(node: Any) -> VetConfig:
+    """Validate a configuration tree (as loaded from YAML or from rosparam)."""
+    node = _mapping(node, "", ("camera", "tag_size_m", "parameter_sets", "tether", "auv", "asv"))
+    sets = node["parameter_sets"]
+    if not isinstance(sets, Mapping) or not sets:
+        raise ConfigError("parameter_sets: expected a non-empty mapping of named gain sets")
+    config = VetConfig(
+        camera=_camera(node["camera"]),
+        tag_size_m=_number(node, "tag_size_m", "", positive=True),
+        parameter_sets={name: _gains(g, "parameter_sets." + str(name)) for name, g in sets.items()},
+        tether=_timing(node["tether"]),
+        auv=_auv(node["auv"]),
+        asv=_asv(node["asv"]),
+    )
+    for axis in ASV_AXES:   # Algorithm I: u_max^U = u_max^S (assumption 1, eq:assumption1)
+        if config.auv.u_max[axis] != config.asv.u_max[axis]:
+            raise ConfigError("asv.u_max.%s: must equal auv.u_max.%s (%g), the paper's u_max^U = "
+                              "u_max^S, got %g" % (axis, axis, config.auv.u_max[axis],
+                                                   config.asv.u_max[axis]))
+    if config.auv.tag_id == config.asv.tag_id:
+        raise ConfigError("asv.tag_id: must differ from auv.tag_id (%d)" % config.auv.tag_id)
+    if config.auv.namespace == config.asv.namespace:
+        raise ConfigError("asv.namespace: must differ from auv.namespace")
+    return config
+
+
+def load_config(path: str) -> VetConfig:
+    try:
+        with open(path, encoding="utf-8") as stream:
+            tree = yaml.safe_load(stream)
+    except OSError as error:
+        raise ConfigError("cannot read %s: %s" % (path, error)) from error
+    except yaml.YAMLError as error:
+        raise ConfigError("%s is not valid YAML: %s" % (path, error)) from error
+    return parse_config(tree)

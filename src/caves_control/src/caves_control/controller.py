@@ -1,0 +1,164 @@
+"""The controller F of each robot (eq:F_design): u = E + T_CB Xi, saturated per axis.
+
+AuvController (U, BlueROV2) and AsvController (S, MallARD) own a TetherEnd and their sub-task.
+Inputs arrive with their stamps and the time they were received on the node's clock; inputs older
+than ``self_state_timeout_s`` count as missing, and a missing input gives zero on its axes
+(docs/tether_law.md, "Safe reactions"). Commands are 6-vectors [x, y, z, roll, pitch, yaw] in the
+body frame (REP 103, forward-left-up).
+"""
+import math
+from dataclasses import dataclass, replace
+from typing import Dict, Optional, Sequence, Tuple
+
+import numpy as np
+
+from caves_control.config import AsvConfig, AuvConfig, VetConfig
+from caves_control.subtask import DepthAttitudeHold, PathFollower, PathTracker, Pose2D
+from caves_control.tether import Detection, Mode, TetherEnd, TetherOutput
+from caves_control.tether_law import TetherLaw
+
+AXES = ("x", "y", "z", "roll", "pitch", "yaw")
+Vector6 = Tuple[float, ...]
+
+
+def saturate(u: Sequence[float], u_max: Dict[str, float]) -> Vector6:
+    """Final saturation of F: each axis clipped to its u_max; axes without a limit are zero."""
+    out = []
+    for axis, value in zip(AXES, u):
+        limit = u_max.get(axis, 0.0)
+        out.append(max(-limit, min(limit, value)) if math.isfinite(value) else 0.0)
+    return tuple(out)
+
+
+@dataclass(frozen=True)
+class ControlOutput:
+    command: Vector6        # cmd_vel, body frame
+    subtask: Vector6        # E, before saturation
+    tether: TetherOutput    # Xi and its state
+
+
+@dataclass
+class _Stamped:
+    stamp: float
+    received: float
+    value: Tuple[float, ...]
+
+
+class _RobotController:
+    def __init__(self, config: VetConfig, robot: str, parameter_set: str,
+                 rotation_body_camera: np.ndarray) -> None:
+        self.config = config
+        self.robot = config.robot(robot)
+        self.gains = config.gains(parameter_set)
+        law = TetherLaw(config.tether_gains(robot, parameter_set), config.camera.width,
+                        config.camera.height)
+        self.tether = TetherEnd(law, rotation_body_camera, config.other(robot).tag_id,
+                                config.tether)
+        self._missing: Dict[str, bool] = {}
+
+    def _fresh(self, name: str, sample: Optional[_Stamped], now: float) -> Optional[_Stamped]:
+        """The sample if it is recent, else None; each change to missing is counted once."""
+        fresh = sample is not None and now - sample.received <= self.robot.self_state_timeout_s
+        if not fresh and not self._missing.get(name, False):
+            self.tether.reject("missing self-state: no %s for %.2f s"
+                               % (name, self.robot.self_state_timeout_s))
+        self._missing[name] = not fresh
+        return sample if fresh else None
+
+    def _reject_unless_finite(self, name: str, values: Sequence[float]) -> bool:
+        if all(math.isfinite(v) for v in values):
+            return True
+        self.tether.reject("non-finite %s: %r" % (name, tuple(values)))
+        return False
+
+    def _subtask(self, tether: TetherOutput, now: float) -> Vector6:
+        raise NotImplementedError
+
+    def _combine(self, tether: TetherOutput, now: float) -> ControlOutput:
+        e = self._subtask(tether, now)
+        # the sub-task may have rejected inputs too: report them with this output
+        tether = replace(tether, rejected_inputs=self.tether.rejected_inputs,
+                         last_rejection=self.tether.last_rejection)
+        u = tuple(a + b for a, b in zip(e, tether.body))
+        return ControlOutput(saturate(u, self.robot.u_max), e, tether)
+
+    def on_detections(self, stamp: float, received: float, width: int, height: int,
+                      detections: Sequence[Detection]) -> ControlOutput:
+        return self._combine(self.tether.update(stamp, received, width, height, detections),
+                             received)
+
+    def on_watchdog(self, now: float) -> Optional[ControlOutput]:
+        """The safe command while detections are stale; None while they are not."""
+        stale = self.tether.stale(now)
+        return None if stale is None else self._combine(stale, now)
+
+
+class AuvController(_RobotController):
+    """F^U: E^U (depth, roll, pitch hold) plus U's tether term (x, y, yaw)."""
+
+    def __init__(self, config: VetConfig, parameter_set: str, rotation_body_camera: np.ndarray) -> None:
+        super().__init__(config, "auv", parameter_set, rotation_body_camera)
+        auv: AuvConfig = config.auv
+        self.hold = DepthAttitudeHold(self.gains.auv_kp, self.gains.auv_kd, auv.setpoint,
+                                      config.tether.rate_filter_tau_s, auv.self_state_timeout_s)
+        self._depth: Optional[_Stamped] = None
+        self._attitude: Optional[_Stamped] = None
+
+    def on_depth(self, stamp: float, received: float, z: float) -> None:
+        if self._reject_unless_finite("depth", (stamp, z)):
+            self._depth = _Stamped(stamp, received, (z,))
+
+    def on_attitude(self, stamp: float, received: float, roll: float, pitch: float) -> None:
+        if self._reject_unless_finite("attitude", (stamp, roll, pitch)):
+            self._attitude = _Stamped(stamp, received, (roll, pitch))
+
+    def _subtask(self, tether: TetherOutput, now: float) -> Vector6:
+        depth = self._fresh("depth", self._depth, now)
+        attitude = self._fresh("attitude", self._attitude, now)
+        return self.hold.update(None if depth is None else (depth.stamp,) + depth.value,
+                                None if attitude is None else (attitude.stamp,) + attitude.value)
+
+
+class AsvController(_RobotController):
+    """F^S: E^S (path follower) plus S's tether term. While S cannot see U (RELEASED or STALE)
+    and ``wait_when_lost`` is set, S holds station where it lost U instead of following its path."""
+
+    def __init__(self, config: VetConfig, parameter_set: str, rotation_body_camera: np.ndarray) -> None:
+        super().__init__(config, "asv", parameter_set, rotation_body_camera)
+        asv: AsvConfig = config.asv
+        self.follower = PathFollower(self.gains.asv_kp, self.gains.asv_kd,
+                                     config.tether.rate_filter_tau_s, asv.self_state_timeout_s)
+        self.tracker = PathTracker(asv.waypoint_radius_m)
+        self._pose: Optional[_Stamped] = None
+        self._station: Optional[Pose2D] = None
+        self.waiting = False
+
+    def on_pose(self, stamp: float, received: float, x: float, y: float, yaw: float) -> None:
+        if self._reject_unless_finite("pose", (stamp, x, y, yaw)):
+            self._pose = _Stamped(stamp, received, (x, y, yaw))
+
+    def set_path(self, waypoints: Sequence[Pose2D]) -> None:
+        if all(self._reject_unless_finite("waypoint", w) for w in waypoints):
+            self.tracker.set_path(waypoints)
+
+    def _subtask(self, tether: TetherOutput, now: float) -> Vector6:
+        pose = self._fresh("pose", self._pose, now)
+        if pose is None:
+            return (0.0,) * 6
+        self.waiting = self.robot.wait_when_lost and tether.mode in (Mode.RELEASED, Mode.STALE)
+        if self.waiting:
+            if self._station is None:
+                self._station = pose.value
+            target = self._station
+        else:
+            self._station = None
+            target = self.tracker.target(pose.value)
+        if target is None:
+            return (0.0,) * 6
+        return self.follower.update(pose.stamp, pose.value, target)
+
+
+def make_controller(config: VetConfig, robot: str, parameter_set: str,
+                    rotation_body_camera: np.ndarray) -> _RobotController:
+    cls = AuvController if config.robot(robot).name == "auv" else AsvController
+    return cls(config, parameter_set, rotation_body_camera)

@@ -1,0 +1,1 @@
+"""Thin rospy shells around the pure classes of caves_control."""

@@ -1,0 +1,180 @@
+"""vet_controller: one robot's controller F (eq:F_design) as a node, in the robot's namespace.
+
+Subscribes  tag_detections (caves_msgs/TagDetectionArray) and the robot's self-state:
+            U: depth (caves_msgs/Depth), imu/data (sensor_msgs/Imu);
+            S: pose (geometry_msgs/PoseStamped, SLAM), goal (geometry_msgs/PoseStamped) or
+               path (nav_msgs/Path).
+Publishes   cmd_vel (geometry_msgs/Twist, body frame) and tether_state (caves_msgs/TetherState)
+            for every detection array, and the safe command from a watchdog while detections
+            are stale.
+Parameters  ~robot (auv | asv), ~parameter_set (sim | tank), ~vet (config/vet.yaml),
+            ~watchdog_rate_hz (10), ~tf_timeout_s (10).
+"""
+import sys
+import threading
+from typing import Optional
+
+import numpy as np
+import rospy
+import tf2_ros
+from caves_msgs.msg import Depth, TagDetectionArray, TetherState
+from geometry_msgs.msg import PoseStamped, Twist
+from nav_msgs.msg import Path
+from sensor_msgs.msg import Imu
+
+from caves_control.controller import AsvController, AuvController, ControlOutput, make_controller
+from caves_control.frames import rotation_from_quaternion, rpy_from_rotation
+from caves_control.ros.startup import BASE_LINK, CAMERA_FRAME, frame, load_validated_config
+from caves_control.tether import Detection, zone_of
+
+ROTATION_TOLERANCE = 1e-3
+
+
+def _yaw(q) -> float:
+    return rpy_from_rotation(rotation_from_quaternion(q.x, q.y, q.z, q.w))[2]
+
+
+def _pose2d(msg: PoseStamped):
+    p = msg.pose.position
+    return (p.x, p.y, _yaw(msg.pose.orientation))
+
+
+def _twist(u) -> Twist:
+    msg = Twist()
+    msg.linear.x, msg.linear.y, msg.linear.z = u[0], u[1], u[2]
+    msg.angular.x, msg.angular.y, msg.angular.z = u[3], u[4], u[5]
+    return msg
+
+
+def _camera_rotation(namespace: str, expected: np.ndarray, timeout_s: float) -> np.ndarray:
+    """T_CB from tf2: base_link <- camera optical frame, checked against the validated config."""
+    buffer = tf2_ros.Buffer()
+    tf2_ros.TransformListener(buffer)
+    base, camera = frame(namespace, BASE_LINK), frame(namespace, CAMERA_FRAME)
+    try:
+        t = buffer.lookup_transform(base, camera, rospy.Time(0), rospy.Duration(timeout_s))
+    except (tf2_ros.LookupException, tf2_ros.ConnectivityException,
+            tf2_ros.ExtrapolationException) as error:
+        rospy.logfatal("no transform %s <- %s within %.1f s (is mounting_tf running?): %s",
+                       base, camera, timeout_s, error)
+        sys.exit(1)
+    q = t.transform.rotation
+    rotation = rotation_from_quaternion(q.x, q.y, q.z, q.w)
+    if np.max(np.abs(rotation - expected)) > ROTATION_TOLERANCE:
+        rospy.logfatal("tf gives a camera mounting %s <- %s that differs from the configuration the "
+                       "connectivity check approved; publish the mountings with mounting_tf",
+                       base, camera)
+        sys.exit(1)
+    return rotation
+
+
+class ControllerNode:
+    def __init__(self) -> None:
+        config = load_validated_config()
+        robot_name = rospy.get_param("~robot")
+        parameter_set = rospy.get_param("~parameter_set", "sim")
+        robot = config.robot(robot_name)
+        rotation = _camera_rotation(robot.namespace, robot.camera_mount.rotation,
+                                    rospy.get_param("~tf_timeout_s", 10.0))
+        self.controller = make_controller(config, robot_name, parameter_set, rotation)
+        self.lock = threading.Lock()
+        self._reported = 0
+        self.cmd_pub = rospy.Publisher("cmd_vel", Twist, queue_size=10)
+        self.state_pub = rospy.Publisher("tether_state", TetherState, queue_size=10)
+        self.frame_id = frame(robot.namespace, BASE_LINK)
+        subs = [rospy.Subscriber("tag_detections", TagDetectionArray, self.on_detections,
+                                 queue_size=5)]
+        if isinstance(self.controller, AuvController):
+            subs += [rospy.Subscriber("depth", Depth, self.on_depth, queue_size=10),
+                     rospy.Subscriber("imu/data", Imu, self.on_imu, queue_size=10)]
+        else:
+            subs += [rospy.Subscriber("pose", PoseStamped, self.on_pose, queue_size=10),
+                     rospy.Subscriber("goal", PoseStamped, self.on_goal, queue_size=1),
+                     rospy.Subscriber("path", Path, self.on_path, queue_size=1)]
+        self._subs = subs
+        rate = rospy.get_param("~watchdog_rate_hz", 10.0)
+        self._timer = rospy.Timer(rospy.Duration(1.0 / rate), self.on_watchdog)
+        rospy.loginfo("vet_controller for %s (%s gains) ready", robot_name, parameter_set)
+
+    def on_detections(self, msg: TagDetectionArray) -> None:
+        detections = [Detection(d.id, [(p.x, p.y) for p in d.corners]) for d in msg.detections]
+        with self.lock:
+            out = self.controller.on_detections(msg.header.stamp.to_sec(), rospy.get_time(),
+                                                msg.image_width, msg.image_height, detections)
+            self.publish(out, msg.header.stamp)
+
+    def on_watchdog(self, _event) -> None:
+        with self.lock:
+            out = self.controller.on_watchdog(rospy.get_time())
+            if out is not None:
+                self.publish(out, rospy.Time.now())
+
+    def on_depth(self, msg: Depth) -> None:
+        with self.lock:
+            self.controller.on_depth(msg.header.stamp.to_sec(), rospy.get_time(), msg.z)
+
+    def on_imu(self, msg: Imu) -> None:
+        q = msg.orientation
+        try:
+            roll, pitch, _ = rpy_from_rotation(rotation_from_quaternion(q.x, q.y, q.z, q.w))
+        except ValueError:
+            roll = pitch = float("nan")   # rejected and counted by the controller
+        with self.lock:
+            self.controller.on_attitude(msg.header.stamp.to_sec(), rospy.get_time(), roll, pitch)
+
+    def on_pose(self, msg: PoseStamped) -> None:
+        try:
+            x, y, yaw = _pose2d(msg)
+        except ValueError:
+            x = y = yaw = float("nan")
+        with self.lock:
+            self.controller.on_pose(msg.header.stamp.to_sec(), rospy.get_time(), x, y, yaw)
+
+    def on_goal(self, msg: PoseStamped) -> None:
+        self.on_path_poses([msg])
+
+    def on_path(self, msg: Path) -> None:
+        self.on_path_poses(msg.poses)
+
+    def on_path_poses(self, poses) -> None:
+        waypoints = []
+        for p in poses:
+            try:
+                waypoints.append(_pose2d(p))
+            except ValueError:
+                waypoints.append((float("nan"),) * 3)
+        assert isinstance(self.controller, AsvController)
+        with self.lock:
+            self.controller.set_path(waypoints)
+
+    def publish(self, out: ControlOutput, stamp: rospy.Time) -> None:
+        t = out.tether
+        state = TetherState()
+        state.header.stamp = stamp
+        state.header.frame_id = self.frame_id
+        state.zone_x, state.zone_y, state.zone = (int(z) for z in zone_of(t))
+        state.line_of_sight = t.line_of_sight
+        state.time_since_seen_s = min(t.time_since_seen_s, 1e9)
+        if t.camera is not None:
+            state.error_x, state.error_y = t.camera.error
+            state.error_rate_x, state.error_rate_y = t.camera.error_rate
+            state.yaw_error = t.camera.yaw_error
+            c = state.camera_command
+            c.x, c.y, c.z = t.camera.command
+        state.body_command = _twist(t.body)
+        state.mode = int(t.mode)
+        state.rejected_inputs = t.rejected_inputs
+        state.last_rejection = t.last_rejection
+        self.cmd_pub.publish(_twist(out.command))
+        self.state_pub.publish(state)
+        if t.rejected_inputs > self._reported:
+            self._reported = t.rejected_inputs
+            rospy.logwarn_throttle(2.0, "rejected input (%d so far): %s"
+                                   % (t.rejected_inputs, t.last_rejection))
+
+
+def main() -> Optional[ControllerNode]:
+    rospy.init_node("vet_controller")
+    node = ControllerNode()
+    rospy.spin()
+    return node

@@ -1,0 +1,38 @@
+"""Start-up shared by the CAVES nodes: the validated configuration and the robot's frame names."""
+import sys
+
+import rospy
+
+from caves_control.config import ConfigError, VetConfig, parse_config
+from caves_control.connectivity import check_connectivity
+
+
+def frame(namespace: str, name: str) -> str:
+    """REP 105 frame names, one set per robot: bluerov/base_link, bluerov/camera_optical_frame..."""
+    return "%s/%s" % (namespace, name)
+
+
+BASE_LINK = "base_link"
+CAMERA_FRAME = "camera_optical_frame"
+TAG_FRAME = "tag"
+
+
+def load_validated_config() -> VetConfig:
+    """~vet (config/vet.yaml loaded with rosparam), ~robot and ~parameter_set, validated, with the
+    connectivity check; on any error the node logs it and exits with status 1."""
+    try:
+        if not rospy.has_param("~vet"):
+            raise ConfigError("~vet: missing; load config/vet.yaml into the node's ~vet namespace")
+        config = parse_config(rospy.get_param("~vet"))
+        robot = rospy.get_param("~robot", "")
+        namespace = config.robot(robot).namespace
+        if rospy.get_namespace().strip("/") != namespace:
+            raise ConfigError("%s.namespace: the node runs in %r but the configuration says %r"
+                              % (robot, rospy.get_namespace(), namespace))
+        parameter_set = rospy.get_param("~parameter_set", "sim")
+        check_connectivity(config, parameter_set)
+    except ConfigError as error:
+        rospy.logfatal("configuration refused: %s", error)
+        sys.exit(1)
+    rospy.set_param("~resolved_parameter_set", parameter_set)
+    return config

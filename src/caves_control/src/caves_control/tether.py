@@ -1,0 +1,167 @@
+"""One robot's end of the Virtual Elastic Tether: from a detection array to the body-frame term.
+
+TetherEnd checks each detection array, picks the other robot's tag, runs Algorithm I (TetherLaw)
+and maps the command to the body frame with T_CB (eq:Xi). What it does without a detection
+(docs/tether_law.md, "No detection"):
+  TRACKING  the tag is seen: Xi as Algorithm I says;
+  HOLDING   the tag was lost less than ``lost_grace_s`` ago: the last command is held;
+  RELEASED  lost for longer (or never seen): the tether term is zero and c_tag_dot restarts;
+  STALE     no detection message at all for ``stale_timeout_s``: the tether term is zero.
+Bad input never raises: it is rejected, counted by reason, and treated as "no detection".
+"""
+import math
+from collections import Counter
+from dataclasses import dataclass
+from enum import IntEnum
+from typing import Optional, Sequence, Tuple
+
+import numpy as np
+
+from caves_control.config import TetherTiming
+from caves_control.rate import StampedRate
+from caves_control.tag_geometry import Point, TagGeometry, tag_geometry
+from caves_control.tether_law import CameraCommand, TetherLaw, Zone
+
+# Tolerance for corners on the image border (sub-pixel refinement may land just outside).
+BORDER_TOLERANCE_PX = 1.0
+ZERO6 = (0.0,) * 6
+
+
+class Mode(IntEnum):
+    """Values match caves_msgs/TetherState."""
+    TRACKING = 0
+    HOLDING = 1
+    RELEASED = 2
+    STALE = 3
+
+
+@dataclass(frozen=True)
+class Detection:
+    tag_id: int
+    corners: Sequence[Point]   # a, b, c, d
+
+
+@dataclass(frozen=True)
+class TetherOutput:
+    stamp: float
+    mode: Mode
+    camera: Optional[CameraCommand]   # None while nothing is seen
+    body: Tuple[float, ...]           # [x, y, z, roll, pitch, yaw] body-frame tether term
+    time_since_seen_s: float
+    rejected_inputs: int
+    last_rejection: str
+
+    @property
+    def line_of_sight(self) -> bool:
+        return self.mode == Mode.TRACKING
+
+
+def body_tether_term(rotation_body_camera: np.ndarray, command: Sequence[float]) -> Tuple[float, ...]:
+    """eq:Xi: [u_x, u_y, 0, 0, 0, u_psi] = T_CB C_u, the camera-frame (u_x, u_y) lying in the
+    optical x-y plane and u_psi about optical z; z, roll and pitch are left to the sub-task."""
+    linear = rotation_body_camera @ np.array([command[0], command[1], 0.0])
+    angular = rotation_body_camera @ np.array([0.0, 0.0, command[2]])
+    return (float(linear[0]), float(linear[1]), 0.0, 0.0, 0.0, float(angular[2]))
+
+
+class TetherEnd:
+    def __init__(self, law: TetherLaw, rotation_body_camera: np.ndarray, tag_id: int,
+                 timing: TetherTiming) -> None:
+        self.law = law
+        self.rotation_body_camera = np.asarray(rotation_body_camera, dtype=float)
+        self.tag_id = tag_id
+        self.timing = timing
+        self._rate = StampedRate(2, timing.rate_filter_tau_s, timing.rate_max_gap_s)
+        self._last_stamp: Optional[float] = None
+        self._last_seen: Optional[float] = None
+        self._last_received: Optional[float] = None   # receipt time of the last array
+        self._held: Optional[TetherOutput] = None
+        self.rejections: Counter = Counter()
+        self.last_rejection = ""
+
+    @property
+    def rejected_inputs(self) -> int:
+        return sum(self.rejections.values())
+
+    def reject(self, reason: str) -> None:
+        self.rejections[reason.split(":")[0]] += 1
+        self.last_rejection = reason
+
+    def _check(self, detection: Detection, width: int, height: int) -> Optional[TagGeometry]:
+        if detection.tag_id != self.tag_id:
+            self.reject("unknown tag id: %d (expected %d)" % (detection.tag_id, self.tag_id))
+            return None
+        corners = list(detection.corners)
+        if len(corners) != 4 or not all(len(p) == 2 for p in corners):
+            self.reject("malformed corners: expected 4 points")
+            return None
+        if not all(math.isfinite(v) for p in corners for v in p):
+            self.reject("non-finite corners: %r" % (corners,))
+            return None
+        t = BORDER_TOLERANCE_PX
+        if not all(-t - 0.5 <= x <= width - 0.5 + t and -t - 0.5 <= y <= height - 0.5 + t
+                   for x, y in corners):
+            self.reject("corners outside the %dx%d image: %r" % (width, height, corners))
+            return None
+        geometry = tag_geometry(corners)
+        if geometry.area_px2 < self.timing.min_tag_area_px2:
+            self.reject("degenerate tag: area %.1f px^2 (corners %r)" % (geometry.area_px2, corners))
+            return None
+        return geometry
+
+    def _output(self, stamp: float, mode: Mode, camera: Optional[CameraCommand],
+                body: Tuple[float, ...]) -> TetherOutput:
+        since = 0.0 if mode == Mode.TRACKING else (
+            math.inf if self._last_seen is None else max(0.0, stamp - self._last_seen))
+        return TetherOutput(stamp, mode, camera, body, since, self.rejected_inputs,
+                            self.last_rejection)
+
+    def update(self, stamp: float, received: float, width: int, height: int,
+               detections: Sequence[Detection]) -> TetherOutput:
+        """One detection array: image ``stamp``, ``received`` on the node's clock."""
+        self._last_received = received
+        if width != self.law.width or height != self.law.height:
+            self.reject("image size: %dx%d, configured %dx%d"
+                        % (width, height, self.law.width, self.law.height))
+            detections = ()
+        if not math.isfinite(stamp) or (self._last_stamp is not None and stamp < self._last_stamp):
+            self.reject("stamp went backwards: %.6f after %.6f" % (stamp, self._last_stamp or 0.0))
+            if self._held is not None:
+                return self._output(self._held.stamp, self._held.mode, self._held.camera,
+                                    self._held.body)
+            return self._output(stamp if math.isfinite(stamp) else 0.0, Mode.RELEASED, None, ZERO6)
+        self._last_stamp = stamp
+        geometry = None
+        for detection in detections:
+            geometry = self._check(detection, width, height) or geometry
+        if geometry is not None:
+            rate = self._rate.update(stamp, self.law.error(geometry))
+            camera = self.law.command(geometry, rate)
+            self._last_seen = stamp
+            self._held = self._output(stamp, Mode.TRACKING, camera,
+                                      body_tether_term(self.rotation_body_camera, camera.command))
+            return self._held
+        return self._lost(stamp)
+
+    def _lost(self, stamp: float) -> TetherOutput:
+        if (self._held is not None and self._last_seen is not None
+                and stamp - self._last_seen < self.timing.lost_grace_s):
+            return self._output(stamp, Mode.HOLDING, self._held.camera, self._held.body)
+        self._rate.reset()
+        self._held = None
+        return self._output(stamp, Mode.RELEASED, None, ZERO6)
+
+    def stale(self, now: float) -> Optional[TetherOutput]:
+        """The watchdog: a STALE output if no detection array arrived for stale_timeout_s."""
+        if self._last_received is not None and now - self._last_received <= self.timing.stale_timeout_s:
+            return None
+        self._rate.reset()
+        self._held = None
+        return self._output(now, Mode.STALE, None, ZERO6)
+
+
+def zone_of(output: TetherOutput) -> Tuple[Zone, Zone, Zone]:
+    """(zone_x, zone_y, zone) for the tether state: LOST unless the tag is in view."""
+    if output.camera is None or output.mode != Mode.TRACKING:
+        return Zone.LOST, Zone.LOST, Zone.LOST
+    return output.camera.zone_x, output.camera.zone_y, output.camera.zone

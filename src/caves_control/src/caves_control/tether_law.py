@@ -1,0 +1,115 @@
+"""Algorithm I (LoS awareness mechanism): the camera-frame tether command C_u = Xi(xi).
+
+Zones (eq:elastic_image) are decided per image axis, with the paper's adaptive l_bar and h_bar
+(eq:dim_image) and the paper's slip mended: x runs over the width W, y over the height V. With d
+the offset of the tag centre from the image centre along one axis of extent N (W or V):
+    safe    |d| < l_bar / 2
+    elastic |d| < N / 2 - h_bar       (and not safe)
+    danger  otherwise
+which are the paper's intervals ((N - l)/2, (N + l)/2) and (h, N - h). The tag centre's 2-D zone
+of the paper is the worse of the two axis zones.
+
+The error is normalised once, here: e = (c_tag - c_image) / (N / 2) per axis, so e is in [-1, 1]
+inside the image and the paper's gains are dimensionless (docs/tether_law.md).
+"""
+import math
+from dataclasses import dataclass
+from enum import IntEnum
+from typing import Tuple
+
+from caves_control.tag_geometry import TagGeometry
+
+
+class Zone(IntEnum):
+    """Values match caves_msgs/TetherState."""
+    SAFE = 0
+    ELASTIC = 1
+    DANGER = 2
+    LOST = 3
+
+
+@dataclass(frozen=True)
+class TetherGains:
+    k_safe_p: float      # K_s|p
+    k_elastic_p: float   # K_e|p
+    k_elastic_d: float   # K_e|d
+    k_yaw: float         # K_psi
+    u_max_x: float       # C_u_max|x, m/s
+    u_max_y: float       # C_u_max|y, m/s
+    u_max_yaw: float     # rad/s
+
+
+@dataclass(frozen=True)
+class CameraCommand:
+    zone_x: Zone
+    zone_y: Zone
+    error: Tuple[float, float]        # normalised (c_tag - c_image)
+    error_rate: Tuple[float, float]   # 1/s
+    yaw_error: float                  # psi_C, rad
+    command: Tuple[float, float, float]  # C_u = [u_x, u_y, u_psi]
+
+    @property
+    def zone(self) -> Zone:
+        return max(self.zone_x, self.zone_y)
+
+
+def image_centre(width: int, height: int) -> Tuple[float, float]:
+    """c_image in pixel-centre coordinates (origin at the centre of the top-left pixel)."""
+    return ((width - 1) / 2.0, (height - 1) / 2.0)
+
+
+def normalised_error(centre: Tuple[float, float], width: int, height: int) -> Tuple[float, float]:
+    cx, cy = image_centre(width, height)
+    return ((centre[0] - cx) / (width / 2.0), (centre[1] - cy) / (height / 2.0))
+
+
+def los_zone(offset_px: float, extent_px: float, side_px: float, diagonal_px: float) -> Zone:
+    """Zone of one image axis (eq:elastic_image); offset from the image centre along that axis."""
+    distance = abs(offset_px)
+    if distance < side_px / 2.0:
+        return Zone.SAFE
+    if distance < extent_px / 2.0 - diagonal_px:
+        return Zone.ELASTIC
+    return Zone.DANGER
+
+
+def _clip(value: float, limit: float) -> float:
+    return max(-limit, min(limit, value))
+
+
+def _axis_command(zone: Zone, error: float, rate: float, limit: float, g: TetherGains) -> float:
+    if zone == Zone.SAFE:                     # Algorithm I, line 4
+        u = g.k_safe_p * error
+    elif zone == Zone.ELASTIC:                # line 6
+        u = g.k_elastic_p * error + g.k_elastic_d * rate
+    else:                                     # line 8: taut tether, full speed with e's sign
+        u = math.copysign(limit, error) if error != 0.0 else 0.0
+    return _clip(u, limit)
+
+
+class TetherLaw:
+    """Xi of eq:Xi before T_CB: maps what the camera sees to the camera-frame command."""
+
+    def __init__(self, gains: TetherGains, width: int, height: int) -> None:
+        if not gains.k_safe_p < gains.k_elastic_p:
+            raise ValueError("Algorithm I needs K_s|p < K_e|p")
+        self.gains = gains
+        self.width = width
+        self.height = height
+
+    def error(self, geometry: TagGeometry) -> Tuple[float, float]:
+        return normalised_error(geometry.centre, self.width, self.height)
+
+    def command(self, geometry: TagGeometry, error_rate: Tuple[float, float]) -> CameraCommand:
+        g = self.gains
+        cx, cy = image_centre(self.width, self.height)
+        zone_x = los_zone(geometry.centre[0] - cx, self.width, geometry.side_px,
+                          geometry.diagonal_px)
+        zone_y = los_zone(geometry.centre[1] - cy, self.height, geometry.side_px,
+                          geometry.diagonal_px)
+        ex, ey = self.error(geometry)
+        ux = _axis_command(zone_x, ex, error_rate[0], g.u_max_x, g)
+        uy = _axis_command(zone_y, ey, error_rate[1], g.u_max_y, g)
+        upsi = _clip(g.k_yaw * geometry.yaw_rad, g.u_max_yaw)   # line 11
+        return CameraCommand(zone_x, zone_y, (ex, ey), error_rate, geometry.yaw_rad,
+                             (ux, uy, upsi))

@@ -1,0 +1,81 @@
+"""Helpers for the rostest nodes: collect messages and await conditions (no sleep-and-hope)."""
+import math
+import threading
+from typing import Callable, List, Optional, Sequence, Tuple
+
+import rospy
+from caves_msgs.msg import ImagePoint, TagDetection, TagDetectionArray
+from geometry_msgs.msg import Twist
+
+Point = Tuple[float, float]
+
+
+class Collector:
+    """Subscribes to a topic and keeps every message; wait_for() awaits a condition on them."""
+
+    def __init__(self, topic: str, msg_type) -> None:
+        self.messages: List = []
+        self._cond = threading.Condition()
+        self._sub = rospy.Subscriber(topic, msg_type, self._on, queue_size=1000)
+
+    def _on(self, msg) -> None:
+        with self._cond:
+            self.messages.append(msg)
+            self._cond.notify_all()
+
+    def wait_for(self, predicate: Callable[[List], bool], timeout: float = 10.0) -> bool:
+        deadline = rospy.get_time() + timeout
+        with self._cond:
+            while not predicate(self.messages):
+                left = deadline - rospy.get_time()
+                if left <= 0 or rospy.is_shutdown():
+                    return False
+                self._cond.wait(min(left, 0.1))
+            return True
+
+    def snapshot(self) -> List:
+        with self._cond:
+            return list(self.messages)
+
+    def publishers(self) -> int:
+        return self._sub.get_num_connections()
+
+
+def wait_connected(pub: rospy.Publisher, timeout: float = 10.0) -> bool:
+    deadline = rospy.get_time() + timeout
+    while pub.get_num_connections() == 0:
+        if rospy.get_time() > deadline or rospy.is_shutdown():
+            return False
+        rospy.rostime.wallsleep(0.02)
+    return True
+
+
+def square(cx: float, cy: float, side: float) -> List[Point]:
+    h = side / 2.0
+    return [(cx - h, cy - h), (cx + h, cy - h), (cx + h, cy + h), (cx - h, cy + h)]
+
+
+def detection_array(stamp: rospy.Time, tags: Sequence[Tuple[int, Sequence[Point]]],
+                    width: int = 640, height: int = 480) -> TagDetectionArray:
+    msg = TagDetectionArray()
+    msg.header.stamp = stamp
+    msg.header.frame_id = "camera_optical_frame"
+    msg.image_width, msg.image_height = width, height
+    for tag_id, corners in tags:
+        d = TagDetection()
+        d.id = tag_id
+        d.corners = [ImagePoint(x, y) for x, y in corners]
+        msg.detections.append(d)
+    return msg
+
+
+def finite_twist(t: Twist) -> bool:
+    return all(math.isfinite(v) for v in (t.linear.x, t.linear.y, t.linear.z,
+                                          t.angular.x, t.angular.y, t.angular.z))
+
+
+def state_for(states: List, stamp: rospy.Time) -> Optional[object]:
+    for s in states:
+        if s.header.stamp == stamp:
+            return s
+    return None

@@ -1,0 +1,61 @@
+#!/usr/bin/env python3
+"""rostest node: vet_controller refuses a bad configuration at start-up, saying why, exit 1."""
+import copy
+import os
+import subprocess
+import unittest
+
+import rosgraph
+import roslib.packages
+import rospy
+import rostest
+import yaml
+
+CONFIG = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "config", "vet.yaml")
+
+
+class ConfigRefusalTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls) -> None:
+        rospy.init_node("config_refusal_test")
+        with open(CONFIG, encoding="utf-8") as stream:
+            cls.tree = yaml.safe_load(stream)
+        # the devel-space relay comes first (it runs /usr/bin/python3)
+        cls.executable = roslib.packages.find_node("caves_control", "vet_controller")[0]
+
+    def start(self, tree, robot="asv", namespace="/mallard") -> subprocess.CompletedProcess:
+        name = "refused_%d" % abs(hash(yaml.safe_dump(tree)) % 100000)
+        base = "%s/%s" % (namespace, name)
+        rospy.set_param(base + "/vet", tree)
+        rospy.set_param(base + "/robot", robot)
+        env = dict(os.environ, ROS_MASTER_URI=rosgraph.get_master_uri())
+        return subprocess.run([self.executable, "__name:=" + name, "__ns:=" + namespace],
+                              capture_output=True, text=True, timeout=30, env=env)
+
+    def assert_refused(self, result: subprocess.CompletedProcess, *phrases: str) -> None:
+        output = result.stdout + result.stderr
+        self.assertEqual(result.returncode, 1, output)
+        self.assertIn("configuration refused", output)
+        for phrase in phrases:
+            self.assertIn(phrase, output)
+
+    def test_unequal_u_max_is_refused(self) -> None:
+        tree = copy.deepcopy(self.tree)
+        tree["asv"]["u_max"]["x"] = 0.2
+        self.assert_refused(self.start(tree), "asv.u_max.x: must equal auv.u_max.x")
+
+    def test_broken_connectivity_is_refused(self) -> None:
+        tree = copy.deepcopy(self.tree)
+        tree["asv"]["tag_mount"]["rpy"] = [0.0, 0.0, -1.5707963267948966]
+        self.assert_refused(self.start(tree), "eq:connectivity_1", "yaw command")
+
+    def test_wrong_namespace_is_refused(self) -> None:
+        self.assert_refused(self.start(copy.deepcopy(self.tree), namespace="/bluerov"),
+                            "asv.namespace")
+
+    def test_unknown_robot_is_refused(self) -> None:
+        self.assert_refused(self.start(copy.deepcopy(self.tree), robot="rov"), "robot")
+
+
+if __name__ == "__main__":
+    rostest.rosrun("caves_tests", "config_refusal", ConfigRefusalTest)

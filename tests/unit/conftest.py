@@ -1,0 +1,42 @@
+"""Shared fixtures: the shipped configuration, and detections made by projecting a real tag."""
+import copy
+import os
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "src" / "caves_control" / "src"))
+CONFIG_PATH = ROOT / "config" / "vet.yaml"
+
+
+@pytest.fixture(scope="session")
+def config_tree():
+    with open(CONFIG_PATH, encoding="utf-8") as stream:
+        return yaml.safe_load(stream)
+
+
+@pytest.fixture
+def tree(config_tree):
+    """A fresh, mutable copy of config/vet.yaml."""
+    return copy.deepcopy(config_tree)
+
+
+@pytest.fixture(scope="session")
+def config(config_tree):
+    from caves_control.config import parse_config
+    return parse_config(config_tree)
+
+
+def square(cx: float, cy: float, side: float, yaw: float = 0.0):
+    """Corners a, b, c, d of a square tag of edge ``side`` px centred at (cx, cy), turned by yaw
+    about the optical axis (clockwise on the screen for yaw > 0)."""
+    import math
+    c, s = math.cos(yaw), math.sin(yaw)
+    h = side / 2.0
+    return [(cx + c * x - s * y, cy + s * x + c * y) for x, y in ((-h, -h), (h, -h), (h, h), (-h, h))]
+
+
+os.environ.setdefault("HYPOTHESIS_PROFILE", "ci")
