@@ -5,7 +5,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 mapfile -t wanted < <(grep -v '^\s*\(#\|$\)' scripts/apt-packages.txt)
 
-installed() { dpkg-query -W -f='${Status}' "$1" 2>/dev/null | grep -q '^install ok installed$'; }
+# (outputs are captured before matching: `cmd | grep -q` fails under pipefail when grep exits early)
+installed() { [ "$(dpkg-query -W -f='${Status}' "$1" 2>/dev/null)" = "install ok installed" ]; }
+candidate() { local policy; policy=$(apt-cache policy "$1" 2>/dev/null); [[ "$policy" =~ Candidate:\ [^\(] ]]; }
 
 missing=()
 for entry in "${wanted[@]}"; do
@@ -27,7 +29,7 @@ for entry in "${missing[@]}"; do
   IFS='|' read -ra choices <<< "$entry"
   pick=""
   for p in "${choices[@]}"; do
-    if apt-cache policy "$p" 2>/dev/null | grep -q 'Candidate: [^(]'; then pick=$p; break; fi
+    if candidate "$p"; then pick=$p; break; fi
   done
   [ -n "$pick" ] || { echo "apt: none of '$entry' is available on this release" >&2; exit 1; }
   resolved+=("$pick")
