@@ -5,7 +5,14 @@ cd "$(dirname "$0")/.."
 export PATH="/usr/bin:/bin:$PATH"
 mkdir -p build
 touch build/CATKIN_IGNORE
-if [ ! -f build/CMakeCache.txt ]; then
+# Configure when there is no cache yet or when a package manifest, CMake file or message changed
+# (catkin discovers packages and messages at configure time).
+stale=""
+if [ -f build/CMakeCache.txt ]; then
+  stale=$(find CMakeLists.txt src tests \( -name package.xml -o -name CMakeLists.txt -o -name '*.msg' \
+    -o -name nodelet_plugins.xml \) -newer build/CMakeCache.txt -print -quit)
+fi
+if [ ! -f build/CMakeCache.txt ] || [ -n "$stale" ]; then
   cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DCATKIN_DEVEL_PREFIX="$PWD/devel" \
     -DPYTHON_EXECUTABLE=/usr/bin/python3 -DCATKIN_ENABLE_TESTING=ON > build/configure.log 2>&1 \
     || { cat build/configure.log; rm -f build/CMakeCache.txt; exit 1; }

@@ -25,7 +25,7 @@ run_gtest() {
   cmake --build build --target tests -- -j"$(nproc)" > build/gtest_build.log 2>&1 \
     || { tail -30 build/gtest_build.log; status=1; return; }
   local found=0
-  for t in build/*/gtest_*; do
+  for t in devel/lib/*/gtest_*; do
     [ -x "$t" ] || continue
     found=1
     "$t" --gtest_output="xml:$results/gtest/$(basename "$t").xml" || status=1

@@ -23,3 +23,9 @@ float64 yaw_rad
 # libapriltag's decision margin (higher is better) and the number of corrected bits.
 float32 decision_margin
 int32 hamming
+
+# The tag's pose in the camera optical frame (libapriltag's estimate_tag_pose, from camera_info and
+# the tag size; the tag frame is libapriltag's: x right, y down, z into the tag). Only when the
+# detector's ~estimate_pose is on and camera_info has arrived; has_pose says so.
+bool has_pose
+geometry_msgs/Pose pose

@@ -1,0 +1,16 @@
+# caves_vision/TagDetector parameters (docs/vision.md), loaded into the nodelet's private
+# namespace. Validated when the nodelet loads: an invalid value refuses the load, naming it.
+family: tag36h11          # libapriltag family
+id_whitelist: []          # only these ids; [] = all (the robot launch files set the other's tag)
+decimate: 2.0             # full-frame quad_decimate, >= 1
+blur: 0.0                 # quad_sigma (px): Gaussian blur before quad detection; helps with noise
+refine_edges: true        # snap the quad edges to the full-resolution gradient
+decode_sharpening: 0.25   # sharpening of the decoded bits (blurry images)
+min_decision_margin: 15.0 # weaker detections are dropped (false positives sit well below)
+max_hamming: 1            # bits corrected, 0..3 (memory grows fast beyond 2)
+threads: 1                # libapriltag worker threads
+roi_tracking: true        # search windows around the last frame's tags first
+estimate_pose: false      # tag pose from camera_info and tag_size_m (ground truth of real runs)
+tag_size_m: 0.15          # edge of the black square
+diagnostics_min_rate_hz: 20.0   # input and detection rate expected by diagnostics
+diagnostics_max_rate_hz: 60.0

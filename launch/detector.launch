@@ -1,0 +1,42 @@
+<!-- The tag detector in a nodelet manager (the camera driver can share it), or standalone.
+     roslaunch launch/detector.launch image:=camera/image_raw id_whitelist:="[0]" -->
+<launch>
+  <arg name="manager" default="vision_manager" doc="nodelet manager to load into"/>
+  <arg name="start_manager" default="true" doc="start the manager here"/>
+  <arg name="standalone" default="false" doc="run as its own node instead of a nodelet"/>
+  <arg name="image" default="camera/image_raw" doc="image topic (sensor_msgs/Image)"/>
+  <arg name="camera_info" default="camera/camera_info" doc="used with estimate_pose"/>
+  <arg name="id_whitelist" default="[]" doc="tag ids to report, e.g. [1]; [] = all"/>
+  <arg name="config" default="$(dirname)/../config/detector.yaml"/>
+  <arg name="threads" default="1"/>
+  <arg name="decimate" default="2.0"/>
+  <arg name="roi_tracking" default="true"/>
+  <arg name="estimate_pose" default="false"/>
+
+  <node if="$(eval start_manager and not standalone)" pkg="nodelet" type="nodelet"
+        name="$(arg manager)" args="manager" output="screen"/>
+
+  <node pkg="nodelet" type="nodelet" name="tag_detector" unless="$(arg standalone)"
+        args="load caves_vision/TagDetector $(arg manager)" output="screen">
+    <rosparam command="load" file="$(arg config)"/>
+    <rosparam param="id_whitelist" subst_value="true">$(arg id_whitelist)</rosparam>
+    <param name="threads" value="$(arg threads)"/>
+    <param name="decimate" value="$(arg decimate)"/>
+    <param name="roi_tracking" value="$(arg roi_tracking)"/>
+    <param name="estimate_pose" value="$(arg estimate_pose)"/>
+    <remap from="image" to="$(arg image)"/>
+    <remap from="camera_info" to="$(arg camera_info)"/>
+  </node>
+
+  <node pkg="caves_vision" type="tag_detector_node" name="tag_detector" if="$(arg standalone)"
+        output="screen">
+    <rosparam command="load" file="$(arg config)"/>
+    <rosparam param="id_whitelist" subst_value="true">$(arg id_whitelist)</rosparam>
+    <param name="threads" value="$(arg threads)"/>
+    <param name="decimate" value="$(arg decimate)"/>
+    <param name="roi_tracking" value="$(arg roi_tracking)"/>
+    <param name="estimate_pose" value="$(arg estimate_pose)"/>
+    <remap from="image" to="$(arg image)"/>
+    <remap from="camera_info" to="$(arg camera_info)"/>
+  </node>
+</launch>

@@ -1,0 +1,109 @@
+// The CAVES tag detector core: libapriltag on a mono8 image, without ROS.
+//
+// Corners are reported in the paper's order a, b, c, d (a upper-left, b upper-right, c lower-right,
+// d lower-left of an upright tag; docs/frames.md) in pixel-centre coordinates (the centre of the
+// top-left pixel is (0, 0)); centre, mean side and mean diagonal are those of eq:dim_image.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace caves_vision {
+
+struct Point {
+  double x = 0.0;
+  double y = 0.0;
+};
+
+// A borrowed view of an 8-bit grey image: the detector never copies it.
+struct GrayView {
+  const uint8_t* data = nullptr;
+  int width = 0;
+  int height = 0;
+  int stride = 0;  // bytes from one row to the next
+};
+
+struct DetectorParams {
+  std::string family = "tag36h11";
+  std::vector<int> id_whitelist;      // empty: every id of the family
+  double decimate = 2.0;              // full-frame quad_decimate (>= 1)
+  double blur = 0.0;                  // quad_sigma: Gaussian blur (px) before quad detection, >= 0
+  bool refine_edges = true;
+  double decode_sharpening = 0.25;    // >= 0
+  double min_decision_margin = 15.0;  // detections below are dropped
+  int max_hamming = 1;                // bits corrected, 0..3
+  int threads = 1;                    // libapriltag worker threads, >= 1
+  bool roi_tracking = true;           // search around the last detections first
+  double roi_scale = 2.5;             // window side = roi_scale x tag diagonal (+ motion)
+  int roi_min_px = 48;                // smallest window side
+  double roi_target_side_px = 24.0;   // ROI decimation keeps the tag at least this many px wide
+  bool estimate_pose = false;         // needs set_camera()
+  double tag_size_m = 0.15;           // edge of the black square, for the pose
+};
+
+// Returns an empty string if the parameters are valid, else what is wrong, naming the parameter.
+std::string validate(const DetectorParams& params);
+
+struct Camera {
+  double fx = 0.0, fy = 0.0, cx = 0.0, cy = 0.0;
+};
+
+struct Detection {
+  int id = -1;
+  std::array<Point, 4> corners;  // a, b, c, d
+  Point centre;                  // mean of the corners
+  double side_px = 0.0;          // l_bar = (ab + bc + cd + da) / 4
+  double diagonal_px = 0.0;      // h_bar = (ac + bd) / 2
+  double yaw_rad = 0.0;          // psi_C: rotation about the optical axis, 0 when a->b is along +x
+  float decision_margin = 0.0f;
+  int hamming = 0;
+  bool has_pose = false;
+  std::array<double, 9> rotation{};     // camera <- tag, row-major (libapriltag's tag frame)
+  std::array<double, 3> translation{};  // tag centre in the camera optical frame, m
+};
+
+// eq:dim_image and psi_C from corners a, b, c, d.
+void fill_geometry(Detection& detection);
+
+struct FrameStats {
+  int roi_searches = 0;      // windows searched this frame
+  bool full_frame = false;   // whether the full frame was searched
+  double roi_area_px = 0.0;  // pixels covered by the windows
+};
+
+class TagDetectorCore {
+ public:
+  // Throws std::invalid_argument with validate()'s message.
+  explicit TagDetectorCore(const DetectorParams& params);
+  ~TagDetectorCore();
+  TagDetectorCore(const TagDetectorCore&) = delete;
+  TagDetectorCore& operator=(const TagDetectorCore&) = delete;
+
+  void set_camera(const Camera& camera);
+  // Detections in this frame; the reference stays valid until the next call.
+  const std::vector<Detection>& detect(const GrayView& image);
+  const FrameStats& stats() const { return stats_; }
+  const DetectorParams& params() const { return params_; }
+  // Forget the tracked tags (the next frame is searched whole).
+  void reset_tracking() { tracks_.clear(); }
+
+ private:
+  struct Impl;
+  void search(const GrayView& image, int x0, int y0, int w, int h, double decimate);
+  bool accepted(int id, float margin, int hamming) const;
+  bool duplicate(const Detection& candidate) const;
+
+  DetectorParams params_;
+  std::unique_ptr<Impl> impl_;
+  std::vector<Detection> detections_;
+  std::vector<Detection> tracks_;
+  std::vector<Point> motion_;
+  FrameStats stats_;
+  Camera camera_;
+  bool has_camera_ = false;
+};
+
+}  // namespace caves_vision

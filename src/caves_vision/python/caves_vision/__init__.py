@@ -1,0 +1,1 @@
+"""Python side of caves_vision: tag images drawn from libapriltag's own bitmaps."""

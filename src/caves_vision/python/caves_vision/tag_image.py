@@ -1,0 +1,94 @@
+"""Tag images for tests and the simulator: libapriltag's own bitmap (apriltag_to_image, through
+ctypes), warped so that the black square's corners a, b, c, d land on given pixels.
+
+Pixel coordinates use the centre of the top-left pixel as (0, 0), as caves_msgs does. Drawing is
+4x supersampled (nearest-neighbour warp, then area downsampling), so edges are antialiased and the
+corners are where they were asked to be.
+"""
+import ctypes
+import ctypes.util
+import functools
+from typing import Sequence, Tuple
+
+import cv2
+import numpy as np
+
+SUPERSAMPLE = 4
+
+
+class _ImageU8(ctypes.Structure):
+    _fields_ = [("width", ctypes.c_int32), ("height", ctypes.c_int32),
+                ("stride", ctypes.c_int32), ("buf", ctypes.POINTER(ctypes.c_uint8))]
+
+
+class _Family(ctypes.Structure):
+    _fields_ = [("ncodes", ctypes.c_uint32), ("codes", ctypes.POINTER(ctypes.c_uint64)),
+                ("width_at_border", ctypes.c_int), ("total_width", ctypes.c_int)]
+
+
+@functools.lru_cache(maxsize=None)
+def _library() -> ctypes.CDLL:
+    path = ctypes.util.find_library("apriltag")
+    if path is None:
+        raise RuntimeError("libapriltag not found (Debian package libapriltag-dev)")
+    lib = ctypes.CDLL(path)
+    lib.tag36h11_create.restype = ctypes.POINTER(_Family)
+    lib.apriltag_to_image.restype = ctypes.POINTER(_ImageU8)
+    lib.apriltag_to_image.argtypes = [ctypes.POINTER(_Family), ctypes.c_int]
+    return lib
+
+
+@functools.lru_cache(maxsize=64)
+def tag_bitmap(tag_id: int) -> Tuple[np.ndarray, int]:
+    """tag36h11 ``tag_id`` as libapriltag draws it (white border included), and the border width."""
+    lib = _library()
+    family = lib.tag36h11_create()
+    if not 0 <= tag_id < family.contents.ncodes:
+        raise ValueError("tag36h11 has ids 0..%d, got %d" % (family.contents.ncodes - 1, tag_id))
+    image = lib.apriltag_to_image(family, tag_id).contents
+    bitmap = np.ctypeslib.as_array(image.buf, shape=(image.height, image.stride))[:, :image.width].copy()
+    border = (family.contents.total_width - family.contents.width_at_border) // 2
+    libc = ctypes.CDLL(ctypes.util.find_library("c"))
+    libc.free(image.buf)     # plain calloc memory (3.3 exports no image_u8_destroy)
+    lib.tag36h11_destroy(family)
+    return bitmap, border
+
+
+def tag_homography(tag_id: int, corners: Sequence[Tuple[float, float]], scale: float = 1.0) -> np.ndarray:
+    """Homography from the bitmap to an image (``scale`` times finer) putting the black square's
+    corners a, b, c, d on ``corners``."""
+    bitmap, border = tag_bitmap(tag_id)
+    lo, hi = border - 0.5, bitmap.shape[1] - border - 0.5
+    src = np.float32([[lo, lo], [hi, lo], [hi, hi], [lo, hi]])
+    dst = (np.float32(corners) + 0.5) * scale - 0.5
+    return cv2.getPerspectiveTransform(src, dst)
+
+
+def draw_tag(image: np.ndarray, tag_id: int, corners: Sequence[Tuple[float, float]]) -> None:
+    """Draws the tag into the mono8 ``image`` in place, within the tag's bounding box only."""
+    bitmap, _ = tag_bitmap(tag_id)
+    h, w = image.shape
+    k = SUPERSAMPLE
+    # The white border reaches past the black square: bound the work with a margin.
+    pts = np.float32(corners)
+    centre = pts.mean(axis=0)
+    outer = centre + (pts - centre) * (bitmap.shape[0] / (bitmap.shape[0] - 2.0)) * 1.1
+    x0, y0 = np.maximum(np.floor(outer.min(axis=0)).astype(int) - 2, 0)
+    x1, y1 = np.minimum(np.ceil(outer.max(axis=0)).astype(int) + 3, [w, h])
+    if x1 <= x0 or y1 <= y0:
+        return
+    patch = image[y0:y1, x0:x1]
+    big = cv2.resize(patch, (patch.shape[1] * k, patch.shape[0] * k), interpolation=cv2.INTER_NEAREST)
+    local = [(x - x0, y - y0) for x, y in corners]
+    cv2.warpPerspective(bitmap, tag_homography(tag_id, local, k), (big.shape[1], big.shape[0]), big,
+                        flags=cv2.INTER_NEAREST, borderMode=cv2.BORDER_TRANSPARENT)
+    image[y0:y1, x0:x1] = cv2.resize(big, (patch.shape[1], patch.shape[0]),
+                                     interpolation=cv2.INTER_AREA)
+
+
+def square(cx: float, cy: float, side: float, yaw: float = 0.0):
+    """Corners a, b, c, d of a square of edge ``side`` px centred at (cx, cy), turned by ``yaw``
+    about the optical axis (clockwise on the screen for yaw > 0)."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    h = side / 2.0
+    return [(cx + c * x - s * y, cy + s * x + c * y) for x, y in ((-h, -h), (h, -h), (h, h), (-h, h))]

@@ -1,0 +1,118 @@
+// caves_detect: the detector core on image files, one JSON object per detection per line
+// (`./caves detect` at the repo root).
+#include <cstdio>
+#include <cstring>
+#include <iostream>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "caves_vision/tag_detector_core.hpp"
+
+namespace {
+
+const char* kUsage =
+    "usage: caves detect [--family F] [--decimate D] [--refine-edges | --no-refine-edges] "
+    "IMAGE...\n"
+    "Prints one JSON object per detection per line: image, id, corners (a, b, c, d as [x, y],\n"
+    "pixel-centre coordinates), centre, side_px, diagonal_px, yaw_rad, decision_margin, hamming.\n";
+
+std::string json_string(const std::string& s) {
+  std::ostringstream out;
+  out << '"';
+  for (unsigned char c : s) {
+    if (c == '"' || c == '\\') {
+      out << '\\' << c;
+    } else if (c < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", c);
+      out << buf;
+    } else {
+      out << c;
+    }
+  }
+  out << '"';
+  return out.str();
+}
+
+std::string point(const caves_vision::Point& p) {
+  std::ostringstream out;
+  out.precision(10);
+  out << '[' << p.x << ", " << p.y << ']';
+  return out.str();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  caves_vision::DetectorParams params;
+  params.roi_tracking = false;  // independent images
+  std::vector<std::string> images;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    auto value = [&](const char* name) -> std::string {
+      if (i + 1 >= argc) throw std::invalid_argument(std::string(name) + " needs a value");
+      return argv[++i];
+    };
+    try {
+      if (arg == "-h" || arg == "--help") {
+        std::cout << kUsage;
+        return 0;
+      } else if (arg == "--family") {
+        params.family = value("--family");
+      } else if (arg == "--decimate") {
+        const std::string v = value("--decimate");
+        size_t used = 0;
+        params.decimate = std::stod(v, &used);
+        if (used != v.size()) throw std::invalid_argument("--decimate: not a number: " + v);
+      } else if (arg == "--refine-edges") {
+        params.refine_edges = true;
+      } else if (arg == "--no-refine-edges") {
+        params.refine_edges = false;
+      } else if (arg.rfind("--", 0) == 0) {
+        throw std::invalid_argument("unknown option " + arg);
+      } else {
+        images.push_back(arg);
+      }
+    } catch (const std::exception& e) {
+      std::cerr << "caves detect: " << e.what() << "\n" << kUsage;
+      return 2;
+    }
+  }
+  if (images.empty()) {
+    std::cerr << "caves detect: no image given\n" << kUsage;
+    return 2;
+  }
+  const std::string error = caves_vision::validate(params);
+  if (!error.empty()) {
+    std::cerr << "caves detect: invalid --" << error << "\n";
+    return 2;
+  }
+  caves_vision::TagDetectorCore core(params);
+  int status = 0;
+  for (const auto& path : images) {
+    const cv::Mat image = cv::imread(path, cv::IMREAD_GRAYSCALE);
+    if (image.empty()) {
+      std::cerr << "caves detect: cannot read image " << path << "\n";
+      status = 1;
+      continue;
+    }
+    const auto& detections =
+        core.detect({image.data, image.cols, image.rows, static_cast<int>(image.step)});
+    for (const auto& d : detections) {
+      std::ostringstream line;
+      line.precision(10);
+      line << "{\"image\": " << json_string(path) << ", \"id\": " << d.id << ", \"corners\": ["
+           << point(d.corners[0]) << ", " << point(d.corners[1]) << ", " << point(d.corners[2])
+           << ", " << point(d.corners[3]) << "], \"centre\": " << point(d.centre)
+           << ", \"side_px\": " << d.side_px << ", \"diagonal_px\": " << d.diagonal_px
+           << ", \"yaw_rad\": " << d.yaw_rad << ", \"decision_margin\": " << d.decision_margin
+           << ", \"hamming\": " << d.hamming << "}";
+      std::cout << line.str() << "\n";
+    }
+  }
+  return status;
+}

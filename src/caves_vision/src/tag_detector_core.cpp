@@ -1,0 +1,265 @@
+// libapriltag wrapper with region-of-interest tracking (tag_detector_core.hpp).
+#include "caves_vision/tag_detector_core.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <sstream>
+#include <stdexcept>
+
+extern "C" {
+#include <apriltag/apriltag.h>
+#include <apriltag/apriltag_pose.h>
+#include <apriltag/tag16h5.h>
+#include <apriltag/tag25h9.h>
+#include <apriltag/tag36h11.h>
+#include <apriltag/tagCircle21h7.h>
+#include <apriltag/tagCircle49h12.h>
+#include <apriltag/tagCustom48h12.h>
+#include <apriltag/tagStandard41h12.h>
+#include <apriltag/tagStandard52h13.h>
+}
+
+namespace caves_vision {
+namespace {
+
+struct FamilyEntry {
+  const char* name;
+  apriltag_family_t* (*create)();
+  void (*destroy)(apriltag_family_t*);
+};
+
+const FamilyEntry kFamilies[] = {
+    {"tag36h11", tag36h11_create, tag36h11_destroy},
+    {"tag25h9", tag25h9_create, tag25h9_destroy},
+    {"tag16h5", tag16h5_create, tag16h5_destroy},
+    {"tagCircle21h7", tagCircle21h7_create, tagCircle21h7_destroy},
+    {"tagCircle49h12", tagCircle49h12_create, tagCircle49h12_destroy},
+    {"tagCustom48h12", tagCustom48h12_create, tagCustom48h12_destroy},
+    {"tagStandard41h12", tagStandard41h12_create, tagStandard41h12_destroy},
+    {"tagStandard52h13", tagStandard52h13_create, tagStandard52h13_destroy},
+};
+
+const FamilyEntry* find_family(const std::string& name) {
+  for (const auto& f : kFamilies) {
+    if (name == f.name) return &f;
+  }
+  return nullptr;
+}
+
+// libapriltag puts the centre of the top-left pixel at (0.5, 0.5); ours is at (0, 0).
+constexpr double kPixelOrigin = 0.5;
+
+double distance(const Point& p, const Point& q) { return std::hypot(p.x - q.x, p.y - q.y); }
+
+// Frees a matrix returned by libapriltag: one calloc block (Debian 12's 3.3 does not export
+// matd_destroy).
+void free_matrix(matd_t* m) { std::free(m); }
+
+}  // namespace
+
+std::string validate(const DetectorParams& p) {
+  std::ostringstream err;
+  if (!find_family(p.family)) {
+    err << "family: unknown tag family '" << p.family << "' (known:";
+    for (const auto& f : kFamilies) err << " " << f.name;
+    err << ")";
+  } else if (!(p.decimate >= 1.0) || p.decimate > 8.0) {
+    err << "decimate: must be in [1, 8], got " << p.decimate;
+  } else if (!(p.blur >= 0.0) || p.blur > 10.0) {
+    err << "blur: must be in [0, 10] px, got " << p.blur;
+  } else if (!(p.decode_sharpening >= 0.0) || p.decode_sharpening > 10.0) {
+    err << "decode_sharpening: must be in [0, 10], got " << p.decode_sharpening;
+  } else if (!std::isfinite(p.min_decision_margin) || p.min_decision_margin < 0.0) {
+    err << "min_decision_margin: must be >= 0, got " << p.min_decision_margin;
+  } else if (p.max_hamming < 0 || p.max_hamming > 3) {
+    err << "max_hamming: must be 0, 1, 2 or 3, got " << p.max_hamming;
+  } else if (p.threads < 1 || p.threads > 64) {
+    err << "threads: must be in [1, 64], got " << p.threads;
+  } else if (!(p.roi_scale >= 1.0) || p.roi_scale > 20.0) {
+    err << "roi_scale: must be in [1, 20], got " << p.roi_scale;
+  } else if (p.roi_min_px < 16) {
+    err << "roi_min_px: must be >= 16, got " << p.roi_min_px;
+  } else if (!(p.roi_target_side_px >= 8.0)) {
+    err << "roi_target_side_px: must be >= 8, got " << p.roi_target_side_px;
+  } else if (p.estimate_pose && !(p.tag_size_m > 0.0)) {
+    err << "tag_size_m: must be > 0 to estimate the pose, got " << p.tag_size_m;
+  } else {
+    for (int id : p.id_whitelist) {
+      if (id < 0) {
+        err << "id_whitelist: ids are >= 0, got " << id;
+        break;
+      }
+    }
+  }
+  return err.str();
+}
+
+void fill_geometry(Detection& d) {
+  const auto& [a, b, c, dd] = d.corners;
+  d.centre = {(a.x + b.x + c.x + dd.x) / 4.0, (a.y + b.y + c.y + dd.y) / 4.0};
+  d.side_px = (distance(a, b) + distance(b, c) + distance(c, dd) + distance(dd, a)) / 4.0;
+  d.diagonal_px = (distance(a, c) + distance(b, dd)) / 2.0;
+  // psi_C from the two edges along the tag's x axis, a->b and d->c (as caves_control does).
+  d.yaw_rad = std::atan2((b.y - a.y) + (c.y - dd.y), (b.x - a.x) + (c.x - dd.x));
+}
+
+struct TagDetectorCore::Impl {
+  const FamilyEntry* entry = nullptr;
+  apriltag_family_t* family = nullptr;
+  apriltag_detector_t* detector = nullptr;
+  ~Impl() {
+    if (detector) apriltag_detector_destroy(detector);
+    if (family) entry->destroy(family);
+  }
+};
+
+TagDetectorCore::TagDetectorCore(const DetectorParams& params)
+    : params_(params), impl_(std::make_unique<Impl>()) {
+  const std::string error = validate(params);
+  if (!error.empty()) throw std::invalid_argument(error);
+  impl_->entry = find_family(params.family);
+  impl_->family = impl_->entry->create();
+  impl_->detector = apriltag_detector_create();
+  apriltag_detector_add_family_bits(impl_->detector, impl_->family, params.max_hamming);
+  apriltag_detector_t* td = impl_->detector;
+  td->quad_decimate = static_cast<float>(params.decimate);
+  td->quad_sigma = static_cast<float>(params.blur);
+  td->refine_edges = params.refine_edges;
+  td->decode_sharpening = params.decode_sharpening;
+  td->nthreads = params.threads;
+  detections_.reserve(16);
+  tracks_.reserve(16);
+  motion_.reserve(16);
+}
+
+TagDetectorCore::~TagDetectorCore() = default;
+
+void TagDetectorCore::set_camera(const Camera& camera) {
+  camera_ = camera;
+  has_camera_ = camera.fx > 0.0 && camera.fy > 0.0;
+}
+
+bool TagDetectorCore::accepted(int id, float margin, int hamming) const {
+  if (margin < params_.min_decision_margin || hamming > params_.max_hamming) return false;
+  const auto& w = params_.id_whitelist;
+  return w.empty() || std::find(w.begin(), w.end(), id) != w.end();
+}
+
+bool TagDetectorCore::duplicate(const Detection& candidate) const {
+  // The same tag found by a window and then by the full frame (or by two windows).
+  for (const auto& d : detections_) {
+    if (d.id == candidate.id && distance(d.centre, candidate.centre) < d.side_px / 2.0) return true;
+  }
+  return false;
+}
+
+void TagDetectorCore::search(const GrayView& image, int x0, int y0, int w, int h,
+                             double decimate) {
+  // A window is the same buffer at an offset with the full stride: no copy.
+  image_u8_t view = {w, h, image.stride,
+                     const_cast<uint8_t*>(image.data) + static_cast<size_t>(y0) * image.stride + x0};
+  apriltag_detector_t* td = impl_->detector;
+  td->quad_decimate = static_cast<float>(decimate);
+  zarray_t* found = apriltag_detector_detect(td, &view);
+  for (int i = 0; i < zarray_size(found); ++i) {
+    apriltag_detection_t* det;
+    zarray_get(found, i, &det);
+    if (!accepted(det->id, det->decision_margin, det->hamming)) continue;
+    Detection d;
+    d.id = det->id;
+    d.decision_margin = det->decision_margin;
+    d.hamming = det->hamming;
+    // libapriltag's p[0..3] are lower-left, lower-right, upper-right, upper-left: d, c, b, a.
+    for (int k = 0; k < 4; ++k) {
+      d.corners[3 - k] = {det->p[k][0] + x0 - kPixelOrigin, det->p[k][1] + y0 - kPixelOrigin};
+    }
+    fill_geometry(d);
+    if (duplicate(d)) continue;
+    if (params_.estimate_pose && has_camera_) {
+      // estimate_tag_pose works in libapriltag's pixel convention: shift the detection into the
+      // full image first.
+      for (int k = 0; k < 4; ++k) {
+        det->p[k][0] += x0;
+        det->p[k][1] += y0;
+      }
+      det->c[0] += x0;
+      det->c[1] += y0;
+      apriltag_detection_info_t info = {det, params_.tag_size_m, camera_.fx, camera_.fy,
+                                        camera_.cx + kPixelOrigin, camera_.cy + kPixelOrigin};
+      apriltag_pose_t pose = {nullptr, nullptr};
+      estimate_tag_pose(&info, &pose);
+      if (pose.R && pose.t) {
+        std::copy(pose.R->data, pose.R->data + 9, d.rotation.begin());
+        std::copy(pose.t->data, pose.t->data + 3, d.translation.begin());
+        d.has_pose = true;
+      }
+      free_matrix(pose.R);
+      free_matrix(pose.t);
+    }
+    detections_.push_back(d);
+  }
+  apriltag_detections_destroy(found);
+}
+
+const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
+  detections_.clear();
+  stats_ = FrameStats{};
+  if (!image.data || image.width <= 0 || image.height <= 0 || image.stride < image.width) {
+    tracks_.clear();
+    return detections_;
+  }
+  bool all_found = !tracks_.empty();
+  if (params_.roi_tracking) {
+    for (size_t i = 0; i < tracks_.size(); ++i) {
+      const Detection& t = tracks_[i];
+      // Window around the predicted centre (last centre + last frame's motion).
+      const Point motion = i < motion_.size() ? motion_[i] : Point{};
+      const double cx = t.centre.x + motion.x, cy = t.centre.y + motion.y;
+      const double half = std::max(params_.roi_min_px / 2.0,
+                                   params_.roi_scale * t.diagonal_px / 2.0 +
+                                       std::hypot(motion.x, motion.y));
+      const int x0 = std::max(0, static_cast<int>(std::floor(cx - half)));
+      const int y0 = std::max(0, static_cast<int>(std::floor(cy - half)));
+      const int x1 = std::min(image.width, static_cast<int>(std::ceil(cx + half)) + 1);
+      const int y1 = std::min(image.height, static_cast<int>(std::ceil(cy + half)) + 1);
+      if (x1 - x0 < 16 || y1 - y0 < 16) {
+        all_found = false;
+        continue;
+      }
+      // Decimation suited to the tag's size: keep it roi_target_side_px wide after decimation.
+      const double decimate = std::clamp(std::floor(t.side_px / params_.roi_target_side_px), 1.0,
+                                         std::max(1.0, params_.decimate * 2.0));
+      const size_t before = detections_.size();
+      search(image, x0, y0, x1 - x0, y1 - y0, decimate);
+      stats_.roi_searches++;
+      stats_.roi_area_px += static_cast<double>(x1 - x0) * (y1 - y0);
+      bool found = false;
+      for (size_t k = before; k < detections_.size(); ++k) found |= detections_[k].id == t.id;
+      all_found &= found;
+    }
+  }
+  if (!params_.roi_tracking || !all_found) {
+    stats_.full_frame = true;
+    search(image, 0, 0, image.width, image.height, params_.decimate);
+  }
+  // Motion of each tag from the last frame to this one (its nearest track of the same id), for
+  // the next prediction. The vectors keep their capacity: no allocation once warmed up.
+  motion_.clear();
+  for (const auto& d : detections_) {
+    Point m{};
+    double nearest = 1e300;
+    for (const auto& t : tracks_) {
+      const double r = distance(t.centre, d.centre);
+      if (t.id == d.id && r < nearest) {
+        nearest = r;
+        m = {d.centre.x - t.centre.x, d.centre.y - t.centre.y};
+      }
+    }
+    motion_.push_back(m);
+  }
+  tracks_ = detections_;
+  return detections_;
+}
+
+}  // namespace caves_vision

@@ -1,0 +1,267 @@
+// gtest on the detector core: rendered tags with known corners, and the AprilTag library's own
+// real photographs with reference corners.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "caves_vision/tag_detector_core.hpp"
+#include "render.hpp"
+
+using caves_test::Quad;
+using caves_vision::Detection;
+using caves_vision::DetectorParams;
+using caves_vision::TagDetectorCore;
+
+namespace {
+
+double max_corner_error(const Detection& d, const Quad& q) {
+  double worst = 0.0;
+  for (int k = 0; k < 4; ++k)
+    worst = std::max(worst, std::hypot(d.corners[k].x - q[k].x, d.corners[k].y - q[k].y));
+  return worst;
+}
+
+DetectorParams untracked(double decimate = 2.0) {
+  DetectorParams p;
+  p.decimate = decimate;
+  p.roi_tracking = false;
+  return p;
+}
+
+const Detection* find_id(const std::vector<Detection>& ds, int id) {
+  for (const auto& d : ds)
+    if (d.id == id) return &d;
+  return nullptr;
+}
+
+struct Case {
+  double cx, cy, side, yaw;
+};
+
+class RenderedTag : public ::testing::TestWithParam<Case> {};
+
+TEST_P(RenderedTag, CornersGeometryAndYaw) {
+  const Case c = GetParam();
+  cv::Mat image = caves_test::blank(200);
+  const Quad quad = caves_test::square(c.cx, c.cy, c.side, c.yaw);
+  caves_test::draw_tag(image, 3, quad);
+  TagDetectorCore core(untracked());
+  const auto& ds = core.detect(caves_test::view(image));
+  ASSERT_EQ(ds.size(), 1u);
+  const Detection& d = ds[0];
+  EXPECT_EQ(d.id, 3);
+  EXPECT_LT(max_corner_error(d, quad), 0.5);
+  EXPECT_NEAR(d.side_px, c.side, 0.5);
+  EXPECT_NEAR(d.diagonal_px, c.side * std::sqrt(2.0), 0.7);
+  EXPECT_NEAR(d.centre.x, c.cx, 0.25);
+  EXPECT_NEAR(d.centre.y, c.cy, 0.25);
+  EXPECT_NEAR(std::remainder(d.yaw_rad - c.yaw, 2 * M_PI), 0.0, 0.02);
+  EXPECT_EQ(d.hamming, 0);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    PositionsScalesRotations, RenderedTag,
+    ::testing::Values(Case{319.5, 239.5, 60, 0.0}, Case{100.3, 80.7, 40, 0.3},
+                      Case{500.0, 380.0, 120, -0.8}, Case{320.0, 240.0, 200, 1.6},
+                      Case{250.2, 300.9, 30, 3.0}, Case{420.0, 150.0, 80, -2.5},
+                      Case{60.0, 420.0, 50, 0.05}));
+
+TEST(RenderedTagTest, PerspectiveQuad) {
+  cv::Mat image = caves_test::blank(180);
+  const Quad quad = {{{210.3, 150.2}, {330.8, 165.1}, {318.4, 270.6}, {200.1, 255.3}}};
+  caves_test::draw_tag(image, 7, quad);
+  TagDetectorCore core(untracked());
+  const auto& ds = core.detect(caves_test::view(image));
+  ASSERT_EQ(ds.size(), 1u);
+  EXPECT_LT(max_corner_error(ds[0], quad), 0.5);
+}
+
+struct Degradation {
+  const char* name;
+  double blur_sigma, noise_sigma, contrast_loss;
+};
+
+class DegradedTag : public ::testing::TestWithParam<Degradation> {};
+
+TEST_P(DegradedTag, StillFoundWithin) {
+  const Degradation g = GetParam();
+  cv::Mat image = caves_test::blank(170);
+  const Quad quad = caves_test::square(300.4, 260.2, 70, 0.4);
+  caves_test::draw_tag(image, 11, quad);
+  if (g.blur_sigma > 0) cv::GaussianBlur(image, image, cv::Size(0, 0), g.blur_sigma);
+  if (g.contrast_loss > 0) caves_test::reduce_contrast(image, g.contrast_loss);
+  if (g.noise_sigma > 0) caves_test::add_noise(image, g.noise_sigma, 42);
+  TagDetectorCore core(untracked());
+  const Detection* d = find_id(core.detect(caves_test::view(image)), 11);
+  ASSERT_NE(d, nullptr) << g.name;
+  EXPECT_LT(max_corner_error(*d, quad), 0.5) << g.name;
+}
+
+INSTANTIATE_TEST_SUITE_P(Degradations, DegradedTag,
+                         ::testing::Values(Degradation{"blur", 1.5, 0, 0},
+                                           Degradation{"noise", 0, 8, 0},
+                                           Degradation{"low_contrast", 0, 0, 0.8},
+                                           Degradation{"all", 1.0, 4, 0.7}),
+                         [](const auto& info) { return std::string(info.param.name); });
+
+TEST(NoTag, TexturedImageHasNoDetection) {
+  cv::Mat image(480, 640, CV_8UC1);
+  cv::RNG(7).fill(image, cv::RNG::UNIFORM, 0, 256);
+  cv::GaussianBlur(image, image, cv::Size(0, 0), 3.0);
+  cv::rectangle(image, {100, 100}, {220, 220}, cv::Scalar(20), cv::FILLED);  // a black square
+  TagDetectorCore core(untracked());
+  EXPECT_TRUE(core.detect(caves_test::view(image)).empty());
+  EXPECT_TRUE(core.detect(caves_test::view(caves_test::blank(0))).empty());
+}
+
+TEST(Whitelist, OtherIdsAreIgnored) {
+  cv::Mat image = caves_test::blank();
+  caves_test::draw_tag(image, 5, caves_test::square(200, 200, 60));
+  caves_test::draw_tag(image, 1, caves_test::square(450, 250, 60));
+  DetectorParams p = untracked();
+  p.id_whitelist = {1};
+  TagDetectorCore core(p);
+  const auto& ds = core.detect(caves_test::view(image));
+  ASSERT_EQ(ds.size(), 1u);
+  EXPECT_EQ(ds[0].id, 1);
+  p.id_whitelist = {9};
+  TagDetectorCore none(p);
+  EXPECT_TRUE(none.detect(caves_test::view(image)).empty());
+}
+
+TEST(Params, InvalidParametersAreRefusedNamingTheParameter) {
+  const std::vector<std::pair<std::function<void(DetectorParams&)>, std::string>> cases = {
+      {[](DetectorParams& p) { p.family = "tag99h1"; }, "family"},
+      {[](DetectorParams& p) { p.decimate = 0.5; }, "decimate"},
+      {[](DetectorParams& p) { p.blur = -1; }, "blur"},
+      {[](DetectorParams& p) { p.threads = 0; }, "threads"},
+      {[](DetectorParams& p) { p.max_hamming = 4; }, "max_hamming"},
+      {[](DetectorParams& p) { p.min_decision_margin = NAN; }, "min_decision_margin"},
+      {[](DetectorParams& p) { p.id_whitelist = {-2}; }, "id_whitelist"},
+      {[](DetectorParams& p) { p.decode_sharpening = -0.1; }, "decode_sharpening"},
+  };
+  for (const auto& [edit, name] : cases) {
+    DetectorParams p;
+    edit(p);
+    try {
+      TagDetectorCore core(p);
+      ADD_FAILURE() << name << " was accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_EQ(std::string(e.what()).rfind(name, 0), 0u) << e.what();
+    }
+  }
+}
+
+TEST(Tracking, WindowFollowsAMovingTagAndFallsBackOnAMiss) {
+  DetectorParams p;
+  p.id_whitelist = {2};
+  TagDetectorCore tracked(p);
+  TagDetectorCore full(untracked());
+  for (int i = 0; i < 20; ++i) {
+    cv::Mat image = caves_test::blank(150);
+    const Quad q = caves_test::square(150 + 12.5 * i, 200 + 5.3 * i, 50 + i, 0.05 * i);
+    caves_test::draw_tag(image, 2, q);
+    const auto& ds = tracked.detect(caves_test::view(image));
+    ASSERT_EQ(ds.size(), 1u) << "frame " << i;
+    EXPECT_LT(max_corner_error(ds[0], q), 0.5) << "frame " << i;
+    if (i > 0) {
+      EXPECT_FALSE(tracked.stats().full_frame) << "frame " << i;
+      EXPECT_EQ(tracked.stats().roi_searches, 1);
+      EXPECT_LT(tracked.stats().roi_area_px, 640.0 * 480.0 / 4);
+    }
+  }
+  // The tag jumps across the image: the window misses, the full frame finds it.
+  cv::Mat image = caves_test::blank(150);
+  const Quad q = caves_test::square(80, 80, 60);
+  caves_test::draw_tag(image, 2, q);
+  const auto& ds = tracked.detect(caves_test::view(image));
+  ASSERT_EQ(ds.size(), 1u);
+  EXPECT_TRUE(tracked.stats().full_frame);
+  EXPECT_LT(max_corner_error(ds[0], q), 0.5);
+}
+
+TEST(Pose, TranslationFromARenderedPinholeView) {
+  // Tag of 0.15 m, 1 m in front of a camera with fx = fy = 533: 80 px wide, centred at (x, y).
+  const double fx = 533.0, cx = 319.5, cy = 239.5, size = 0.15, z = 1.0, x = 0.1, y = -0.05;
+  const double side = fx * size / z;
+  cv::Mat image = caves_test::blank();
+  caves_test::draw_tag(image, 4, caves_test::square(cx + fx * x / z, cy + fx * y / z, side));
+  DetectorParams p = untracked();
+  p.estimate_pose = true;
+  p.tag_size_m = size;
+  TagDetectorCore core(p);
+  core.set_camera({fx, fx, cx, cy});
+  const auto& ds = core.detect(caves_test::view(image));
+  ASSERT_EQ(ds.size(), 1u);
+  ASSERT_TRUE(ds[0].has_pose);
+  EXPECT_NEAR(ds[0].translation[0], x, 0.005);
+  EXPECT_NEAR(ds[0].translation[1], y, 0.005);
+  EXPECT_NEAR(ds[0].translation[2], z, 0.02);
+}
+
+// ---- The AprilTag library's own photographs (../shared/data/apriltag-upstream) ----
+
+std::string shared_dir() {
+  const char* env = std::getenv("CAVES_SHARED_DIR");
+  return env ? env : CAVES_DEFAULT_SHARED_DIR;
+}
+
+std::vector<Quad> read_reference(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot read " + path);
+  std::vector<Quad> tags;
+  const std::regex number(R"([-+]?[0-9]*\.?[0-9]+)");
+  for (std::string line; std::getline(in, line);) {
+    std::vector<double> v;
+    for (std::sregex_iterator it(line.begin(), line.end(), number), end; it != end; ++it)
+      v.push_back(std::stod(it->str()));
+    if (v.size() != 9) continue;
+    // Reference: p[0..3] in libapriltag's pixel convention; ours: a..d = p[3..0] - 0.5.
+    Quad q;
+    for (int k = 0; k < 4; ++k) q[3 - k] = {v[1 + 2 * k] - 0.5, v[2 + 2 * k] - 0.5};
+    tags.push_back(q);
+  }
+  return tags;
+}
+
+TEST(RealPhotographs, AtLeast95PercentOfReferenceTagsWithin1px) {
+  const std::string dir = shared_dir() + "/data/apriltag-upstream/";
+  const std::vector<std::string> names = {"33369213973_9d9bb4cc96_c", "34085369442_304b6bafd9_c",
+                                          "34139872896_defdb2f8d9_c"};
+  DetectorParams p = untracked(1.0);  // as the reference was made: decimate 1, no edge refinement
+  p.refine_edges = false;
+  p.min_decision_margin = 0.0;
+  int total = 0, matched = 0;
+  for (const auto& name : names) {
+    cv::Mat image = cv::imread(dir + name + ".jpg", cv::IMREAD_GRAYSCALE);
+    ASSERT_FALSE(image.empty()) << "cannot read " << dir << name << ".jpg (set CAVES_SHARED_DIR)";
+    const std::vector<Quad> reference = read_reference(dir + name + ".txt");
+    TagDetectorCore core(p);
+    const auto& ds = core.detect(caves_test::view(image));
+    for (const Quad& q : reference) {
+      ++total;
+      double best = 1e9;
+      for (const auto& d : ds) best = std::min(best, max_corner_error(d, q));
+      matched += best <= 1.0;
+    }
+  }
+  EXPECT_EQ(total, 47);
+  EXPECT_GE(matched, 0.95 * total) << matched << " of " << total << " within 1 px";
+  RecordProperty("matched", matched);
+  std::cout << "real photographs: " << matched << " of " << total << " tags within 1 px\n";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  ::testing::InitGoogleTest(&argc, argv);
+  return RUN_ALL_TESTS();
+}
