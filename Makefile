@@ -4,11 +4,12 @@ SHELL := /bin/bash
 .DEFAULT_GOAL := help
 VENV_STAMP := .venv/.installed-requirements
 
-.PHONY: help setup apt venv build test lint clean
+.PHONY: help setup apt venv build test lint bench clean
 
 help:
 	@echo "make setup   install Debian packages, .venv and build the workspace"
 	@echo "make test    setup, then catkin_lint, pytest, gtest and rostest"
+	@echo "make bench   benchmarks of the detector: printed and saved in out/bench/"
 	@echo "make clean   remove build/, devel/ and .venv/"
 
 setup: apt venv build
@@ -32,6 +33,9 @@ lint: setup
 
 test: setup
 	@scripts/run_tests.sh all
+
+bench: setup
+	@scripts/bench.sh
 
 clean:
 	rm -rf build devel .venv

@@ -28,7 +28,7 @@ run_gtest() {
   for t in devel/lib/*/gtest_*; do
     [ -x "$t" ] || continue
     found=1
-    "$t" --gtest_output="xml:$results/gtest/$(basename "$t").xml" || status=1
+    "$t" --gtest_brief=1 --gtest_output="xml:$results/gtest/$(basename "$t").xml" || status=1
   done
   [ $found = 1 ] || echo "(no gtest binaries)"
 }

@@ -18,7 +18,7 @@ catkin_python_setup()
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES caves_vision_core caves_vision_nodelet
+  LIBRARIES ${PROJECT_NAME}_core ${PROJECT_NAME}_nodelet
   CATKIN_DEPENDS caves_msgs cv_bridge diagnostic_updater geometry_msgs image_transport nodelet
                  pluginlib roscpp sensor_msgs
   DEPENDS OpenCV
@@ -27,27 +27,27 @@ catkin_package(
 include_directories(include ${catkin_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
 
 # The core: libapriltag without ROS.
-add_library(caves_vision_core src/tag_detector_core.cpp)
-target_link_libraries(caves_vision_core apriltag::apriltag)
+add_library(${PROJECT_NAME}_core src/tag_detector_core.cpp)
+target_link_libraries(${PROJECT_NAME}_core apriltag::apriltag)
 
-add_library(caves_vision_nodelet src/tag_detector_nodelet.cpp src/debug_image.cpp)
-add_dependencies(caves_vision_nodelet ${catkin_EXPORTED_TARGETS})
-target_link_libraries(caves_vision_nodelet caves_vision_core ${catkin_LIBRARIES} ${OpenCV_LIBS})
+add_library(${PROJECT_NAME}_nodelet src/debug_image.cpp src/tag_detector_nodelet.cpp)
+add_dependencies(${PROJECT_NAME}_nodelet ${catkin_EXPORTED_TARGETS})
+target_link_libraries(${PROJECT_NAME}_nodelet ${PROJECT_NAME}_core ${catkin_LIBRARIES} ${OpenCV_LIBS})
 
 add_executable(tag_detector_node src/tag_detector_node.cpp)
 target_link_libraries(tag_detector_node ${catkin_LIBRARIES})
 
 add_executable(caves_detect src/detect_cli.cpp)
-target_link_libraries(caves_detect caves_vision_core ${OpenCV_LIBS})
+target_link_libraries(caves_detect ${PROJECT_NAME}_core ${OpenCV_LIBS})
 
 add_executable(bench_detector bench/bench_detector.cpp)
 target_include_directories(bench_detector PRIVATE test)
-target_link_libraries(bench_detector caves_vision_core apriltag::apriltag ${OpenCV_LIBS})
+target_link_libraries(bench_detector ${PROJECT_NAME}_core apriltag::apriltag ${OpenCV_LIBS})
 
-install(TARGETS caves_vision_core caves_vision_nodelet
+install(TARGETS ${PROJECT_NAME}_core ${PROJECT_NAME}_nodelet
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
-install(TARGETS tag_detector_node caves_detect bench_detector
+install(TARGETS bench_detector caves_detect tag_detector_node
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
@@ -58,6 +58,6 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(gtest_tag_detector_core test/test_core.cpp)
   target_compile_definitions(gtest_tag_detector_core PRIVATE
     CAVES_DEFAULT_SHARED_DIR="${CAVES_SHARED_DIR}")
-  target_link_libraries(gtest_tag_detector_core caves_vision_core apriltag::apriltag
+  target_link_libraries(gtest_tag_detector_core ${PROJECT_NAME}_core apriltag::apriltag
     ${OpenCV_LIBS})
 endif()

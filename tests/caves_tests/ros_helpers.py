@@ -50,6 +50,16 @@ def wait_connected(pub: rospy.Publisher, timeout: float = 10.0) -> bool:
     return True
 
 
+def wait_connected_subscriber(collector: Collector, timeout: float = 10.0) -> bool:
+    """Until some publisher is connected to the collector's subscription."""
+    deadline = rospy.get_time() + timeout
+    while collector.publishers() == 0:
+        if rospy.get_time() > deadline or rospy.is_shutdown():
+            return False
+        rospy.rostime.wallsleep(0.02)
+    return True
+
+
 def square(cx: float, cy: float, side: float) -> List[Point]:
     h = side / 2.0
     return [(cx - h, cy - h), (cx + h, cy - h), (cx + h, cy + h), (cx - h, cy + h)]

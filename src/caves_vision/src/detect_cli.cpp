@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include <opencv2/core/utils/logger.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include "caves_vision/tag_detector_core.hpp"
@@ -48,6 +49,7 @@ std::string point(const caves_vision::Point& p) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);  // we report errors
   caves_vision::DetectorParams params;
   params.roi_tracking = false;  // independent images
   std::vector<std::string> images;
@@ -66,8 +68,12 @@ int main(int argc, char** argv) {
       } else if (arg == "--decimate") {
         const std::string v = value("--decimate");
         size_t used = 0;
-        params.decimate = std::stod(v, &used);
-        if (used != v.size()) throw std::invalid_argument("--decimate: not a number: " + v);
+        try {
+          params.decimate = std::stod(v, &used);
+        } catch (const std::exception&) {
+          used = 0;
+        }
+        if (used == 0 || used != v.size()) throw std::invalid_argument("--decimate: not a number: " + v);
       } else if (arg == "--refine-edges") {
         params.refine_edges = true;
       } else if (arg == "--no-refine-edges") {

@@ -50,6 +50,9 @@ const FamilyEntry* find_family(const std::string& name) {
 // libapriltag puts the centre of the top-left pixel at (0.5, 0.5); ours is at (0, 0).
 constexpr double kPixelOrigin = 0.5;
 
+// Below this many decimated pixels a search runs single-threaded (thread start-up costs more).
+constexpr double kThreadedMinPixels = 40000.0;
+
 double distance(const Point& p, const Point& q) { return std::hypot(p.x - q.x, p.y - q.y); }
 
 // Frees a matrix returned by libapriltag: one calloc block (Debian 12's 3.3 does not export
@@ -131,6 +134,7 @@ TagDetectorCore::TagDetectorCore(const DetectorParams& params)
   detections_.reserve(16);
   tracks_.reserve(16);
   motion_.reserve(16);
+  windows_.reserve(16);
 }
 
 TagDetectorCore::~TagDetectorCore() = default;
@@ -161,6 +165,9 @@ void TagDetectorCore::search(const GrayView& image, int x0, int y0, int w, int h
                      const_cast<uint8_t*>(image.data) + static_cast<size_t>(y0) * image.stride + x0};
   apriltag_detector_t* td = impl_->detector;
   td->quad_decimate = static_cast<float>(decimate);
+  // Worker threads only pay off on large images: small windows run on the calling thread.
+  const double decimated_px = static_cast<double>(w) * h / (decimate * decimate);
+  td->nthreads = decimated_px < kThreadedMinPixels ? 1 : params_.threads;
   zarray_t* found = apriltag_detector_detect(td, &view);
   for (int i = 0; i < zarray_size(found); ++i) {
     apriltag_detection_t* det;
@@ -209,33 +216,50 @@ const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
     tracks_.clear();
     return detections_;
   }
-  bool all_found = !tracks_.empty();
+  // Plan the windows around the predicted centres (last centre + last frame's motion); search
+  // them only if that costs less than half a full-frame search (many small tags can make windows
+  // at fine decimation dearer than the whole image).
+  windows_.clear();
+  double window_cost = 0.0;
   if (params_.roi_tracking) {
     for (size_t i = 0; i < tracks_.size(); ++i) {
       const Detection& t = tracks_[i];
-      // Window around the predicted centre (last centre + last frame's motion).
       const Point motion = i < motion_.size() ? motion_[i] : Point{};
       const double cx = t.centre.x + motion.x, cy = t.centre.y + motion.y;
       const double half = std::max(params_.roi_min_px / 2.0,
                                    params_.roi_scale * t.diagonal_px / 2.0 +
                                        std::hypot(motion.x, motion.y));
-      const int x0 = std::max(0, static_cast<int>(std::floor(cx - half)));
-      const int y0 = std::max(0, static_cast<int>(std::floor(cy - half)));
-      const int x1 = std::min(image.width, static_cast<int>(std::ceil(cx + half)) + 1);
-      const int y1 = std::min(image.height, static_cast<int>(std::ceil(cy + half)) + 1);
-      if (x1 - x0 < 16 || y1 - y0 < 16) {
-        all_found = false;
-        continue;
-      }
+      Window w;
+      w.id = t.id;
+      w.x0 = std::max(0, static_cast<int>(std::floor(cx - half)));
+      w.y0 = std::max(0, static_cast<int>(std::floor(cy - half)));
+      w.x1 = std::min(image.width, static_cast<int>(std::ceil(cx + half)) + 1);
+      w.y1 = std::min(image.height, static_cast<int>(std::ceil(cy + half)) + 1);
       // Decimation suited to the tag's size: keep it roi_target_side_px wide after decimation.
-      const double decimate = std::clamp(std::floor(t.side_px / params_.roi_target_side_px), 1.0,
-                                         std::max(1.0, params_.decimate * 2.0));
-      const size_t before = detections_.size();
-      search(image, x0, y0, x1 - x0, y1 - y0, decimate);
+      w.decimate = std::clamp(std::floor(t.side_px / params_.roi_target_side_px), 1.0,
+                              std::max(1.0, params_.decimate * 2.0));
+      if (w.x1 - w.x0 < 16 || w.y1 - w.y0 < 16) continue;
+      window_cost += static_cast<double>(w.x1 - w.x0) * (w.y1 - w.y0) / (w.decimate * w.decimate);
+      windows_.push_back(w);
+    }
+  }
+  const double full_cost =
+      static_cast<double>(image.width) * image.height / (params_.decimate * params_.decimate);
+  bool all_found = !windows_.empty() && windows_.size() == tracks_.size() &&
+                   window_cost < 0.5 * full_cost;
+  if (all_found) {
+    for (const Window& w : windows_) {
+      search(image, w.x0, w.y0, w.x1 - w.x0, w.y1 - w.y0, w.decimate);
       stats_.roi_searches++;
-      stats_.roi_area_px += static_cast<double>(x1 - x0) * (y1 - y0);
+      stats_.roi_area_px += static_cast<double>(w.x1 - w.x0) * (w.y1 - w.y0);
+    }
+    // Every tracked tag must be found again inside its window (ids may repeat: match by place).
+    for (const Window& w : windows_) {
       bool found = false;
-      for (size_t k = before; k < detections_.size(); ++k) found |= detections_[k].id == t.id;
+      for (const auto& d : detections_) {
+        found |= d.id == w.id && d.centre.x >= w.x0 && d.centre.x < w.x1 && d.centre.y >= w.y0 &&
+                 d.centre.y < w.y1;
+      }
       all_found &= found;
     }
   }

@@ -101,6 +101,11 @@ class TagDetectorCore {
   std::vector<Detection> detections_;
   std::vector<Detection> tracks_;
   std::vector<Point> motion_;
+  struct Window {
+    int id, x0, y0, x1, y1;
+    double decimate;
+  };
+  std::vector<Window> windows_;
   FrameStats stats_;
   Camera camera_;
   bool has_camera_ = false;

@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# make bench: speed measured, printed and saved as JSON under out/bench/ (no pass/fail).
+#  1. bench_detector: the detector core alone, ms per frame (full frame vs ROI tracking,
+#     decimate 1/2, threads 1/2, rendered sequence and real photographs);
+#  2. ../shared/bench/detector_bench.py: the TagDetector nodelet measured from outside, as a user
+#     sees it (recall, latency, CPU per frame of the manager), for the configurations below.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+source scripts/ros_env.sh
+shared="${CAVES_SHARED_DIR:-$(cd .. && pwd)/shared}"
+mkdir -p out/bench
+
+echo "== detector core (out/bench/detector_core.json)"
+devel/lib/caves_vision/bench_detector out/bench/detector_core.json "$shared"
+
+harness="$shared/bench/detector_bench.py"
+if [ ! -f "$harness" ]; then
+  echo "bench: $harness not found: the nodelet benchmark needs ../shared (CAVES_SHARED_DIR)" >&2
+  exit 1
+fi
+for config in "roi 2.0 1 true" "full 2.0 1 false" "roi 1.0 1 true" "full 2.0 2 false"; do
+  read -r mode decimate threads roi <<< "$config"
+  label="caves_nodelet_${mode}_dec${decimate}_thr${threads}"
+  echo "== $label (out/bench/$label.json)"
+  /usr/bin/python3 "$harness" --label "$label" \
+    --cmd "exec roslaunch $PWD/launch/detector.launch image:=/camera/image id_whitelist:=[1] decimate:=$decimate threads:=$threads roi_tracking:=$roi" \
+    --image-topic /camera/image --det-topic /tag_detections --det-list detections --id-field id \
+    --corners-field corners --out "out/bench/$label.json" > /dev/null
+done
+/usr/bin/python3 scripts/bench_table.py out/bench | tee out/bench/summary.md

@@ -1,0 +1,29 @@
+#!/usr/bin/env python3
+"""Prints the markdown tables of out/bench/*.json (docs/vision.md quotes them)."""
+import json
+import sys
+from pathlib import Path
+
+
+def main(directory: str) -> None:
+    root = Path(directory)
+    core = json.loads((root / "detector_core.json").read_text())
+    print("Detector core, ms per frame (bench_detector)\n")
+    print("| sequence | mode | decimate | threads | median ms | p99 ms | CPU ms | core share at 30 Hz | recall |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for r in core["results"]:
+        print("| %s | %s | %g | %d | %.2f | %.2f | %.2f | %.3f | %.2f |" % (
+            r["sequence"], r["mode"], r["decimate"], r["threads"], r["median_ms"], r["p99_ms"],
+            r["cpu_ms_per_frame"], r["core_share_at_30hz"], r["recall"]))
+    print("\nTagDetector nodelet from outside (../shared/bench/detector_bench.py, 900 frames at 30 Hz)\n")
+    print("| config | recall | latency p50 ms | latency p99 ms | CPU ms/frame | peak RSS MB |")
+    print("|---|---|---|---|---|---|")
+    for path in sorted(root.glob("caves_nodelet_*.json")):
+        r = json.loads(path.read_text())
+        print("| %s | %.3f | %.1f | %.1f | %.2f | %.0f |" % (
+            r["label"], r["recall"], r["latency_ms"]["median"], r["latency_ms"]["p99"],
+            r["cpu_s_per_frame"] * 1e3, r["peak_rss_mb"]))
+
+
+if __name__ == "__main__":
+    main(sys.argv[1] if len(sys.argv) > 1 else "out/bench")

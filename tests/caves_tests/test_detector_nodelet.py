@@ -1,0 +1,139 @@
+#!/usr/bin/env python3
+"""rostest node: caves_vision/TagDetector in a nodelet manager, fed rendered frames at 30 Hz."""
+import subprocess
+import unittest
+
+import cv2
+import numpy as np
+import rospy
+import rostest
+from caves_msgs.msg import TagDetectionArray
+from caves_vision.tag_image import draw_tag, square
+from diagnostic_msgs.msg import DiagnosticArray
+from rosgraph_msgs.msg import Log
+from sensor_msgs.msg import Image
+
+from ros_helpers import Collector, wait_connected, wait_connected_subscriber
+
+W, H = 640, 480
+TAG = 1
+
+
+def frame(i: int):
+    """Frame i of a tag moving and turning across a textured background, with its corners."""
+    rng = np.random.default_rng(i)
+    image = cv2.GaussianBlur(rng.integers(60, 200, (H, W), dtype=np.uint8), (0, 0), 4)
+    corners = square(150.0 + 4.0 * i, 140.0 + 2.0 * i, 60.0 + 0.3 * i, 0.02 * i)
+    draw_tag(image, TAG, corners)
+    return image, corners
+
+
+def image_msg(pixels: np.ndarray, stamp: rospy.Time, encoding: str = "mono8") -> Image:
+    msg = Image()
+    msg.header.stamp, msg.header.frame_id = stamp, "camera_optical_frame"
+    msg.height, msg.width = pixels.shape[:2]
+    msg.encoding = encoding
+    msg.step = pixels.strides[0]
+    msg.data = pixels.tobytes()
+    return msg
+
+
+def answered(messages, stamp):
+    return next((m for m in messages if m.header.stamp == stamp), None)
+
+
+class DetectorNodeletTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls) -> None:
+        rospy.init_node("detector_nodelet_test")
+        cls.pub = rospy.Publisher("/camera/image", Image, queue_size=100)
+        cls.detections = Collector("/tag_detections", TagDetectionArray)
+        cls.diagnostics = Collector("/diagnostics", DiagnosticArray)
+        assert wait_connected(cls.pub, 30.0), "the nodelet did not subscribe to /camera/image"
+        # the first frames also connect our tag_detections subscription
+        stamp = rospy.Time.now()
+        while not cls.detections.wait_for(lambda m: len(m) > 0, 0.2):
+            cls.pub.publish(image_msg(frame(0)[0], rospy.Time.now()))
+            assert rospy.Time.now() - stamp < rospy.Duration(30.0), "no tag_detections"
+
+    def max_corner_error(self, message, corners) -> float:
+        self.assertEqual(len(message.detections), 1)
+        d = message.detections[0]
+        self.assertEqual(d.id, TAG)
+        return max(np.hypot(p.x - x, p.y - y) for p, (x, y) in zip(d.corners, corners))
+
+    def test_1_every_frame_answered_at_30_hz(self) -> None:
+        frames = [frame(i) for i in range(90)]
+        rate = rospy.Rate(30)
+        stamps = []
+        for pixels, _ in frames:
+            stamps.append(rospy.Time.now())
+            self.pub.publish(image_msg(pixels, stamps[-1]))
+            rate.sleep()
+        self.assertTrue(self.detections.wait_for(
+            lambda m: all(answered(m, s) is not None for s in stamps), 10.0),
+            "not every frame was answered")
+        messages = self.detections.snapshot()
+        for stamp, (_, corners) in zip(stamps, frames):
+            m = answered(messages, stamp)
+            self.assertEqual(m.header.frame_id, "camera_optical_frame")
+            self.assertEqual((m.image_width, m.image_height), (W, H))
+            self.assertLess(self.max_corner_error(m, corners), 0.5)
+            d = m.detections[0]
+            self.assertAlmostEqual(d.centre.x, np.mean([c[0] for c in corners]), delta=0.3)
+
+    def test_2_colour_encodings(self) -> None:
+        pixels, corners = frame(10)
+        bgr = np.ascontiguousarray(np.dstack([pixels, pixels, pixels]))
+        for encoding in ("bgr8", "rgb8"):
+            stamp = rospy.Time.now()
+            self.pub.publish(image_msg(bgr, stamp, encoding))
+            self.assertTrue(self.detections.wait_for(lambda m: answered(m, stamp) is not None))
+            self.assertLess(self.max_corner_error(answered(self.detections.snapshot(), stamp),
+                                                  corners), 0.5)
+
+    def test_3_unsupported_encoding_is_skipped(self) -> None:
+        bad = rospy.Time.now()
+        self.pub.publish(image_msg(np.zeros((H, W, 2), np.uint8), bad, "mono16"))
+        good = bad + rospy.Duration(0.01)
+        self.pub.publish(image_msg(frame(5)[0], good))
+        self.assertTrue(self.detections.wait_for(lambda m: answered(m, good) is not None))
+        self.assertIsNone(answered(self.detections.snapshot(), bad))
+
+    def test_4_debug_image_only_while_subscribed(self) -> None:
+        def statuses(messages):
+            return [{kv.key: kv.value for kv in s.values} for m in messages for s in m.status
+                    if s.name.endswith("processing time")]
+        # frames with nobody on ~debug_image: the diagnostics count no debug image
+        n = len(self.diagnostics.snapshot())
+        rate = rospy.Rate(30)
+        while not self.diagnostics.wait_for(lambda m: len(m) > n + 1, 0.01):
+            self.pub.publish(image_msg(frame(3)[0], rospy.Time.now()))
+            rate.sleep()
+        quiet = statuses(self.diagnostics.snapshot()[n + 1:])
+        self.assertTrue(quiet and all(int(s["frames"]) > 0 for s in quiet))
+        self.assertTrue(all(s["debug images"] == "0" for s in quiet), quiet)
+        debug = Collector("/tag_detector/debug_image", Image)
+        deadline = rospy.get_time() + 10.0
+        while not debug.wait_for(lambda m: len(m) >= 3, 0.05):
+            self.pub.publish(image_msg(frame(3)[0], rospy.Time.now()))
+            self.assertLess(rospy.get_time(), deadline, "no debug image while subscribed")
+        shown = debug.snapshot()[-1]
+        self.assertEqual((shown.encoding, shown.width, shown.height), ("bgr8", W, H))
+
+    def test_5_invalid_parameter_refuses_the_load(self) -> None:
+        rosout = Collector("/rosout", Log)  # every node publishes its log here
+        self.assertTrue(wait_connected_subscriber(rosout))
+        result = subprocess.run(
+            ["/usr/lib/nodelet/nodelet", "load", "caves_vision/TagDetector", "/vision_manager",
+             "__name:=bad_detector", "_decimate:=0.5"],
+            capture_output=True, text=True, timeout=30)
+        self.assertNotEqual(result.returncode, 0)
+        self.assertIn("Failed to load nodelet", result.stdout + result.stderr)
+        # the manager says why, naming the parameter
+        self.assertTrue(rosout.wait_for(lambda m: any(
+            "invalid parameter ~decimate" in x.msg for x in m), 10.0))
+
+
+if __name__ == "__main__":
+    rostest.rosrun("caves_tests", "detector_nodelet", DetectorNodeletTest)
