@@ -41,23 +41,33 @@ class Collector:
         return self._sub.get_num_connections()
 
 
-def wait_connected(pub: rospy.Publisher, timeout: float = 10.0) -> bool:
+def wait_until(condition: Callable[[], bool], timeout: float = 10.0) -> bool:
+    """Polls ``condition`` (a connection count, not a message: nothing to wait on) until true."""
     deadline = rospy.get_time() + timeout
-    while pub.get_num_connections() == 0:
+    while not condition():
         if rospy.get_time() > deadline or rospy.is_shutdown():
             return False
         rospy.rostime.wallsleep(0.02)
     return True
+
+
+def wait_connected(pub: rospy.Publisher, timeout: float = 10.0) -> bool:
+    return wait_until(lambda: pub.get_num_connections() > 0, timeout)
 
 
 def wait_connected_subscriber(collector: Collector, timeout: float = 10.0) -> bool:
     """Until some publisher is connected to the collector's subscription."""
-    deadline = rospy.get_time() + timeout
-    while collector.publishers() == 0:
-        if rospy.get_time() > deadline or rospy.is_shutdown():
-            return False
-        rospy.rostime.wallsleep(0.02)
-    return True
+    return wait_until(lambda: collector.publishers() > 0, timeout)
+
+
+def await_controller(publishers: Sequence[rospy.Publisher], states: Collector,
+                     cmds: Collector, timeout: float = 20.0) -> None:
+    """vet_controller is up: it subscribes to every publisher, and its watchdog output (sent
+    before any detection) has reached both our subscriptions."""
+    for pub in publishers:
+        assert wait_connected(pub, timeout), "vet_controller did not subscribe to %s" % pub.name
+    assert states.wait_for(lambda m: len(m) > 0, timeout), "no tether_state at all"
+    assert cmds.wait_for(lambda m: len(m) > 0, timeout), "no cmd_vel at all"
 
 
 def square(cx: float, cy: float, side: float) -> List[Point]:

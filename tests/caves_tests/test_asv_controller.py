@@ -9,7 +9,7 @@ from caves_msgs.msg import TagDetectionArray, TetherState
 from geometry_msgs.msg import PoseStamped, Twist
 from nav_msgs.msg import Path
 
-from ros_helpers import Collector, detection_array, finite_twist, square, state_for, wait_connected
+from ros_helpers import Collector, await_controller, detection_array, finite_twist, square, state_for
 
 U_TAG = 1            # the tag U carries (config/vet.yaml auv.tag_id)
 CX, CY = 319.5, 239.5
@@ -37,11 +37,8 @@ class AsvControllerTest(unittest.TestCase):
         cls.cmds = Collector("/mallard/cmd_vel", Twist)
         cls.timer = rospy.Timer(rospy.Duration(0.02),
                                 lambda _e: cls.pose_pub.publish(pose_msg(0.0, 0.0, HEADING)))
-        for pub in (cls.det_pub, cls.pose_pub, cls.goal_pub, cls.path_pub):
-            assert wait_connected(pub, 20.0), "vet_controller did not subscribe to %s" % pub.name
-        # the watchdog publishes before any detection: then our subscriptions are connected
-        assert cls.states.wait_for(lambda m: len(m) > 0, 20.0), "no tether_state at all"
-        assert cls.cmds.wait_for(lambda m: len(m) > 0, 20.0), "no cmd_vel at all"
+        await_controller((cls.det_pub, cls.pose_pub, cls.goal_pub, cls.path_pub), cls.states,
+                         cls.cmds)
 
     @classmethod
     def tearDownClass(cls) -> None:

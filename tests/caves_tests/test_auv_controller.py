@@ -10,7 +10,7 @@ from caves_msgs.msg import Depth, TagDetectionArray, TetherState
 from geometry_msgs.msg import Twist
 from sensor_msgs.msg import Imu
 
-from ros_helpers import Collector, detection_array, finite_twist, square, state_for, wait_connected
+from ros_helpers import Collector, await_controller, detection_array, finite_twist, square, state_for
 
 S_TAG = 0            # the tag S carries (config/vet.yaml asv.tag_id)
 DEPTH = -0.9         # 0.1 m above the set-point: E^U asks for 0.5 * -0.1 = -0.05 m/s
@@ -29,10 +29,7 @@ class AuvControllerTest(unittest.TestCase):
         cls.self_state = threading.Event()
         cls.self_state.set()
         cls.timer = rospy.Timer(rospy.Duration(0.02), cls._publish_self_state)
-        for pub in (cls.det_pub, cls.depth_pub, cls.imu_pub):
-            assert wait_connected(pub, 20.0), "vet_controller did not subscribe to %s" % pub.name
-        assert cls.states.wait_for(lambda m: len(m) > 0, 20.0), "no tether_state at all"
-        assert cls.cmds.wait_for(lambda m: len(m) > 0, 20.0), "no cmd_vel at all"
+        await_controller((cls.det_pub, cls.depth_pub, cls.imu_pub), cls.states, cls.cmds)
 
     @classmethod
     def tearDownClass(cls) -> None:
