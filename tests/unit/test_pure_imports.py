@@ -5,7 +5,7 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
-PURE = ["angles", "config", "connectivity", "controller", "frames", "rate", "subtask",
+PURE = ["angles", "validation", "config", "connectivity", "controller", "frames", "rate", "subtask",
         "tag_geometry", "tether", "tether_law"]
 
 

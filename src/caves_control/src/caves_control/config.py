@@ -3,7 +3,6 @@
 Every error is a ConfigError naming the offending key by its dotted path, e.g.
 ``parameter_sets.tank.tether.k_safe_p: K_s|p (0.9) must be below K_e|p (0.8)``.
 """
-import math
 from dataclasses import dataclass
 from typing import Any, Dict, Mapping, Sequence, Tuple
 
@@ -11,70 +10,16 @@ import yaml
 
 from caves_control.frames import PinholeCamera, Pose
 from caves_control.tether_law import TetherGains
+from caves_control.validation import ConfigError, boolean, integer, mapping, number, vector
 
 ROBOTS = ("auv", "asv")
 AUV_AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 ASV_AXES = ("x", "y", "yaw")
 
 
-class ConfigError(ValueError):
-    pass
-
-
-def _mapping(node: Any, path: str, required: Sequence[str], optional: Sequence[str] = ()
-             ) -> Mapping[str, Any]:
-    if not isinstance(node, Mapping):
-        raise ConfigError("%s: expected a mapping, got %r" % (path or "<root>", node))
-    prefix = path + "." if path else ""
-    for key in node:
-        if key not in required and key not in optional:
-            raise ConfigError("%s%s: unknown key (allowed: %s)"
-                              % (prefix, key, ", ".join(list(required) + list(optional))))
-    for key in required:
-        if key not in node:
-            raise ConfigError("%s%s: missing" % (prefix, key))
-    return node
-
-
-def _number(node: Mapping[str, Any], key: str, path: str, minimum: float = -math.inf,
-            positive: bool = False) -> float:
-    value = node[key]
-    where = "%s.%s" % (path, key) if path else key
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ConfigError("%s: expected a finite number, got %r" % (where, value))
-    if positive and value <= 0.0:
-        raise ConfigError("%s: must be > 0, got %r" % (where, value))
-    if value < minimum:
-        raise ConfigError("%s: must be >= %g, got %r" % (where, minimum, value))
-    return float(value)
-
-
-def _integer(node: Mapping[str, Any], key: str, path: str, minimum: int = 0) -> int:
-    value = node[key]
-    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise ConfigError("%s.%s: expected an integer >= %d, got %r" % (path, key, minimum, value))
-    return value
-
-
-def _vector(node: Mapping[str, Any], key: str, path: str, size: int) -> Tuple[float, ...]:
-    value = node[key]
-    where = "%s.%s" % (path, key)
-    if not isinstance(value, (list, tuple)) or len(value) != size:
-        raise ConfigError("%s: expected a list of %d numbers, got %r" % (where, size, value))
-    return tuple(_number({str(i): v for i, v in enumerate(value)}, str(i), where)
-                 for i in range(size))
-
-
-def _boolean(node: Mapping[str, Any], key: str, path: str) -> bool:
-    value = node[key]
-    if not isinstance(value, bool):
-        raise ConfigError("%s.%s: expected true or false, got %r" % (path, key, value))
-    return value
-
-
 def _mounting(node: Any, path: str) -> Pose:
-    node = _mapping(node, path, ("xyz", "rpy"))
-    return Pose.from_xyz_rpy(_vector(node, "xyz", path, 3), _vector(node, "rpy", path, 3))
+    node = mapping(node, path, ("xyz", "rpy"))
+    return Pose.from_xyz_rpy(vector(node, "xyz", path, 3), vector(node, "rpy", path, 3))
 
 
 @dataclass(frozen=True)
@@ -151,24 +96,24 @@ class VetConfig:
 
 
 def _camera(node: Any) -> PinholeCamera:
-    node = _mapping(node, "camera", ("width", "height", "fx", "fy", "cx", "cy"))
-    return PinholeCamera(_integer(node, "width", "camera", 1), _integer(node, "height", "camera", 1),
-                         *(_number(node, k, "camera", positive=True) for k in ("fx", "fy", "cx", "cy")))
+    node = mapping(node, "camera", ("width", "height", "fx", "fy", "cx", "cy"))
+    return PinholeCamera(integer(node, "width", "camera", 1), integer(node, "height", "camera", 1),
+                         *(number(node, k, "camera", positive=True) for k in ("fx", "fy", "cx", "cy")))
 
 
 def _gains(node: Any, path: str) -> Gains:
-    node = _mapping(node, path, ("tether", "auv", "asv"))
-    t = _mapping(node["tether"], path + ".tether", ("k_safe_p", "k_elastic_p", "k_elastic_d", "k_yaw"))
+    node = mapping(node, path, ("tether", "auv", "asv"))
+    t = mapping(node["tether"], path + ".tether", ("k_safe_p", "k_elastic_p", "k_elastic_d", "k_yaw"))
     tp = path + ".tether"
-    values = {k: _number(t, k, tp, positive=(k != "k_elastic_d"), minimum=0.0) for k in t}
+    values = {k: number(t, k, tp, positive=(k != "k_elastic_d"), minimum=0.0) for k in t}
     if not values["k_safe_p"] < values["k_elastic_p"]:
         raise ConfigError("%s.k_safe_p: K_s|p (%g) must be below K_e|p (%g), Algorithm I"
                           % (tp, values["k_safe_p"], values["k_elastic_p"]))
     sub = {}
     for robot in ROBOTS:
         rp = "%s.%s" % (path, robot)
-        r = _mapping(node[robot], rp, ("kp", "kd"))
-        sub[robot] = (_number(r, "kp", rp, minimum=0.0), _number(r, "kd", rp, minimum=0.0))
+        r = mapping(node[robot], rp, ("kp", "kd"))
+        sub[robot] = (number(r, "kp", rp, minimum=0.0), number(r, "kd", rp, minimum=0.0))
     return Gains(values["k_safe_p"], values["k_elastic_p"], values["k_elastic_d"], values["k_yaw"],
                  sub["auv"][0], sub["auv"][1], sub["asv"][0], sub["asv"][1])
 
@@ -176,8 +121,8 @@ def _gains(node: Any, path: str) -> Gains:
 def _timing(node: Any) -> TetherTiming:
     keys = ("lost_grace_s", "rate_filter_tau_s", "rate_max_gap_s", "stale_timeout_s",
             "min_tag_area_px2")
-    node = _mapping(node, "tether", keys)
-    return TetherTiming(*(_number(node, k, "tether", minimum=0.0,
+    node = mapping(node, "tether", keys)
+    return TetherTiming(*(number(node, k, "tether", minimum=0.0,
                                   positive=k != "rate_filter_tau_s") for k in keys))
 
 
@@ -189,18 +134,18 @@ def _robot_common(node: Mapping[str, Any], name: str, axes: Sequence[str]) -> Di
     if not isinstance(namespace, str) or not namespace.isidentifier():
         raise ConfigError("%s.namespace: expected a ROS name such as 'bluerov', got %r"
                           % (name, namespace))
-    u_max = _mapping(node["u_max"], name + ".u_max", axes)
-    return dict(name=name, namespace=namespace, tag_id=_integer(node, "tag_id", name),
+    u_max = mapping(node["u_max"], name + ".u_max", axes)
+    return dict(name=name, namespace=namespace, tag_id=integer(node, "tag_id", name),
                 camera_mount=_mounting(node["camera_mount"], name + ".camera_mount"),
                 tag_mount=_mounting(node["tag_mount"], name + ".tag_mount"),
-                u_max={a: _number(u_max, a, name + ".u_max", positive=True) for a in axes},
-                self_state_timeout_s=_number(node, "self_state_timeout_s", name, positive=True))
+                u_max={a: number(u_max, a, name + ".u_max", positive=True) for a in axes},
+                self_state_timeout_s=number(node, "self_state_timeout_s", name, positive=True))
 
 
 def _auv(node: Any) -> AuvConfig:
-    node = _mapping(node, "auv", _ROBOT_KEYS + ("setpoint",))
-    sp = _mapping(node["setpoint"], "auv.setpoint", ("z", "roll", "pitch"))
-    setpoint = tuple(_number(sp, k, "auv.setpoint") for k in ("z", "roll", "pitch"))
+    node = mapping(node, "auv", _ROBOT_KEYS + ("setpoint",))
+    sp = mapping(node["setpoint"], "auv.setpoint", ("z", "roll", "pitch"))
+    setpoint = tuple(number(sp, k, "auv.setpoint") for k in ("z", "roll", "pitch"))
     if setpoint[0] > 0.0:
         raise ConfigError("auv.setpoint.z: depth is z up with the surface at 0, so it must be "
                           "<= 0, got %g" % setpoint[0])
@@ -208,21 +153,21 @@ def _auv(node: Any) -> AuvConfig:
 
 
 def _asv(node: Any) -> AsvConfig:
-    node = _mapping(node, "asv", _ROBOT_KEYS + ("waypoint_radius_m", "wait_when_lost"))
-    return AsvConfig(waypoint_radius_m=_number(node, "waypoint_radius_m", "asv", positive=True),
-                     wait_when_lost=_boolean(node, "wait_when_lost", "asv"),
+    node = mapping(node, "asv", _ROBOT_KEYS + ("waypoint_radius_m", "wait_when_lost"))
+    return AsvConfig(waypoint_radius_m=number(node, "waypoint_radius_m", "asv", positive=True),
+                     wait_when_lost=boolean(node, "wait_when_lost", "asv"),
                      **_robot_common(node, "asv", ASV_AXES))
 
 
 def parse_config(node: Any) -> VetConfig:
     """Validate a configuration tree (as loaded from YAML or from rosparam)."""
-    node = _mapping(node, "", ("camera", "tag_size_m", "parameter_sets", "tether", "auv", "asv"))
+    node = mapping(node, "", ("camera", "tag_size_m", "parameter_sets", "tether", "auv", "asv"))
     sets = node["parameter_sets"]
     if not isinstance(sets, Mapping) or not sets:
         raise ConfigError("parameter_sets: expected a non-empty mapping of named gain sets")
     config = VetConfig(
         camera=_camera(node["camera"]),
-        tag_size_m=_number(node, "tag_size_m", "", positive=True),
+        tag_size_m=number(node, "tag_size_m", "", positive=True),
         parameter_sets={name: _gains(g, "parameter_sets." + str(name)) for name, g in sets.items()},
         tether=_timing(node["tether"]),
         auv=_auv(node["auv"]),
