@@ -36,21 +36,25 @@ tether:
 auv:                      # U: BlueROV2 Heavy, upward camera, tag on top
   namespace: bluerov
   tag_id: 1               # the tag U carries, seen by S
-  # base_link <- camera optical frame: image up = forward, so optical x = left, y = back, z = up.
-  camera_mount: {xyz: [0.10, 0.0, 0.15], rpy: [0.0, 0.0, 1.5707963267948966]}
+  # base_link <- camera optical frame: image right = forward, so optical x = forward (+x),
+  # y = left (+y), z = up: the image's wide axis covers the forward-back direction.
+  camera_mount: {xyz: [0.10, 0.0, 0.05], rpy: [0.0, 0.0, 0.0]}
   # base_link <- tag frame, tag facing up, upright in S's image when the robots are aligned.
-  tag_mount: {xyz: [-0.10, 0.0, 0.20], rpy: [3.141592653589793, 0.0, -1.5707963267948966]}
+  tag_mount: {xyz: [-0.10, 0.0, 0.10], rpy: [3.141592653589793, 0.0, 0.0]}
   u_max: {x: 0.1, y: 0.1, z: 0.2, roll: 0.2, pitch: 0.2, yaw: 0.2}   # m/s, rad/s
   setpoint: {z: -1.0, roll: 0.0, pitch: 0.0}   # [z_d, phi_d, theta_d]
   self_state_timeout_s: 0.5
+  self_state_rate_filter_tau_s: 0.3   # low-pass of the measured rates in E^U
 
 asv:                      # S: MallARD, downward camera, tag underneath
   namespace: mallard
   tag_id: 0               # the tag S carries, seen by U
-  # base_link <- camera optical frame: image up = forward, so optical x = right, y = back, z = down.
-  camera_mount: {xyz: [-0.10, 0.0, -0.10], rpy: [3.141592653589793, 0.0, -1.5707963267948966]}
-  tag_mount: {xyz: [0.10, 0.0, -0.12], rpy: [0.0, 0.0, 1.5707963267948966]}
+  # base_link <- camera optical frame: image right = forward, so optical x = forward (+x),
+  # y = right (-y), z = down.
+  camera_mount: {xyz: [-0.10, 0.0, -0.05], rpy: [3.141592653589793, 0.0, 0.0]}
+  tag_mount: {xyz: [0.10, 0.0, -0.05], rpy: [0.0, 0.0, 0.0]}
   u_max: {x: 0.1, y: 0.1, yaw: 0.2}   # must equal U's (Algorithm I)
   waypoint_radius_m: 0.05   # a waypoint within this distance is reached
   wait_when_lost: true      # hold station while U's tag is not seen (docs/tether_law.md)
   self_state_timeout_s: 0.5
+  self_state_rate_filter_tau_s: 0.3   # low-pass of the SLAM velocity in E^S (K_d = 5 in sim)

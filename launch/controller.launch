@@ -3,11 +3,18 @@
 <launch>
   <arg name="robot" doc="auv (U, BlueROV2) or asv (S, MallARD)"/>
   <arg name="parameter_set" default="sim" doc="sim | tank: the paper's two gain sets"/>
+  <arg name="controller" default="vet" doc="vet | baseline (Yao et al. 2023 one-way IBVS)"/>
   <arg name="config" default="$(dirname)/../config/vet.yaml" doc="VET configuration file"/>
   <arg name="namespace" default="$(eval {'auv': 'bluerov', 'asv': 'mallard'}.get(robot, robot))"
        doc="must match the robot's namespace in the configuration"/>
+  <arg name="await_self_state_s" default="0.0" doc="lockstep simulation only (see the node)"/>
+  <arg name="parameter_set_command" default=""
+       doc="a command printing the parameter set (sim.launch reads it from the scenario)"/>
 
   <group ns="$(arg namespace)">
+    <!-- each robot has its own tf tree, as on its own master: no robot reads the other's -->
+    <remap from="/tf" to="tf"/>
+    <remap from="/tf_static" to="tf_static"/>
     <node pkg="caves_control" type="mounting_tf" name="mounting_tf" required="true">
       <param name="robot" value="$(arg robot)"/>
       <param name="parameter_set" value="$(arg parameter_set)"/>
@@ -16,7 +23,11 @@
     <node pkg="caves_control" type="vet_controller" name="vet_controller" required="true"
           output="screen">
       <param name="robot" value="$(arg robot)"/>
-      <param name="parameter_set" value="$(arg parameter_set)"/>
+      <param name="parameter_set" value="$(arg parameter_set)" if="$(eval parameter_set_command == '')"/>
+      <param name="parameter_set" command="$(arg parameter_set_command)"
+             unless="$(eval parameter_set_command == '')"/>
+      <param name="controller" value="$(arg controller)"/>
+      <param name="await_self_state_s" value="$(arg await_self_state_s)"/>
       <rosparam command="load" file="$(arg config)" ns="vet"/>
     </node>
   </group>

@@ -82,7 +82,7 @@ class AsvControllerTest(unittest.TestCase):
     def test_3_tether_pulls_s_towards_u(self) -> None:
         state = self.send([(U_TAG, square(CX + 200.0, CY, 40.0))])   # U far right in S's image
         self.assertEqual(state.zone_x, TetherState.ELASTIC)
-        self.assertLess(state.body_command.linear.y, 0.0)           # image right = body right
+        self.assertGreater(state.body_command.linear.x, 0.0)        # image right = body forward
 
     def test_4_s_waits_for_u_when_it_loses_it(self) -> None:
         self.send([(U_TAG, square(CX, CY, 40.0))])

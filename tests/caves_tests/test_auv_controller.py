@@ -71,13 +71,13 @@ class AuvControllerTest(unittest.TestCase):
         self.assertTrue(last.line_of_sight)
         self.assertEqual((last.zone_x, last.zone_y, last.zone), (TetherState.SAFE,) * 3)
         self.assertAlmostEqual(last.error_x, 10.0 / 320.0, places=6)
-        # the tag right of centre means S is to U's left: +y in U's body frame
-        self.assertAlmostEqual(last.body_command.linear.y, 0.5 * 10.0 / 320.0, places=6)
+        # the tag right of centre means S is ahead of U: +x in U's body frame
+        self.assertAlmostEqual(last.body_command.linear.x, 0.5 * 10.0 / 320.0, places=6)
         # cmd_vel travels on its own connection: await the one for the last array
-        expected_y = 0.5 * 10.0 / 320.0
-        self.assertTrue(self.cmds.wait_for(lambda m: abs(m[-1].linear.y - expected_y) < 1e-9))
+        expected_x = 0.5 * 10.0 / 320.0
+        self.assertTrue(self.cmds.wait_for(lambda m: abs(m[-1].linear.x - expected_x) < 1e-9))
         cmd = self.cmds.snapshot()[-1]
-        self.assertAlmostEqual(cmd.linear.x, 0.0, places=6)
+        self.assertAlmostEqual(cmd.linear.y, 0.0, places=6)
         self.assertAlmostEqual(cmd.linear.z, 0.5 * (-1.0 - DEPTH), places=3)
         # commands come at the detection rate: the stamps' spacing is the camera's
         span = (stamps[-1] - stamps[0]).to_sec()
@@ -86,8 +86,8 @@ class AuvControllerTest(unittest.TestCase):
     def test_2_danger_zone_full_speed(self) -> None:
         state = self.reply(self.send([(S_TAG, square(CX, CY - 200.0, 40.0))]))
         self.assertEqual(state.zone_y, TetherState.DANGER)
-        # tag near the image top = S ahead of U: full speed forward
-        self.assertAlmostEqual(state.body_command.linear.x, 0.1, places=6)
+        # tag near the image top = S to U's right: full speed to the right
+        self.assertAlmostEqual(state.body_command.linear.y, -0.1, places=6)
 
     def test_3_bad_inputs_are_counted_and_never_nan(self) -> None:
         before = self.reply(self.send([(S_TAG, square(CX, CY, 40.0))])).rejected_inputs

@@ -37,9 +37,9 @@ def test_auv_combines_depth_hold_and_tether(auv):
     auv.on_depth(0.9, 1.0, -0.5)
     auv.on_attitude(0.9, 1.0, 0.0, 0.0)
     out = tag(1.0, auv, dx=10.0)
-    assert out.command[1] == pytest.approx(0.5 * 10.0 / 320.0)   # tether: +y (S is to the left)
+    assert out.command[0] == pytest.approx(0.5 * 10.0 / 320.0)   # tether: +x (S is ahead)
     assert out.command[2] == pytest.approx(-0.2)                  # E^U: dive, saturated at u_max.z
-    assert out.command[0] == pytest.approx(0.0, abs=1e-12)
+    assert out.command[1] == pytest.approx(0.0, abs=1e-12)
 
 
 def test_auv_without_self_state_keeps_the_tether_and_counts_it(auv):
@@ -106,8 +106,8 @@ def test_asv_waits_for_u_when_it_loses_it(asv, config):
 
 def test_asv_tether_pulls_towards_u(asv):
     asv.on_pose(0.0, 0.0, 0.0, 0.0, 0.0)
-    out = tag(0.0, asv, dx=0.0, dy=-30.0)   # U's tag above the image centre: U is ahead
-    assert out.command[0] > 0.0
+    out = tag(0.0, asv, dx=0.0, dy=-30.0)   # U's tag above the image centre: U is to the left
+    assert out.command[1] > 0.0
 
 
 def test_asv_nan_pose_and_waypoints_are_rejected(asv):

@@ -23,18 +23,18 @@ def seen(end, stamp, dx=10.0, dy=0.0, tag_id=0, side=40.0, corners=None):
 
 
 def test_t_cb_maps_u_camera_axes_to_body(config):
-    # U's upward camera: image right = body left (+y), image down = body back (-x)
+    # U's upward camera: image right = body forward (+x), image down = body left (+y)
     body = body_tether_term(config.auv.camera_mount.rotation, (0.05, 0.02, 0.1))
-    assert body == pytest.approx((-0.02, 0.05, 0.0, 0.0, 0.0, 0.1))
-    # S's downward camera: image right = body right (-y), image down = back (-x), yaw reversed
+    assert body == pytest.approx((0.05, 0.02, 0.0, 0.0, 0.0, 0.1))
+    # S's downward camera: image right = forward (+x), image down = right (-y), yaw reversed
     body = body_tether_term(config.asv.camera_mount.rotation, (0.05, 0.02, 0.1))
-    assert body == pytest.approx((-0.02, -0.05, 0.0, 0.0, 0.0, -0.1))
+    assert body == pytest.approx((0.05, -0.02, 0.0, 0.0, 0.0, -0.1))
 
 
 def test_tracking_gives_the_body_command(auv_end):
     out = seen(auv_end, 1.0)
     assert out.mode == Mode.TRACKING and out.line_of_sight
-    assert out.body[1] == pytest.approx(0.5 * 10.0 / 320.0)
+    assert out.body[0] == pytest.approx(0.5 * 10.0 / 320.0)
     assert zone_of(out) == (Zone.SAFE, Zone.SAFE, Zone.SAFE)
 
 

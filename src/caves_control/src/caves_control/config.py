@@ -53,6 +53,7 @@ class RobotConfig:
     tag_mount: Pose            # base_link <- tag frame
     u_max: Dict[str, float]    # per body axis
     self_state_timeout_s: float
+    self_state_rate_filter_tau_s: float   # low-pass time constant of the measured rates in E
 
 
 @dataclass(frozen=True)
@@ -126,7 +127,8 @@ def _timing(node: Any) -> TetherTiming:
                                   positive=k != "rate_filter_tau_s") for k in keys))
 
 
-_ROBOT_KEYS = ("namespace", "tag_id", "camera_mount", "tag_mount", "u_max", "self_state_timeout_s")
+_ROBOT_KEYS = ("namespace", "tag_id", "camera_mount", "tag_mount", "u_max", "self_state_timeout_s",
+               "self_state_rate_filter_tau_s")
 
 
 def _robot_common(node: Mapping[str, Any], name: str, axes: Sequence[str]) -> Dict[str, Any]:
@@ -139,7 +141,8 @@ def _robot_common(node: Mapping[str, Any], name: str, axes: Sequence[str]) -> Di
                 camera_mount=_mounting(node["camera_mount"], name + ".camera_mount"),
                 tag_mount=_mounting(node["tag_mount"], name + ".tag_mount"),
                 u_max={a: number(u_max, a, name + ".u_max", positive=True) for a in axes},
-                self_state_timeout_s=number(node, "self_state_timeout_s", name, positive=True))
+                self_state_timeout_s=number(node, "self_state_timeout_s", name, positive=True),
+                self_state_rate_filter_tau_s=number(node, "self_state_rate_filter_tau_s", name, 0.0))
 
 
 def _auv(node: Any) -> AuvConfig:

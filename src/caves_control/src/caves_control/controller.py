@@ -1,4 +1,4 @@
-"""The controller F of each robot (eq:F_design): u = E + T_CB Xi, saturated per axis.
+"""The controller F of each robot (eq:F_design): u = sat(sat(E) + T_CB Xi), per axis.
 
 AuvController (U, BlueROV2) and AsvController (S, MallARD) own a TetherEnd and their sub-task.
 Inputs arrive with their stamps and the time they were received on the node's clock; inputs older
@@ -15,7 +15,9 @@ import numpy as np
 from caves_control.config import AsvConfig, AuvConfig, VetConfig
 from caves_control.subtask import DepthAttitudeHold, PathFollower, PathTracker, Pose2D
 from caves_control.tether import Detection, Mode, TetherEnd, TetherOutput
-from caves_control.tether_law import TetherLaw
+from caves_control.tether_law import IbvsLaw, TetherLaw
+
+CONTROLLERS = ("vet", "baseline")
 
 AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 Vector6 = Tuple[float, ...]
@@ -33,7 +35,7 @@ def saturate(u: Sequence[float], u_max: Dict[str, float]) -> Vector6:
 @dataclass(frozen=True)
 class ControlOutput:
     command: Vector6        # cmd_vel, body frame
-    subtask: Vector6        # E, before saturation
+    subtask: Vector6        # E, saturated to u_max
     tether: TetherOutput    # Xi and its state
 
 
@@ -45,12 +47,17 @@ class _Stamped:
 
 
 class _RobotController:
+    """``baseline``: the paper's comparison (Yao et al. 2023): U servoes on S's tag with IBVS, S
+    follows its path and ignores U (its tether state is still computed and reported)."""
+
     def __init__(self, config: VetConfig, robot: str, parameter_set: str,
-                 rotation_body_camera: np.ndarray) -> None:
+                 rotation_body_camera: np.ndarray, baseline: bool = False) -> None:
         self.config = config
         self.robot = config.robot(robot)
         self.gains = config.gains(parameter_set)
-        law = TetherLaw(config.tether_gains(robot, parameter_set), config.camera.width,
+        self.baseline = baseline
+        law_class = IbvsLaw if baseline else TetherLaw
+        law = law_class(config.tether_gains(robot, parameter_set), config.camera.width,
                         config.camera.height)
         self.tether = TetherEnd(law, rotation_body_camera, config.other(robot).tag_id,
                                 config.tether)
@@ -74,12 +81,18 @@ class _RobotController:
     def _subtask(self, tether: TetherOutput, now: float) -> Vector6:
         raise NotImplementedError
 
+    def _tether_term(self, tether: TetherOutput) -> Vector6:
+        return tether.body
+
     def _combine(self, tether: TetherOutput, now: float) -> ControlOutput:
-        e = self._subtask(tether, now)
+        # E is saturated to u_max before the tether is added: a taut tether (u_max, the danger
+        # zone) can then hold a robot's sub-task back, which an unbounded K_p e could not
+        # (docs/tether_law.md, "F = E + T_CB Xi").
+        e = saturate(self._subtask(tether, now), self.robot.u_max)
         # the sub-task may have rejected inputs too: report them with this output
         tether = replace(tether, rejected_inputs=self.tether.rejected_inputs,
                          last_rejection=self.tether.last_rejection)
-        u = tuple(a + b for a, b in zip(e, tether.body))
+        u = tuple(a + b for a, b in zip(e, self._tether_term(tether)))
         return ControlOutput(saturate(u, self.robot.u_max), e, tether)
 
     def on_detections(self, stamp: float, received: float, width: int, height: int,
@@ -96,11 +109,12 @@ class _RobotController:
 class AuvController(_RobotController):
     """F^U: E^U (depth, roll, pitch hold) plus U's tether term (x, y, yaw)."""
 
-    def __init__(self, config: VetConfig, parameter_set: str, rotation_body_camera: np.ndarray) -> None:
-        super().__init__(config, "auv", parameter_set, rotation_body_camera)
+    def __init__(self, config: VetConfig, parameter_set: str, rotation_body_camera: np.ndarray,
+                 baseline: bool = False) -> None:
+        super().__init__(config, "auv", parameter_set, rotation_body_camera, baseline)
         auv: AuvConfig = config.auv
         self.hold = DepthAttitudeHold(self.gains.auv_kp, self.gains.auv_kd, auv.setpoint,
-                                      config.tether.rate_filter_tau_s, auv.self_state_timeout_s)
+                                      auv.self_state_rate_filter_tau_s, auv.self_state_timeout_s)
         self._depth: Optional[_Stamped] = None
         self._attitude: Optional[_Stamped] = None
 
@@ -123,11 +137,12 @@ class AsvController(_RobotController):
     """F^S: E^S (path follower) plus S's tether term. While S cannot see U (RELEASED or STALE)
     and ``wait_when_lost`` is set, S holds station where it lost U instead of following its path."""
 
-    def __init__(self, config: VetConfig, parameter_set: str, rotation_body_camera: np.ndarray) -> None:
-        super().__init__(config, "asv", parameter_set, rotation_body_camera)
+    def __init__(self, config: VetConfig, parameter_set: str, rotation_body_camera: np.ndarray,
+                 baseline: bool = False) -> None:
+        super().__init__(config, "asv", parameter_set, rotation_body_camera, baseline)
         asv: AsvConfig = config.asv
         self.follower = PathFollower(self.gains.asv_kp, self.gains.asv_kd,
-                                     config.tether.rate_filter_tau_s, asv.self_state_timeout_s)
+                                     asv.self_state_rate_filter_tau_s, asv.self_state_timeout_s)
         self.tracker = PathTracker(asv.waypoint_radius_m)
         self._pose: Optional[_Stamped] = None
         self._station: Optional[Pose2D] = None
@@ -145,7 +160,8 @@ class AsvController(_RobotController):
         pose = self._fresh("pose", self._pose, now)
         if pose is None:
             return (0.0,) * 6
-        self.waiting = self.robot.wait_when_lost and tether.mode in (Mode.RELEASED, Mode.STALE)
+        self.waiting = (not self.baseline and self.robot.wait_when_lost
+                        and tether.mode in (Mode.RELEASED, Mode.STALE))
         if self.waiting:
             if self._station is None:
                 self._station = pose.value
@@ -157,8 +173,13 @@ class AsvController(_RobotController):
             return (0.0,) * 6
         return self.follower.update(pose.stamp, pose.value, target)
 
+    def _tether_term(self, tether: TetherOutput) -> Vector6:
+        return (0.0,) * 6 if self.baseline else tether.body
+
 
 def make_controller(config: VetConfig, robot: str, parameter_set: str,
-                    rotation_body_camera: np.ndarray) -> _RobotController:
+                    rotation_body_camera: np.ndarray, controller: str = "vet") -> _RobotController:
+    if controller not in CONTROLLERS:
+        raise ValueError("controller: expected vet or baseline, got %r" % (controller,))
     cls = AuvController if config.robot(robot).name == "auv" else AsvController
-    return cls(config, parameter_set, rotation_body_camera)
+    return cls(config, parameter_set, rotation_body_camera, baseline=controller == "baseline")

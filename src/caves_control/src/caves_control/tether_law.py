@@ -100,16 +100,28 @@ class TetherLaw:
     def error(self, geometry: TagGeometry) -> Tuple[float, float]:
         return normalised_error(geometry.centre, self.width, self.height)
 
+    def zones(self, geometry: TagGeometry) -> Tuple[Zone, Zone]:
+        cx, cy = image_centre(self.width, self.height)
+        return (los_zone(geometry.centre[0] - cx, self.width, geometry.side_px, geometry.diagonal_px),
+                los_zone(geometry.centre[1] - cy, self.height, geometry.side_px, geometry.diagonal_px))
+
+    def axis_command(self, zone: Zone, error: float, rate: float, limit: float) -> float:
+        return _axis_command(zone, error, rate, limit, self.gains)
+
     def command(self, geometry: TagGeometry, error_rate: Tuple[float, float]) -> CameraCommand:
         g = self.gains
-        cx, cy = image_centre(self.width, self.height)
-        zone_x = los_zone(geometry.centre[0] - cx, self.width, geometry.side_px,
-                          geometry.diagonal_px)
-        zone_y = los_zone(geometry.centre[1] - cy, self.height, geometry.side_px,
-                          geometry.diagonal_px)
+        zone_x, zone_y = self.zones(geometry)
         ex, ey = self.error(geometry)
-        ux = _axis_command(zone_x, ex, error_rate[0], g.u_max_x, g)
-        uy = _axis_command(zone_y, ey, error_rate[1], g.u_max_y, g)
+        ux = self.axis_command(zone_x, ex, error_rate[0], g.u_max_x)
+        uy = self.axis_command(zone_y, ey, error_rate[1], g.u_max_y)
         upsi = _clip(g.k_yaw * geometry.yaw_rad, g.u_max_yaw)   # line 11
         return CameraCommand(zone_x, zone_y, (ex, ey), error_rate, geometry.yaw_rad,
                              (ux, uy, upsi))
+
+
+class IbvsLaw(TetherLaw):
+    """The baseline's follower (Yao et al. 2023, one-way IBVS): a proportional servo on the same
+    normalised error, K_e|p e, with the same limits and no zones (they are still reported)."""
+
+    def axis_command(self, zone: Zone, error: float, rate: float, limit: float) -> float:
+        return _clip(self.gains.k_elastic_p * error, limit)

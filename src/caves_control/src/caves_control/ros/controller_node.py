@@ -8,10 +8,14 @@ Publishes   cmd_vel (geometry_msgs/Twist, body frame) and tether_state (caves_ms
             for every detection array, and the safe command from a watchdog while detections
             are stale.
 Parameters  ~robot (auv | asv), ~parameter_set (sim | tank), ~vet (config/vet.yaml),
-            ~watchdog_rate_hz (10), ~tf_timeout_s (10).
+            ~controller (vet | baseline), ~watchdog_rate_hz (10), ~tf_timeout_s (10),
+            ~await_self_state_s (0: off). In the lockstep simulation the self-state of an image's
+            instant is published just before the image: with this > 0 the node waits up to that
+            long (wall) for it before answering, so that arrival order never changes a run.
 """
 import sys
 import threading
+import time
 from typing import Optional
 
 import numpy as np
@@ -22,7 +26,8 @@ from geometry_msgs.msg import PoseStamped, Twist
 from nav_msgs.msg import Path
 from sensor_msgs.msg import Imu
 
-from caves_control.controller import AsvController, AuvController, ControlOutput, make_controller
+from caves_control.controller import (CONTROLLERS, AsvController, AuvController, ControlOutput,
+                                      make_controller)
 from caves_control.frames import rotation_from_quaternion, rpy_from_rotation
 from caves_control.ros.startup import BASE_LINK, CAMERA_FRAME, frame, load_validated_config
 from caves_control.tether import Detection, zone_of
@@ -51,13 +56,16 @@ def _camera_rotation(namespace: str, expected: np.ndarray, timeout_s: float) -> 
     buffer = tf2_ros.Buffer()
     tf2_ros.TransformListener(buffer)
     base, camera = frame(namespace, BASE_LINK), frame(namespace, CAMERA_FRAME)
-    try:
-        t = buffer.lookup_transform(base, camera, rospy.Time(0), rospy.Duration(timeout_s))
-    except (tf2_ros.LookupException, tf2_ros.ConnectivityException,
-            tf2_ros.ExtrapolationException) as error:
-        rospy.logfatal("no transform %s <- %s within %.1f s (is mounting_tf running?): %s",
-                       base, camera, timeout_s, error)
-        sys.exit(1)
+    # Polled on the wall clock: under simulated time the clock only starts once the controllers
+    # are up, and tf2's own timeout would wait for it forever.
+    deadline = time.monotonic() + timeout_s
+    while not buffer.can_transform(base, camera, rospy.Time(0)):
+        if time.monotonic() > deadline or rospy.is_shutdown():
+            rospy.logfatal("no transform %s <- %s within %.1f s (is mounting_tf running?)",
+                           base, camera, timeout_s)
+            sys.exit(1)
+        time.sleep(0.02)
+    t = buffer.lookup_transform(base, camera, rospy.Time(0))
     q = t.transform.rotation
     rotation = rotation_from_quaternion(q.x, q.y, q.z, q.w)
     if np.max(np.abs(rotation - expected)) > ROTATION_TOLERANCE:
@@ -73,32 +81,48 @@ class ControllerNode:
         config = load_validated_config()
         robot_name = rospy.get_param("~robot")
         parameter_set = rospy.get_param("~parameter_set", "sim")
+        mode = rospy.get_param("~controller", "vet")
+        if mode not in CONTROLLERS:
+            rospy.logfatal("configuration refused: ~controller: expected vet or baseline, got %r", mode)
+            sys.exit(1)
         robot = config.robot(robot_name)
         rotation = _camera_rotation(robot.namespace, robot.camera_mount.rotation,
                                     rospy.get_param("~tf_timeout_s", 10.0))
-        self.controller = make_controller(config, robot_name, parameter_set, rotation)
+        self.controller = make_controller(config, robot_name, parameter_set, rotation, mode)
         self.lock = threading.Lock()
+        self.self_state = threading.Condition(self.lock)
+        inputs = ("depth", "imu") if robot_name == "auv" else ("pose",)
+        self.self_state_stamps = {name: -1.0 for name in inputs}
+        self.await_self_state = float(rospy.get_param("~await_self_state_s", 0.0))
         self._reported = 0
         self.cmd_pub = rospy.Publisher("cmd_vel", Twist, queue_size=10)
         self.state_pub = rospy.Publisher("tether_state", TetherState, queue_size=10)
         self.frame_id = frame(robot.namespace, BASE_LINK)
         subs = [rospy.Subscriber("tag_detections", TagDetectionArray, self.on_detections,
-                                 queue_size=5)]
+                                 queue_size=5, tcp_nodelay=True)]
         if isinstance(self.controller, AuvController):
-            subs += [rospy.Subscriber("depth", Depth, self.on_depth, queue_size=10),
-                     rospy.Subscriber("imu/data", Imu, self.on_imu, queue_size=10)]
+            subs += [rospy.Subscriber("depth", Depth, self.on_depth, queue_size=10,
+                                      tcp_nodelay=True),
+                     rospy.Subscriber("imu/data", Imu, self.on_imu, queue_size=10,
+                                      tcp_nodelay=True)]
         else:
-            subs += [rospy.Subscriber("pose", PoseStamped, self.on_pose, queue_size=10),
+            subs += [rospy.Subscriber("pose", PoseStamped, self.on_pose, queue_size=10,
+                                      tcp_nodelay=True),
                      rospy.Subscriber("goal", PoseStamped, self.on_goal, queue_size=1),
                      rospy.Subscriber("path", Path, self.on_path, queue_size=1)]
         self._subs = subs
         rate = rospy.get_param("~watchdog_rate_hz", 10.0)
         self._timer = rospy.Timer(rospy.Duration(1.0 / rate), self.on_watchdog)
-        rospy.loginfo("vet_controller for %s (%s gains) ready", robot_name, parameter_set)
+        rospy.loginfo("vet_controller for %s (%s, %s gains) ready", robot_name, mode, parameter_set)
 
     def on_detections(self, msg: TagDetectionArray) -> None:
         detections = [Detection(d.id, [(p.x, p.y) for p in d.corners]) for d in msg.detections]
+        stamp = msg.header.stamp.to_sec()
         with self.lock:
+            if self.await_self_state > 0.0:
+                self.self_state.wait_for(
+                    lambda: min(self.self_state_stamps.values()) >= stamp,
+                    timeout=self.await_self_state)
             out = self.controller.on_detections(msg.header.stamp.to_sec(), rospy.get_time(),
                                                 msg.image_width, msg.image_height, detections)
             self.publish(out, msg.header.stamp)
@@ -109,9 +133,15 @@ class ControllerNode:
             if out is not None:
                 self.publish(out, rospy.Time.now())
 
+    def _self_state_arrived(self, name: str, stamp: float) -> None:
+        """Called with the lock held, after the controller has the sample."""
+        self.self_state_stamps[name] = max(self.self_state_stamps[name], stamp)
+        self.self_state.notify_all()
+
     def on_depth(self, msg: Depth) -> None:
         with self.lock:
             self.controller.on_depth(msg.header.stamp.to_sec(), rospy.get_time(), msg.z)
+            self._self_state_arrived("depth", msg.header.stamp.to_sec())
 
     def on_imu(self, msg: Imu) -> None:
         q = msg.orientation
@@ -121,6 +151,7 @@ class ControllerNode:
             roll = pitch = float("nan")   # rejected and counted by the controller
         with self.lock:
             self.controller.on_attitude(msg.header.stamp.to_sec(), rospy.get_time(), roll, pitch)
+            self._self_state_arrived("imu", msg.header.stamp.to_sec())
 
     def on_pose(self, msg: PoseStamped) -> None:
         try:
@@ -129,6 +160,7 @@ class ControllerNode:
             x = y = yaw = float("nan")
         with self.lock:
             self.controller.on_pose(msg.header.stamp.to_sec(), rospy.get_time(), x, y, yaw)
+            self._self_state_arrived("pose", msg.header.stamp.to_sec())
 
     def on_goal(self, msg: PoseStamped) -> None:
         self.on_path_poses([msg])

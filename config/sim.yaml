@@ -1,0 +1,65 @@
+# CAVES stub simulator: vehicles, tank, sensors and cameras (docs/simulation.md).
+# Validated at start-up (caves_sim/sim_config.py); unknown keys are refused.
+
+step_s: 0.00666666666666667   # RK4 integration step: 5 steps per 30 Hz camera frame
+camera_rate_hz: 30.0
+
+tank:                         # the paper's tank, 4.88 x 3.66 x 2.66 m; world z = 0 at the surface
+  x: [-1.5, 2.16]             # 3.66 m
+  y: [-0.9, 3.98]             # 4.88 m
+  depth: 2.66
+  wall_margin: 0.25           # robot centres stay this far from walls and floor
+
+auv:                          # BlueROV2 Heavy, von Benzon et al. 2022, Table A1
+  mass: 13.5
+  inertia: [0.26, 0.23, 0.37]
+  added_mass: [6.36, 7.12, 18.68, 0.189, 0.135, 0.222]
+  linear_damping: [13.7, 0.0, 33.0, 0.0, 0.8, 0.0]
+  quadratic_damping: [141.0, 217.0, 190.0, 1.19, 0.47, 1.5]
+  volume: 0.0134
+  buoyancy_centre: [0.0, 0.0, 0.01]
+  # eq:sys_inputs: tau = Lambda_K u. Chosen so that a constant command u holds the speed u at the
+  # design point (0.1 m/s, 0.2 rad/s): Lambda = D_lin + D_quad * |u_design| (docs/simulation.md).
+  lambda_k: [27.8, 21.7, 52.0, 0.238, 0.894, 0.3]
+  # 4 vectored horizontal thrusters at 45 deg and 4 vertical (the Heavy frame), T200: +-30 N
+  thrusters:
+    - {position: [0.156, -0.111, 0.0], direction: [0.7071, 0.7071, 0.0], max_force: 30.0}
+    - {position: [0.156, 0.111, 0.0], direction: [0.7071, -0.7071, 0.0], max_force: 30.0}
+    - {position: [-0.156, -0.111, 0.0], direction: [0.7071, -0.7071, 0.0], max_force: 30.0}
+    - {position: [-0.156, 0.111, 0.0], direction: [0.7071, 0.7071, 0.0], max_force: 30.0}
+    - {position: [0.12, -0.218, 0.0], direction: [0.0, 0.0, 1.0], max_force: 30.0}
+    - {position: [0.12, 0.218, 0.0], direction: [0.0, 0.0, 1.0], max_force: 30.0}
+    - {position: [-0.12, -0.218, 0.0], direction: [0.0, 0.0, 1.0], max_force: 30.0}
+    - {position: [-0.12, 0.218, 0.0], direction: [0.0, 0.0, 1.0], max_force: 30.0}
+
+asv:                          # MallARD: no identified set is published; ours (docs/simulation.md)
+  mass: 10.5
+  inertia: [0.3, 0.3, 0.40]
+  added_mass: [1.0, 1.0, 0.0, 0.0, 0.0, 0.05]
+  linear_damping: [4.0, 4.0, 0.0, 0.0, 0.0, 0.5]
+  quadratic_damping: [18.0, 18.0, 0.0, 0.0, 0.0, 0.4]
+  volume: 0.0
+  buoyancy_centre: [0.0, 0.0, 0.0]
+  lambda_k: [5.8, 5.8, 0.0, 0.0, 0.0, 0.58]
+  thrusters:                  # two along x at y = +-0.207 m, two along y at x = +-0.233 m, 10 N
+    - {position: [0.0, 0.207, 0.0], direction: [1.0, 0.0, 0.0], max_force: 10.0}
+    - {position: [0.0, -0.207, 0.0], direction: [1.0, 0.0, 0.0], max_force: 10.0}
+    - {position: [0.233, 0.0, 0.0], direction: [0.0, 1.0, 0.0], max_force: 10.0}
+    - {position: [-0.233, 0.0, 0.0], direction: [0.0, 1.0, 0.0], max_force: 10.0}
+
+sensors:
+  depth_noise_m: 0.005        # U pressure depth, Gaussian sigma
+  attitude_noise_rad: 0.003   # U IMU roll, pitch, yaw
+  pose_noise_m: 0.001         # S SLAM x, y (hector SLAM: millimetre level)
+  pose_noise_rad: 0.002       # S SLAM yaw
+
+cameras:                      # intrinsics and mountings come from config/vet.yaml
+  corner_noise_px: 0.3        # geometric mode: Gaussian noise on each corner coordinate
+  min_side_px: 12.0           # smaller tags are not detected
+  border_px: 2.0              # every corner this far inside the image to count as seen
+  render:                     # render mode (the detector nodelet sees these images)
+    visibility_m: 4.0         # turbidity: contrast kept = exp(-range / visibility)
+    veil_grey: 110            # grey level the water fades to
+    blur_px: 0.8              # Gaussian blur sigma of the lens and water
+    noise_grey: 3.0           # sensor noise sigma, grey levels
+    washout: 0.35             # U's upward camera: overhead-light wash-out strength, 0..1

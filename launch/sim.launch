@@ -1,0 +1,72 @@
+<!-- The closed-loop simulation: the physics node (the world, /clock, both cameras) and both
+     robots' stacks, each in its namespace and blind to the other's topics.
+     roslaunch launch/sim.launch scenario:=$PWD/config/scenarios/exp2_perturbation.yaml controller:=vet
+     `./caves run` starts the same headless on its own master and records the bag. -->
+<launch>
+  <arg name="scenario" doc="scenario file (config/scenarios/*.yaml), absolute path"/>
+  <arg name="controller" default="vet" doc="vet | baseline"/>
+  <arg name="camera_mode" default=""
+       doc="override the scenario's: geometric | render ('' = the scenario's; the detector
+            nodelets are started unless it is geometric)"/>
+  <arg name="bag" default="" doc="record the analysis topics to this bag ('' = no bag)"/>
+  <arg name="real_time" default="false" doc="keep pace with the wall clock"/>
+  <arg name="vet_config" default="$(dirname)/../config/vet.yaml"/>
+  <arg name="sim_config" default="$(dirname)/../config/sim.yaml"/>
+  <arg name="detector_config" default="$(dirname)/../config/detector.yaml"/>
+  <arg name="value" default="$(dirname)/../scripts/launch_value"/>
+
+  <param name="/use_sim_time" value="true"/>
+
+  <node pkg="caves_sim" type="physics" name="physics" required="true" output="screen">
+    <param name="scenario" value="$(arg scenario)"/>
+    <param name="sim_config" value="$(arg sim_config)"/>
+    <param name="camera_mode" value="$(arg camera_mode)"/>
+    <param name="real_time" value="$(arg real_time)"/>
+    <param name="await_recorder" value="$(eval bag != '')"/>
+    <rosparam command="load" file="$(arg vet_config)" ns="vet"/>
+  </node>
+
+  <!-- U: BlueROV2 -->
+  <include file="$(dirname)/controller.launch">
+    <arg name="robot" value="auv"/>
+    <arg name="controller" value="$(arg controller)"/>
+    <arg name="config" value="$(arg vet_config)"/>
+    <arg name="await_self_state_s" value="5.0"/>
+    <arg name="parameter_set_command" value="$(arg value) scenario $(arg scenario) parameters"/>
+  </include>
+  <group ns="bluerov" if="$(eval camera_mode != 'geometric')">
+    <include file="$(dirname)/detector.launch">
+      <arg name="image" value="camera/image_raw"/>
+      <arg name="id_whitelist" value="[0]"/>
+      <arg name="config" value="$(arg detector_config)"/>
+    </include>
+  </group>
+
+  <!-- S: MallARD -->
+  <include file="$(dirname)/controller.launch">
+    <arg name="robot" value="asv"/>
+    <arg name="controller" value="$(arg controller)"/>
+    <arg name="config" value="$(arg vet_config)"/>
+    <arg name="await_self_state_s" value="5.0"/>
+    <arg name="parameter_set_command" value="$(arg value) scenario $(arg scenario) parameters"/>
+  </include>
+  <group ns="mallard" if="$(eval camera_mode != 'geometric')">
+    <include file="$(dirname)/detector.launch">
+      <arg name="image" value="camera/image_raw"/>
+      <arg name="id_whitelist" value="[1]"/>
+      <arg name="config" value="$(arg detector_config)"/>
+    </include>
+  </group>
+  <group ns="mallard">
+    <node pkg="caves_control" type="mission_planner" name="mission_planner" required="true">
+      <param name="mission" command="$(arg value) scenario $(arg scenario) mission"/>
+      <param name="area" command="$(arg value) planner-area $(arg sim_config)"/>
+    </node>
+  </group>
+
+  <node if="$(eval bag != '')" pkg="rosbag" type="record" name="record"
+        args="-O $(arg bag) /sim/auv/ground_truth /sim/asv/ground_truth /sim/auv/disturbance
+              /sim/asv/disturbance /bluerov/tether_state /mallard/tether_state /bluerov/cmd_vel
+              /mallard/cmd_vel /bluerov/tag_detections /mallard/tag_detections /bluerov/depth
+              /bluerov/imu/data /mallard/pose /mallard/path"/>
+</launch>

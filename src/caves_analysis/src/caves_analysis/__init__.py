@@ -1,0 +1,1 @@
+"""CAVES run analysis: pure Python on rosbags, no ROS install needed."""

@@ -1,0 +1,50 @@
+"""S's planner: the waypoints of a mission (a goal, a list of waypoints, a lawnmower coverage).
+
+The lawnmower covers a rectangle with lanes along y, `spacing` apart in x, `margin` inside its
+edges, starting at the corner nearest to S and keeping S's heading at 0 (MallARD is
+omnidirectional; a constant heading keeps U's tether yaw at rest).
+"""
+import math
+from typing import List, Sequence, Tuple
+
+Waypoint = Tuple[float, float, float]
+
+
+def lawnmower(area: Sequence[float], spacing: float, margin: float,
+              start: Tuple[float, float]) -> List[Waypoint]:
+    """area = [x_min, x_max, y_min, y_max] (m, world)."""
+    x0, x1, y0, y1 = area[0] + margin, area[1] - margin, area[2] + margin, area[3] - margin
+    if spacing <= 0.0:
+        raise ValueError("lawnmower spacing must be > 0, got %g" % spacing)
+    if x1 < x0 or y1 < y0:
+        raise ValueError("lawnmower margin %g leaves nothing of the area %r" % (margin, list(area)))
+    lanes = int(math.floor((x1 - x0) / spacing + 1e-9)) + 1
+    xs = [x0 + i * spacing for i in range(lanes)]
+    if start[0] > (x0 + x1) / 2.0:
+        xs.reverse()
+    ys = (y0, y1) if abs(start[1] - y0) <= abs(start[1] - y1) else (y1, y0)
+    points: List[Waypoint] = []
+    for i, x in enumerate(xs):
+        a, b = ys if i % 2 == 0 else ys[::-1]
+        points += [(x, a, 0.0), (x, b, 0.0)]
+    return points
+
+
+def path_length(points: Sequence[Waypoint], start: Tuple[float, float]) -> float:
+    total, (px, py) = 0.0, start
+    for x, y, _ in points:
+        total += math.hypot(x - px, y - py)
+        px, py = x, y
+    return total
+
+
+def mission_waypoints(kind: str, points: Sequence[Waypoint], spacing: float, margin: float,
+                      area: Sequence[float], start: Tuple[float, float]) -> List[Waypoint]:
+    """The waypoints of a mission: goal (one point), waypoints (as given) or lawnmower."""
+    if kind in ("goal", "waypoints"):
+        if not points:
+            raise ValueError("a %s mission needs at least one point" % kind)
+        return [tuple(p) for p in points]
+    if kind == "lawnmower":
+        return lawnmower(area, spacing, margin, start)
+    raise ValueError("mission type: expected goal, waypoints or lawnmower, got %r" % (kind,))

@@ -1,0 +1,71 @@
+"""The closed loop without ROS: world, cameras and both robots' pure controllers, frame by frame.
+
+The ROS simulation (caves_sim.ros.physics_node with the controller nodes) runs the same world and
+cameras; this in-process loop runs the same controller classes, and serves fast tests and tuning.
+"""
+from dataclasses import dataclass, field
+from typing import Dict, List
+
+import numpy as np
+
+from caves_control.config import VetConfig
+from caves_control.controller import make_controller
+from caves_control.planner import mission_waypoints
+from caves_control.tether import Detection
+from caves_sim.cameras import Camera
+from caves_sim.scenario import Scenario
+from caves_sim.sim_config import SimConfig
+from caves_sim.world import World
+
+
+def planner_area(sim: SimConfig) -> List[float]:
+    """The area S's planner may use: the tank inside its wall margin."""
+    t = sim.tank
+    m = t.wall_margin
+    return [t.x[0] + m, t.x[1] - m, t.y[0] + m, t.y[1] - m]
+
+
+@dataclass
+class Trace:
+    time: List[float] = field(default_factory=list)
+    auv: List[List[float]] = field(default_factory=list)    # eta
+    asv: List[List[float]] = field(default_factory=list)
+    los: Dict[str, List[bool]] = field(default_factory=lambda: {"auv": [], "asv": []})
+    commands: Dict[str, List[tuple]] = field(default_factory=lambda: {"auv": [], "asv": []})
+
+    def projected_distance(self) -> np.ndarray:
+        u, s = np.array(self.auv), np.array(self.asv)
+        return np.hypot(u[:, 0] - s[:, 0], u[:, 1] - s[:, 1])
+
+
+def run(vet: VetConfig, sim: SimConfig, scenario: Scenario, controller: str) -> Trace:
+    world = World(sim, scenario)
+    cameras = {r: Camera(vet, sim.cameras, r, scenario.dropouts) for r in ("auv", "asv")}
+    robots = {r: make_controller(vet, r, scenario.parameters, vet.robot(r).camera_mount.rotation,
+                                 controller) for r in ("auv", "asv")}
+    m = scenario.mission
+    robots["asv"].set_path(mission_waypoints(m.type, m.points, m.spacing, m.margin,
+                                             planner_area(sim), scenario.asv_initial[:2]))
+    trace = Trace()
+    frames = int(round(scenario.duration * sim.camera_rate_hz))
+    w, h = vet.camera.width, vet.camera.height
+    for _ in range(frames):
+        t = world.time
+        sensors = world.sensors()
+        robots["auv"].on_depth(t, t, sensors.auv_depth)
+        robots["auv"].on_attitude(t, t, *sensors.auv_attitude[:2])
+        robots["asv"].on_pose(t, t, *sensors.asv_pose)
+        commands = {}
+        for r, other in (("auv", "asv"), ("asv", "auv")):
+            cam = cameras[r]
+            view = cam.view(world.vehicle(r).eta, world.vehicle(other).eta)
+            dets = cam.detections(view, cam.dropped(t, world.rng), world.rng)
+            out = robots[r].on_detections(t, t, w, h, [Detection(i, c) for i, c in dets])
+            commands[r] = out.command
+            trace.los[r].append(out.tether.line_of_sight)
+            trace.commands[r].append(out.command)
+        trace.time.append(t)
+        trace.auv.append(list(world.auv.eta))
+        trace.asv.append(list(world.asv.eta))
+        world.step_frame(commands)
+    return trace

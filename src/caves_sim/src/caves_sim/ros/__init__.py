@@ -1,0 +1,1 @@
+"""rospy shells of the simulator."""

@@ -1,0 +1,231 @@
+"""physics: the simulated world as one node. Owns /clock and runs in lockstep with both robots'
+controllers: each camera frame is answered by both (their tether_state for that image stamp and a
+cmd_vel) before the world moves on, so runs are as fast as the loop allows and deterministic for
+a seed. With ~real_time:=true it also keeps pace with the wall clock (for rviz).
+
+Publishes  /clock; U: /bluerov/depth, /bluerov/imu/data; S: /mallard/pose; per camera either
+           <ns>/tag_detections (geometric) or <ns>/camera/image_raw + camera_info (render);
+           ground truth for analysis only: /sim/<robot>/ground_truth (nav_msgs/Odometry),
+           /sim/<robot>/disturbance (geometry_msgs/WrenchStamped, world frame).
+Subscribes <ns>/cmd_vel and <ns>/tether_state of both robots.
+Parameters ~scenario (file), ~sim_config (file), ~vet (config/vet.yaml via rosparam),
+           ~camera_mode (override), ~real_time (false), ~answer_timeout_s (10, wall).
+"""
+import math
+import sys
+import threading
+import time
+from typing import Dict
+
+import rospy
+from caves_msgs.msg import Depth, ImagePoint, TagDetection, TagDetectionArray, TetherState
+from geometry_msgs.msg import PoseStamped as PoseStampedType, Twist, WrenchStamped
+from nav_msgs.msg import Odometry
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import CameraInfo, Image, Imu
+
+from caves_control.config import ConfigError, parse_config
+from caves_control.frames import quaternion_from_rotation, rotation_from_rpy
+from caves_sim.cameras import Camera, Renderer
+from caves_sim.scenario import load_scenario
+from caves_sim.sim_config import load_sim_config
+from caves_sim.world import World
+
+ROBOTS = ("auv", "asv")
+
+
+def _quaternion(roll: float, pitch: float, yaw: float):
+    return quaternion_from_rotation(rotation_from_rpy(roll, pitch, yaw))
+
+
+class PhysicsNode:
+    def __init__(self) -> None:
+        try:
+            self.vet = parse_config(rospy.get_param("~vet"))
+            self.sim = load_sim_config(rospy.get_param("~sim_config"))
+            self.scenario = load_scenario(rospy.get_param("~scenario"))
+        except (ConfigError, KeyError, OSError) as error:
+            rospy.logfatal("physics: configuration refused: %s", error)
+            sys.exit(1)
+        self.mode = rospy.get_param("~camera_mode", "") or self.scenario.camera_mode
+        if self.mode not in ("geometric", "render"):
+            rospy.logfatal("physics: ~camera_mode must be geometric or render, got %r", self.mode)
+            sys.exit(1)
+        self.real_time = rospy.get_param("~real_time", False)
+        self.timeout = rospy.get_param("~answer_timeout_s", 10.0)
+        self.world = World(self.sim, self.scenario)
+        self.cameras = {r: Camera(self.vet, self.sim.cameras, r, self.scenario.dropouts) for r in ROBOTS}
+        self.renderers = ({r: Renderer(self.cameras[r], self.scenario.seed + i)
+                           for i, r in enumerate(ROBOTS)} if self.mode == "render" else {})
+        ns = {r: "/" + self.vet.robot(r).namespace for r in ROBOTS}
+        self.ns = ns
+        # Synchronous publishers (queue_size=None): no hand-over to a sender thread per frame and
+        # connection, which halves the cost of a frame; the lockstep waits for answers anyway.
+        self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=None)
+        self.depth_pub = rospy.Publisher(ns["auv"] + "/depth", Depth, queue_size=None)
+        self.imu_pub = rospy.Publisher(ns["auv"] + "/imu/data", Imu, queue_size=None)
+        self.pose_pub = rospy.Publisher(ns["asv"] + "/pose", PoseStampedType, queue_size=None)
+        self.truth_pub = {r: rospy.Publisher("/sim/%s/ground_truth" % r, Odometry, queue_size=None)
+                          for r in ROBOTS}
+        self.force_pub = {r: rospy.Publisher("/sim/%s/disturbance" % r, WrenchStamped, queue_size=None)
+                          for r in ROBOTS}
+        if self.mode == "geometric":
+            self.camera_pub = {r: rospy.Publisher(ns[r] + "/tag_detections", TagDetectionArray,
+                                                  queue_size=None) for r in ROBOTS}
+        else:
+            self.camera_pub = {r: rospy.Publisher(ns[r] + "/camera/image_raw", Image, queue_size=None)
+                               for r in ROBOTS}
+            self.info_pub = {r: rospy.Publisher(ns[r] + "/camera/camera_info", CameraInfo,
+                                                queue_size=None) for r in ROBOTS}
+        self.cond = threading.Condition()
+        self.commands: Dict[str, tuple] = {r: (0.0,) * 6 for r in ROBOTS}
+        self.cmd_count = {r: 0 for r in ROBOTS}
+        self.answered = {r: -1.0 for r in ROBOTS}
+        self.subs = []
+        for r in ROBOTS:
+            self.subs.append(rospy.Subscriber(ns[r] + "/cmd_vel", Twist, self.on_cmd, r, queue_size=10,
+                                              tcp_nodelay=True))
+            self.subs.append(rospy.Subscriber(ns[r] + "/tether_state", TetherState, self.on_state, r,
+                                              queue_size=10, tcp_nodelay=True))
+
+    def on_cmd(self, msg: Twist, robot: str) -> None:
+        u = (msg.linear.x, msg.linear.y, msg.linear.z, msg.angular.x, msg.angular.y, msg.angular.z)
+        with self.cond:
+            self.commands[robot] = tuple(v if math.isfinite(v) else 0.0 for v in u)
+            self.cmd_count[robot] += 1
+            self.cond.notify_all()
+
+    def on_state(self, msg: TetherState, robot: str) -> None:
+        with self.cond:
+            self.answered[robot] = max(self.answered[robot], msg.header.stamp.to_sec())
+            self.cond.notify_all()
+
+    def wait_for_stacks(self) -> None:
+        """Until both controllers (and, in render mode, detectors) are connected, and with
+        ~await_recorder the bag recorder too, so that the bag holds the run from its first frame."""
+        deadline = time.monotonic() + 60.0
+        recorder = rospy.get_param("~await_recorder", False)
+        while not rospy.is_shutdown():
+            ready = all(self.camera_pub[r].get_num_connections() > 0 for r in ROBOTS) and \
+                all(s.get_num_connections() > 0 for s in self.subs) and \
+                self.depth_pub.get_num_connections() > 0 and self.pose_pub.get_num_connections() > 0 and \
+                (not recorder or all(p.get_num_connections() > 0 for p in
+                                     list(self.truth_pub.values()) + list(self.force_pub.values())))
+            if ready:
+                return
+            if time.monotonic() > deadline:
+                rospy.logfatal("physics: the robot stacks did not connect within 60 s")
+                sys.exit(1)
+            time.sleep(0.02)
+
+    def publish_frame(self, stamp: rospy.Time) -> None:
+        w = self.world
+        self.clock_pub.publish(Clock(clock=stamp))
+        s = w.sensors()
+        depth = Depth()
+        depth.header.stamp, depth.header.frame_id, depth.z = stamp, self.ns["auv"][1:] + "/base_link", s.auv_depth
+        imu = Imu()
+        imu.header.stamp, imu.header.frame_id = stamp, self.ns["auv"][1:] + "/base_link"
+        q = imu.orientation
+        q.x, q.y, q.z, q.w = _quaternion(*s.auv_attitude)
+        pose = PoseStampedType()
+        pose.header.stamp, pose.header.frame_id = stamp, "map"
+        pose.pose.position.x, pose.pose.position.y = s.asv_pose[0], s.asv_pose[1]
+        q = pose.pose.orientation
+        q.x, q.y, q.z, q.w = _quaternion(0.0, 0.0, s.asv_pose[2])
+        self.depth_pub.publish(depth)
+        self.imu_pub.publish(imu)
+        self.pose_pub.publish(pose)
+        for r in ROBOTS:
+            v = w.vehicle(r)
+            odom = Odometry()
+            odom.header.stamp, odom.header.frame_id = stamp, "map"
+            odom.child_frame_id = self.ns[r][1:] + "/base_link"
+            p = odom.pose.pose.position
+            p.x, p.y, p.z = v.eta[:3]
+            q = odom.pose.pose.orientation
+            q.x, q.y, q.z, q.w = _quaternion(*v.eta[3:])
+            t = odom.twist.twist
+            t.linear.x, t.linear.y, t.linear.z = v.nu[:3]
+            t.angular.x, t.angular.y, t.angular.z = v.nu[3:]
+            self.truth_pub[r].publish(odom)
+            f = WrenchStamped()
+            f.header.stamp, f.header.frame_id = stamp, "map"
+            f.wrench.force.x, f.wrench.force.y, f.wrench.force.z = w.external_force(r)
+            self.force_pub[r].publish(f)
+        for r, other in (("auv", "asv"), ("asv", "auv")):
+            cam = self.cameras[r]
+            view = cam.view(w.vehicle(r).eta, w.vehicle(other).eta)
+            dropped = cam.dropped(w.time, w.rng)
+            frame_id = self.ns[r][1:] + "/camera_optical_frame"
+            if self.mode == "geometric":
+                msg = TagDetectionArray()
+                msg.header.stamp, msg.header.frame_id = stamp, frame_id
+                msg.image_width, msg.image_height = self.vet.camera.width, self.vet.camera.height
+                for tag_id, corners in cam.detections(view, dropped, w.rng):
+                    d = TagDetection()
+                    d.id = tag_id
+                    d.corners = [ImagePoint(x, y) for x, y in corners]
+                    msg.detections.append(d)
+                self.camera_pub[r].publish(msg)
+            else:
+                pixels = self.renderers[r].render(view, dropped)
+                img = Image()
+                img.header.stamp, img.header.frame_id = stamp, frame_id
+                img.height, img.width = pixels.shape
+                img.encoding, img.step = "mono8", pixels.shape[1]
+                img.data = pixels.tobytes()
+                self.info_pub[r].publish(self.camera_info(stamp, frame_id))
+                self.camera_pub[r].publish(img)
+
+    def camera_info(self, stamp: rospy.Time, frame_id: str) -> CameraInfo:
+        c = self.vet.camera
+        info = CameraInfo()
+        info.header.stamp, info.header.frame_id = stamp, frame_id
+        info.width, info.height, info.distortion_model = c.width, c.height, "plumb_bob"
+        info.D = [0.0] * 5
+        info.K = [c.fx, 0.0, c.cx, 0.0, c.fy, c.cy, 0.0, 0.0, 1.0]
+        info.R = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
+        info.P = [c.fx, 0.0, c.cx, 0.0, 0.0, c.fy, c.cy, 0.0, 0.0, 0.0, 1.0, 0.0]
+        return info
+
+    def run(self) -> None:
+        self.wait_for_stacks()
+        frames = int(round(self.scenario.duration * self.sim.camera_rate_hz))
+        rospy.loginfo("physics: %s, %s cameras, %d frames", self.scenario.name, self.mode, frames)
+        start = time.monotonic()
+        late = 0
+        for k in range(frames):
+            if rospy.is_shutdown():
+                return
+            stamp = rospy.Time.from_sec(self.world.time)
+            with self.cond:
+                counts = dict(self.cmd_count)
+            self.publish_frame(stamp)
+            t = stamp.to_sec()
+            with self.cond:
+                ok = self.cond.wait_for(lambda: all(
+                    self.answered[r] >= t - 1e-9 and self.cmd_count[r] > counts[r] for r in ROBOTS),
+                    timeout=self.timeout)
+                commands = dict(self.commands)
+            if not ok:
+                late += 1
+                rospy.logwarn_throttle(5.0, "physics: frame at %.3f s not answered by both "
+                                       "controllers within %.1f s" % (t, self.timeout))
+            self.world.step_frame(commands)
+            if self.real_time:
+                ahead = self.world.time - (time.monotonic() - start)
+                if ahead > 0:
+                    time.sleep(ahead)
+        self.clock_pub.publish(Clock(clock=rospy.Time.from_sec(self.world.time)))
+        wall = time.monotonic() - start
+        rospy.set_param("/sim/result", {"sim_time_s": self.world.time, "wall_time_s": wall,
+                                        "unanswered_frames": late})
+        rospy.loginfo("physics: done, %.1f s simulated in %.1f s (%.1fx), %d frames unanswered",
+                      self.world.time, wall, self.world.time / max(wall, 1e-9), late)
+
+
+def main() -> None:
+    rospy.init_node("physics")
+    node = PhysicsNode()
+    node.run()

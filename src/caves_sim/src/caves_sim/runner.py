@@ -1,0 +1,137 @@
+"""./caves run: one scenario on its own ROS master, headless, recorded and measured.
+
+Starts roscore on a free port, roslaunches launch/sim.launch on it (the physics node and both
+robots' stacks), records DIR/run.bag, writes DIR/metrics.json from the bag (caves_analysis) and
+stops every process it started, also on failure or Ctrl-C. Logs go to DIR/logs/.
+"""
+import argparse
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Dict, Optional
+
+import rosgraph
+
+from caves_analysis.metrics import MetricParams, compute_metrics
+from caves_control.validation import ConfigError
+from caves_sim.scenario import load_scenario
+
+ROOT = Path(__file__).resolve().parents[4]
+
+
+class RunError(RuntimeError):
+    pass
+
+
+def free_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _stop(process: Optional[subprocess.Popen], grace_s: float = 10.0) -> None:
+    """SIGINT to the process group (roslaunch and rosbag close cleanly), then SIGTERM, SIGKILL."""
+    if process is None or process.poll() is not None:
+        return
+    for sig, wait in ((signal.SIGINT, grace_s), (signal.SIGTERM, 3.0), (signal.SIGKILL, 3.0)):
+        try:
+            os.killpg(process.pid, sig)
+        except ProcessLookupError:
+            return
+        try:
+            process.wait(wait)
+            return
+        except subprocess.TimeoutExpired:
+            continue
+
+
+def run(scenario_path: Path, controller: str, out: Path, camera_mode: str = "",
+        real_time: bool = False) -> Dict:
+    scenario = load_scenario(str(scenario_path))   # refuses a bad file before anything starts
+    out.mkdir(parents=True, exist_ok=True)
+    logs = out / "logs"
+    logs.mkdir(exist_ok=True)
+    bag = out / "run.bag"
+    if bag.exists():
+        bag.unlink()
+    port = free_port()
+    uri = "http://127.0.0.1:%d" % port
+    env = dict(os.environ, ROS_MASTER_URI=uri, ROS_LOG_DIR=str(logs), ROS_HOME=str(logs))
+    mode = camera_mode or scenario.camera_mode
+    roscore = launch = None
+    started = time.monotonic()
+    try:
+        with open(logs / "roscore.log", "w") as log:
+            roscore = subprocess.Popen(["roscore", "-p", str(port)], stdout=log,
+                                       stderr=subprocess.STDOUT, env=env, start_new_session=True)
+        master = rosgraph.Master("/caves_run", master_uri=uri)
+        deadline = time.monotonic() + 30.0
+        while not master.is_online():
+            if roscore.poll() is not None or time.monotonic() > deadline:
+                raise RunError("roscore did not start on port %d (log: %s)" % (port, logs / "roscore.log"))
+            time.sleep(0.05)
+        with open(logs / "launch.log", "w") as log:
+            launch = subprocess.Popen(
+                ["roslaunch", str(ROOT / "launch" / "sim.launch"),
+                 "scenario:=%s" % scenario_path.resolve(), "controller:=%s" % controller,
+                 "camera_mode:=%s" % mode, "bag:=%s" % bag.resolve(),
+                 "real_time:=%s" % ("true" if real_time else "false")],
+                stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
+        limit = scenario.duration * (1.5 if real_time else 1.0) + 300.0
+        try:
+            launch.wait(limit)
+        except subprocess.TimeoutExpired:
+            raise RunError("the simulation did not finish within %.0f s (log: %s)"
+                           % (limit, logs / "launch.log"))
+        result = master.getParam("/sim/result") if master.hasParam("/sim/result") else None
+        if result is None:
+            raise RunError("the simulation failed before the end (log: %s)" % (logs / "launch.log"))
+    finally:
+        _stop(launch)
+        _stop(roscore)
+    if not bag.exists():
+        raise RunError("no bag was recorded (log: %s)" % (logs / "launch.log"))
+    metrics = compute_metrics(bag, MetricParams(break_distance_m=scenario.break_distance_m))
+    metrics.update({
+        "scenario": scenario.name, "controller": controller, "camera_mode": mode,
+        "wall_time_s": result["wall_time_s"],
+        "real_time_factor": metrics["sim_time_s"] / max(result["wall_time_s"], 1e-9),
+        "run_wall_time_s": time.monotonic() - started,
+        "unanswered_frames": result["unanswered_frames"],
+    })
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    return metrics
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="caves run", description=__doc__.splitlines()[0])
+    parser.add_argument("scenario", type=Path, help="scenario file (config/scenarios/*.yaml)")
+    parser.add_argument("--controller", choices=("vet", "baseline"), default="vet")
+    parser.add_argument("--out", type=Path, required=True, help="output directory")
+    parser.add_argument("--camera-mode", choices=("geometric", "render"), default="",
+                        help="override the scenario's camera mode")
+    parser.add_argument("--real-time", action="store_true", help="keep pace with the wall clock")
+    args = parser.parse_args(argv)
+    try:
+        m = run(args.scenario, args.controller, args.out, args.camera_mode, args.real_time)
+    except (ConfigError, RunError) as error:
+        print("caves run: %s" % error, file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("caves run: interrupted; every process it started was stopped", file=sys.stderr)
+        return 130
+    print("%s %s: max distance %.3f m, formation %s, recovery %s, %.1f s simulated at %.1fx "
+          "real time -> %s" % (m["scenario"], m["controller"], m["max_projected_distance_m"],
+                               "BROKEN" if m["formation_broken"] else "kept",
+                               "-" if m["recovery_time_s"] is None else "%.1f s" % m["recovery_time_s"],
+                               m["sim_time_s"], m["real_time_factor"], args.out / "metrics.json"))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,184 @@
+"""Scenario files (config/scenarios/*.yaml): public interface, validated, errors name the key.
+
+    name, duration (s), seed, camera_mode (geometric | render), parameters (sim | tank),
+    auv: {initial: [x, y, z, roll, pitch, yaw]}, asv: {initial: [x, y, yaw]},
+    mission: {type: goal, goal: [x, y, yaw]} | {type: waypoints, points: [[x, y, yaw], ...]}
+             | {type: lawnmower, spacing, margin},
+    perturbations: [{robot, when: {time: t} | {y_above: y} | {y_below: y} | {x_above: x}
+                     | {x_below: x}, force: [fx, fy, fz] (N, world), duration (s)}],
+    currents: [{robot, velocity: [vx, vy, vz]}]  (m/s, world),
+    dropouts: [{camera: auv | asv, start, duration} | {camera, probability}]
+Optional: break_distance_m (0.6), description.
+"""
+from dataclasses import dataclass
+from typing import Any, Sequence, Tuple
+
+import yaml
+
+from caves_control.validation import ConfigError, mapping, number, vector
+
+ROBOTS = ("auv", "asv")
+TRIGGERS = ("time", "y_above", "y_below", "x_above", "x_below")
+
+
+@dataclass(frozen=True)
+class Mission:
+    type: str
+    points: Tuple[Tuple[float, float, float], ...] = ()   # goal or waypoints
+    spacing: float = 0.0
+    margin: float = 0.0
+
+
+@dataclass(frozen=True)
+class Perturbation:
+    robot: str
+    trigger: str          # one of TRIGGERS
+    value: float
+    force: Tuple[float, float, float]
+    duration: float
+
+
+@dataclass(frozen=True)
+class Current:
+    robot: str
+    velocity: Tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Dropout:
+    camera: str
+    start: float = 0.0
+    duration: float = 0.0
+    probability: float = 0.0   # per frame, for random loss
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    duration: float
+    seed: int
+    camera_mode: str
+    parameters: str
+    auv_initial: Tuple[float, ...]
+    asv_initial: Tuple[float, ...]
+    mission: Mission
+    perturbations: Tuple[Perturbation, ...]
+    currents: Tuple[Current, ...]
+    dropouts: Tuple[Dropout, ...]
+    break_distance_m: float = 0.6
+    description: str = ""
+
+
+def _choice(node, key: str, path: str, choices: Sequence[str]) -> str:
+    value = node[key]
+    if value not in choices:
+        raise ConfigError("%s%s: expected one of %s, got %r"
+                          % (path + "." if path else "", key, " | ".join(choices), value))
+    return value
+
+
+def _list(node, key: str) -> list:
+    value = node.get(key, [])
+    if value is None:
+        return []
+    if not isinstance(value, list):
+        raise ConfigError("%s: expected a list, got %r" % (key, value))
+    return value
+
+
+def _mission(node: Any) -> Mission:
+    if not isinstance(node, dict) or "type" not in node:
+        raise ConfigError("mission.type: missing (goal | waypoints | lawnmower)")
+    kind = _choice(node, "type", "mission", ("goal", "waypoints", "lawnmower"))
+    if kind == "goal":
+        node = mapping(node, "mission", ("type", "goal"))
+        return Mission(kind, (vector(node, "goal", "mission", 3),))
+    if kind == "waypoints":
+        node = mapping(node, "mission", ("type", "points"))
+        points = node["points"]
+        if not isinstance(points, list) or not points:
+            raise ConfigError("mission.points: expected a non-empty list of [x, y, yaw]")
+        return Mission(kind, tuple(vector({"p": p}, "p", "mission.points[%d]" % i, 3)
+                                   for i, p in enumerate(points)))
+    node = mapping(node, "mission", ("type", "spacing", "margin"))
+    return Mission(kind, (), number(node, "spacing", "mission", positive=True),
+                   number(node, "margin", "mission", 0.0))
+
+
+def _perturbation(node: Any, path: str) -> Perturbation:
+    node = mapping(node, path, ("robot", "when", "force", "duration"))
+    when = node["when"]
+    if not isinstance(when, dict) or len(when) != 1 or next(iter(when)) not in TRIGGERS:
+        raise ConfigError("%s.when: expected exactly one of %s, got %r"
+                          % (path, " | ".join(TRIGGERS), when))
+    trigger = next(iter(when))
+    return Perturbation(_choice(node, "robot", path, ROBOTS), trigger,
+                        number(when, trigger, path + ".when"), vector(node, "force", path, 3),
+                        number(node, "duration", path, positive=True))
+
+
+def _dropout(node: Any, path: str) -> Dropout:
+    if isinstance(node, dict) and "probability" in node:
+        node = mapping(node, path, ("camera", "probability"))
+        p = number(node, "probability", path, 0.0)
+        if p > 1.0:
+            raise ConfigError("%s.probability: must be in [0, 1], got %g" % (path, p))
+        return Dropout(_choice(node, "camera", path, ROBOTS), probability=p)
+    node = mapping(node, path, ("camera", "start", "duration"))
+    return Dropout(_choice(node, "camera", path, ROBOTS), number(node, "start", path, 0.0),
+                   number(node, "duration", path, positive=True))
+
+
+def parse_scenario(tree: Any) -> Scenario:
+    tree = mapping(tree, "", ("name", "duration", "seed", "camera_mode", "parameters", "auv", "asv",
+                              "mission"),
+                   ("perturbations", "currents", "dropouts", "break_distance_m", "description"))
+    name = tree["name"]
+    if not isinstance(name, str) or not name:
+        raise ConfigError("name: expected a non-empty string")
+    seed = tree["seed"]
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ConfigError("seed: expected an integer >= 0, got %r" % (seed,))
+    auv = mapping(tree["auv"], "auv", ("initial",))
+    asv = mapping(tree["asv"], "asv", ("initial",))
+    auv_initial = vector(auv, "initial", "auv", 6)
+    if auv_initial[2] > 0.0:
+        raise ConfigError("auv.initial: z is up with the surface at 0, so it must be <= 0, got %g"
+                          % auv_initial[2])
+    currents = []
+    for i, c in enumerate(_list(tree, "currents")):
+        path = "currents[%d]" % i
+        c = mapping(c, path, ("robot", "velocity"))
+        currents.append(Current(_choice(c, "robot", path, ROBOTS), vector(c, "velocity", path, 3)))
+    return Scenario(
+        name=name, duration=number(tree, "duration", "", positive=True), seed=seed,
+        camera_mode=_choice(tree, "camera_mode", "", ("geometric", "render")),
+        parameters=_choice(tree, "parameters", "", ("sim", "tank")),
+        auv_initial=auv_initial, asv_initial=vector(asv, "initial", "asv", 3),
+        mission=_mission(tree["mission"]),
+        perturbations=tuple(_perturbation(p, "perturbations[%d]" % i)
+                            for i, p in enumerate(_list(tree, "perturbations"))),
+        currents=tuple(currents),
+        dropouts=tuple(_dropout(d, "dropouts[%d]" % i) for i, d in enumerate(_list(tree, "dropouts"))),
+        break_distance_m=number(tree, "break_distance_m", "", positive=True)
+        if "break_distance_m" in tree else 0.6,
+        description=str(tree.get("description", "")),
+    )
+
+
+def load_scenario(path: str) -> Scenario:
+    try:
+        with open(path, encoding="utf-8") as stream:
+            tree = yaml.safe_load(stream)
+    except OSError as error:
+        raise ConfigError("cannot read scenario %s: %s" % (path, error)) from error
+    except yaml.YAMLError as error:
+        raise ConfigError("scenario %s is not valid YAML: %s" % (path, error)) from error
+    return parse_scenario(tree)
+
+
+def triggered(p: Perturbation, time: float, position: Sequence[float]) -> bool:
+    """Whether perturbation p's trigger holds at this time and position."""
+    x, y = position[0], position[1]
+    return {"time": time >= p.value, "y_above": y > p.value, "y_below": y < p.value,
+            "x_above": x > p.value, "x_below": x < p.value}[p.trigger]

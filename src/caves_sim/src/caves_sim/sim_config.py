@@ -1,0 +1,141 @@
+"""config/sim.yaml: vehicles, tank, sensors and cameras of the stub simulator, validated."""
+from dataclasses import dataclass
+from typing import Any, Tuple
+
+import yaml
+
+from caves_control.validation import ConfigError, mapping, number, vector
+from caves_sim.vehicles import Thruster, VehicleParams
+
+AUV_DOF = (True,) * 6
+ASV_DOF = (True, True, False, False, False, True)
+
+
+@dataclass(frozen=True)
+class Tank:
+    x: Tuple[float, float]
+    y: Tuple[float, float]
+    depth: float
+    wall_margin: float
+
+
+@dataclass(frozen=True)
+class SensorNoise:
+    depth_noise_m: float
+    attitude_noise_rad: float
+    pose_noise_m: float
+    pose_noise_rad: float
+
+
+@dataclass(frozen=True)
+class RenderParams:
+    visibility_m: float
+    veil_grey: float
+    blur_px: float
+    noise_grey: float
+    washout: float
+
+
+@dataclass(frozen=True)
+class CameraParams:
+    corner_noise_px: float
+    min_side_px: float
+    border_px: float
+    render: RenderParams
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    step_s: float
+    camera_rate_hz: float
+    tank: Tank
+    auv: VehicleParams
+    asv: VehicleParams
+    sensors: SensorNoise
+    cameras: CameraParams
+
+    @property
+    def steps_per_frame(self) -> int:
+        return max(1, round(1.0 / (self.camera_rate_hz * self.step_s)))
+
+
+def _interval(node, key: str, path: str) -> Tuple[float, float]:
+    lo, hi = vector(node, key, path, 2)
+    if not lo < hi:
+        raise ConfigError("%s.%s: expected [low, high] with low < high, got %r" % (path, key, [lo, hi]))
+    return lo, hi
+
+
+def _vehicle(node: Any, path: str, dof: Tuple[bool, ...]) -> VehicleParams:
+    keys = ("mass", "inertia", "added_mass", "linear_damping", "quadratic_damping", "volume",
+            "buoyancy_centre", "lambda_k", "thrusters")
+    node = mapping(node, path, keys)
+    thrusters = node["thrusters"]
+    if not isinstance(thrusters, list) or not thrusters:
+        raise ConfigError("%s.thrusters: expected a non-empty list" % path)
+    parsed = []
+    for i, t in enumerate(thrusters):
+        tp = "%s.thrusters[%d]" % (path, i)
+        t = mapping(t, tp, ("position", "direction", "max_force"))
+        direction = vector(t, "direction", tp, 3)
+        norm = sum(v * v for v in direction) ** 0.5
+        if abs(norm - 1.0) > 1e-3:
+            raise ConfigError("%s.direction: must be a unit vector, has norm %.4f" % (tp, norm))
+        parsed.append(Thruster(vector(t, "position", tp, 3), direction,
+                               number(t, "max_force", tp, positive=True)))
+    non_negative = {k: vector(node, k, path, 6) for k in
+                    ("added_mass", "linear_damping", "quadratic_damping", "lambda_k")}
+    for key, values in non_negative.items():
+        if any(v < 0.0 for v in values):
+            raise ConfigError("%s.%s: positive magnitudes expected (Fossen's signs are in the "
+                              "model), got %r" % (path, key, list(values)))
+    inertia = vector(node, "inertia", path, 3)
+    if any(v <= 0.0 for v in inertia):
+        raise ConfigError("%s.inertia: must be > 0, got %r" % (path, list(inertia)))
+    return VehicleParams(number(node, "mass", path, positive=True), inertia,
+                         non_negative["added_mass"], non_negative["linear_damping"],
+                         non_negative["quadratic_damping"], number(node, "volume", path, 0.0),
+                         vector(node, "buoyancy_centre", path, 3), tuple(parsed),
+                         non_negative["lambda_k"], dof)
+
+
+def parse_sim_config(tree: Any) -> SimConfig:
+    tree = mapping(tree, "", ("step_s", "camera_rate_hz", "tank", "auv", "asv", "sensors", "cameras"))
+    tank = mapping(tree["tank"], "tank", ("x", "y", "depth", "wall_margin"))
+    sensors = mapping(tree["sensors"], "sensors",
+                      ("depth_noise_m", "attitude_noise_rad", "pose_noise_m", "pose_noise_rad"))
+    cams = mapping(tree["cameras"], "cameras", ("corner_noise_px", "min_side_px", "border_px", "render"))
+    render = mapping(cams["render"], "cameras.render",
+                     ("visibility_m", "veil_grey", "blur_px", "noise_grey", "washout"))
+    config = SimConfig(
+        step_s=number(tree, "step_s", "", positive=True),
+        camera_rate_hz=number(tree, "camera_rate_hz", "", positive=True),
+        tank=Tank(_interval(tank, "x", "tank"), _interval(tank, "y", "tank"),
+                  number(tank, "depth", "tank", positive=True),
+                  number(tank, "wall_margin", "tank", 0.0)),
+        auv=_vehicle(tree["auv"], "auv", AUV_DOF),
+        asv=_vehicle(tree["asv"], "asv", ASV_DOF),
+        sensors=SensorNoise(*(number(sensors, k, "sensors", 0.0) for k in
+                              ("depth_noise_m", "attitude_noise_rad", "pose_noise_m", "pose_noise_rad"))),
+        cameras=CameraParams(
+            number(cams, "corner_noise_px", "cameras", 0.0), number(cams, "min_side_px", "cameras", 1.0),
+            number(cams, "border_px", "cameras", 0.0),
+            RenderParams(number(render, "visibility_m", "cameras.render", positive=True),
+                         number(render, "veil_grey", "cameras.render", 0.0),
+                         number(render, "blur_px", "cameras.render", 0.0),
+                         number(render, "noise_grey", "cameras.render", 0.0),
+                         number(render, "washout", "cameras.render", 0.0))),
+    )
+    if config.step_s * config.camera_rate_hz > 1.0:
+        raise ConfigError("step_s: must not exceed one camera frame (%g s)" % (1.0 / config.camera_rate_hz))
+    if config.cameras.render.washout > 1.0:
+        raise ConfigError("cameras.render.washout: must be in [0, 1]")
+    margin = 2 * config.tank.wall_margin
+    if config.tank.x[1] - config.tank.x[0] <= margin or config.tank.y[1] - config.tank.y[0] <= margin:
+        raise ConfigError("tank.wall_margin: leaves no room in the tank")
+    return config
+
+
+def load_sim_config(path: str) -> SimConfig:
+    with open(path, encoding="utf-8") as stream:
+        return parse_sim_config(yaml.safe_load(stream))

@@ -1,0 +1,126 @@
+"""The simulated world: U and S in the paper's tank, disturbances, sensors, one camera frame at a
+time. Deterministic for a seed: all noise comes from one numpy Generator, drawn in a fixed order.
+"""
+import math
+from dataclasses import dataclass, field
+from typing import Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from caves_control.angles import wrap_angle
+from caves_sim.scenario import Perturbation, Scenario, triggered
+from caves_sim.sim_config import SimConfig
+from caves_sim.vehicles import Vehicle
+
+ZERO3 = (0.0, 0.0, 0.0)
+
+
+@dataclass
+class ActivePerturbation:
+    spec: Perturbation
+    start: Optional[float] = None   # sim time it fired, None until then
+
+    def force(self, time: float) -> Tuple[float, float, float]:
+        if self.start is not None and time < self.start + self.spec.duration:
+            return self.spec.force
+        return ZERO3
+
+
+@dataclass(frozen=True)
+class Sensors:
+    """What the robots' own sensors report (noisy)."""
+    auv_depth: float
+    auv_attitude: Tuple[float, float, float]   # roll, pitch, yaw
+    asv_pose: Tuple[float, float, float]       # x, y, yaw
+
+
+@dataclass
+class World:
+    config: SimConfig
+    scenario: Scenario
+    time: float = 0.0
+    auv: Vehicle = field(init=False)
+    asv: Vehicle = field(init=False)
+    rng: np.random.Generator = field(init=False)
+    perturbations: List[ActivePerturbation] = field(init=False)
+    thrust: Dict[str, Tuple[float, ...]] = field(init=False)
+
+    def __post_init__(self) -> None:
+        s = self.scenario
+        self.auv = Vehicle(self.config.auv, s.auv_initial)
+        x, y, yaw = s.asv_initial
+        self.asv = Vehicle(self.config.asv, (x, y, 0.0, 0.0, 0.0, yaw))
+        self.rng = np.random.default_rng(s.seed)
+        self.perturbations = [ActivePerturbation(p) for p in s.perturbations]
+        self.thrust = {"auv": (0.0,) * 6, "asv": (0.0,) * 6}
+        self._clamp(self.auv, underwater=True)
+        self._clamp(self.asv, underwater=False)
+
+    def vehicle(self, robot: str) -> Vehicle:
+        return self.auv if robot == "auv" else self.asv
+
+    def current(self, robot: str) -> Tuple[float, float, float]:
+        total = [0.0, 0.0, 0.0]
+        for c in self.scenario.currents:
+            if c.robot == robot:
+                total = [a + b for a, b in zip(total, c.velocity)]
+        return tuple(total) if robot == "auv" else (total[0], total[1], 0.0)
+
+    def external_force(self, robot: str) -> Tuple[float, float, float]:
+        """Sum of the perturbation forces acting on the robot now (world frame, N)."""
+        total = [0.0, 0.0, 0.0]
+        for p in self.perturbations:
+            if p.spec.robot == robot:
+                total = [a + b for a, b in zip(total, p.force(self.time))]
+        return tuple(total)
+
+    def _fire_triggers(self) -> None:
+        for p in self.perturbations:
+            if p.start is None and triggered(p.spec, self.time, self.vehicle(p.spec.robot).eta):
+                p.start = self.time
+
+    def _clamp(self, vehicle: Vehicle, underwater: bool) -> None:
+        """The tank's walls and floor: the robot stops at them (inelastic contact)."""
+        tank, m = self.config.tank, self.config.tank.wall_margin
+        bounds = [(tank.x[0] + m, tank.x[1] - m), (tank.y[0] + m, tank.y[1] - m),
+                  (-tank.depth + m, 0.0) if underwater else (0.0, 0.0)]
+        velocity = vehicle.world_velocity()
+        hit = False
+        for i, (lo, hi) in enumerate(bounds):
+            if vehicle.eta[i] < lo or vehicle.eta[i] > hi:
+                vehicle.eta[i] = min(hi, max(lo, vehicle.eta[i]))
+                if (vehicle.eta[i] == lo and velocity[i] < 0) or (vehicle.eta[i] == hi and velocity[i] > 0):
+                    velocity[i] = 0.0
+                hit = True
+        if hit:
+            vehicle.set_world_velocity(velocity)
+
+    def step_frame(self, commands: Dict[str, Sequence[float]]) -> None:
+        """Advance one camera frame with the robots' body-frame commands held (zero-order hold)."""
+        cfg = self.config
+        for robot in ("auv", "asv"):
+            command = [v if math.isfinite(v) else 0.0 for v in commands.get(robot, (0.0,) * 6)]
+            self.thrust[robot], _ = self.vehicle(robot).allocator.thrust(command)
+        for _ in range(cfg.steps_per_frame):
+            self._fire_triggers()
+            for robot, underwater in (("auv", True), ("asv", False)):
+                vehicle = self.vehicle(robot)
+                vehicle.integrate(cfg.step_s, self.thrust[robot], self.current(robot),
+                                  self.external_force(robot))
+                self._clamp(vehicle, underwater)
+            self.time += cfg.step_s
+
+    def sensors(self) -> Sensors:
+        n = self.config.sensors
+        r = self.rng
+        eta_u, eta_s = self.auv.eta, self.asv.eta
+        return Sensors(
+            auv_depth=eta_u[2] + r.normal(0.0, n.depth_noise_m),
+            auv_attitude=tuple(eta_u[3 + i] + r.normal(0.0, n.attitude_noise_rad) for i in range(3)),
+            asv_pose=(eta_s[0] + r.normal(0.0, n.pose_noise_m), eta_s[1] + r.normal(0.0, n.pose_noise_m),
+                      wrap_angle(eta_s[5] + r.normal(0.0, n.pose_noise_rad))),
+        )
+
+    def projected_distance(self) -> float:
+        """U and S on the z = 0 plane (the paper's distance norm)."""
+        return math.hypot(self.auv.eta[0] - self.asv.eta[0], self.auv.eta[1] - self.asv.eta[1])
