@@ -20,6 +20,12 @@ run_pytest() {
   [ $rc = 0 ] || status=1
 }
 
+run_integration() {
+  echo "== closed-loop simulation (./caves run, judged from the bags)"
+  python -m pytest -q tests/integration --junitxml="$results/pytest/integration.xml" \
+    -p no:cacheprovider || status=1
+}
+
 run_gtest() {
   echo "== gtest"
   cmake --build build --target tests -- -j"$(nproc)" > build/gtest_build.log 2>&1 \
@@ -52,7 +58,7 @@ run_rostest() {
 rm -rf "$results"; mkdir -p "$results"
 case "${1:-all}" in
   lint) run_lint; exit $status ;;
-  all) run_lint; run_pytest; run_gtest; run_rostest ;;
+  all) run_lint; run_pytest; run_gtest; run_rostest; run_integration ;;
   *) echo "usage: $0 all | lint" >&2; exit 2 ;;
 esac
 python scripts/test_summary.py "$results" || status=1

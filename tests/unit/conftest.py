@@ -8,7 +8,8 @@ import pytest
 import yaml
 
 ROOT = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT / "src" / "caves_control" / "src"))
+for package in ("caves_control", "caves_sim", "caves_analysis"):
+    sys.path.insert(0, str(ROOT / "src" / package / "src"))
 CONFIG_PATH = ROOT / "config" / "vet.yaml"
 
 
@@ -22,6 +23,20 @@ def config_tree():
 def tree(config_tree):
     """A fresh, mutable copy of config/vet.yaml."""
     return copy.deepcopy(config_tree)
+
+
+@pytest.fixture(scope="session")
+def sim_config():
+    from caves_sim.sim_config import load_sim_config
+    return load_sim_config(str(ROOT / "config" / "sim.yaml"))
+
+
+def scenario(name: str, **changes):
+    """A shipped scenario, optionally with fields replaced."""
+    import dataclasses
+    from caves_sim.scenario import load_scenario
+    loaded = load_scenario(str(ROOT / "config" / "scenarios" / (name + ".yaml")))
+    return dataclasses.replace(loaded, **changes) if changes else loaded
 
 
 @pytest.fixture(scope="session")

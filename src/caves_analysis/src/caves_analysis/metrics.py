@@ -11,8 +11,10 @@ recovery_time_s      from the first perturbation's start until the distance is b
                      there is no perturbation.
 mission_completed    S came within `goal_radius_m` of its last waypoint and the formation held.
 los_lost_s           per camera: time with line_of_sight false in tether_state.
-settling_time_s      last time a robot's planar command (x, y, yaw) exceeded 10 % of u_max
-                     (cmd_vel has no stamp: its n-th message answers the n-th camera frame).
+settling_time_s      last time a robot's ground-truth planar speed exceeded 10 % of u_max
+                     (0.01 m/s) or its yaw rate 25 % (0.05 rad/s): the paper's "velocities
+                     converge". U's yaw keeps a small oscillation (about 0.03 rad/s): Table A1
+                     has no linear yaw damping and the sim has no PX4 rate loop.
 """
 import math
 from dataclasses import dataclass
@@ -26,7 +28,6 @@ from caves_analysis.bagio import Series, read_topics
 TRUTH = {"auv": "/sim/auv/ground_truth", "asv": "/sim/asv/ground_truth"}
 DISTURBANCE = {"auv": "/sim/auv/disturbance", "asv": "/sim/asv/disturbance"}
 TETHER = {"auv": "/bluerov/tether_state", "asv": "/mallard/tether_state"}
-CMD = {"auv": "/bluerov/cmd_vel", "asv": "/mallard/cmd_vel"}
 PATH = "/mallard/path"
 PRE_WINDOW_S = 2.0
 RECOVERY_TOLERANCE_M = 0.05
@@ -98,8 +99,7 @@ def perturbation_start(series: Dict[str, Series]) -> Optional[float]:
 
 
 def compute_metrics(bag: Path, params: MetricParams = MetricParams()) -> Dict:
-    topics = list(TRUTH.values()) + list(DISTURBANCE.values()) + list(TETHER.values()) + \
-        list(CMD.values()) + [PATH]
+    topics = list(TRUTH.values()) + list(DISTURBANCE.values()) + list(TETHER.values()) + [PATH]
     series = read_topics(bag, topics, required=list(TRUTH.values()) + list(TETHER.values()))
     auv, asv = _positions(series[TRUTH["auv"]]), _positions(series[TRUTH["asv"]])
     t = series[TRUTH["auv"]].stamps[:min(len(auv), len(asv))]
@@ -123,13 +123,13 @@ def compute_metrics(bag: Path, params: MetricParams = MetricParams()) -> Dict:
         goal_reached = bool(np.any(np.hypot(asv[:, 0] - goal.x, asv[:, 1] - goal.y)
                                    < params.goal_radius_m))
     settle = 0.0
-    for topic in CMD.values():
+    for topic in TRUTH.values():
         s = series[topic]
-        busy = [i for i, m in enumerate(s.messages)
-                if max(abs(m.linear.x), abs(m.linear.y)) > 0.1 * params.u_max
-                or abs(m.angular.z) > 0.1 * params.u_max_yaw]
+        busy = [stamp for stamp, m in zip(s.stamps, s.messages)
+                if math.hypot(m.twist.twist.linear.x, m.twist.twist.linear.y) > 0.1 * params.u_max
+                or abs(m.twist.twist.angular.z) > 0.25 * params.u_max_yaw]
         if busy:
-            settle = max(settle, (busy[-1] + 1) * frame)
+            settle = max(settle, busy[-1] + frame - t[0])
     return {
         "max_projected_distance_m": float(np.max(d)),
         "final_projected_distance_m": float(d[-1]),

@@ -118,8 +118,8 @@ class Renderer:
         if r.blur_px > 0.0:
             image = cv2.GaussianBlur(image, (0, 0), r.blur_px)
         image = cv2.add(image, self.washout)
-        if dropped:   # glare over the whole frame: nothing left to detect
-            image = cv2.add(image, np.full_like(image, 200))
+        if dropped:   # glare over the whole frame: 2 % of the contrast left, near white
+            image = cv2.addWeighted(image, 0.02, image, 0.0, 245.0)
         noisy = image.astype(np.int16) + self.noise[self._frame % NOISE_BANK]
         self._frame += 1
         return np.clip(noisy, 0, 255).astype(np.uint8)

@@ -1,0 +1,103 @@
+"""The paper's experiments run as users run them (`./caves run`: own roscore on a free port, the
+physics node and both robot stacks, a bag), judged from the recorded bag."""
+import json
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from caves_analysis.bagio import read_topics
+from conftest import ROOT
+
+SCENARIOS = ROOT / "config" / "scenarios"
+
+
+def caves_run(out: Path, scenario: str, controller: str, *extra: str) -> dict:
+    result = subprocess.run([str(ROOT / "caves"), "run", str(SCENARIOS / (scenario + ".yaml")),
+                             "--controller", controller, "--out", str(out), *extra],
+                            capture_output=True, text=True, timeout=900)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert (out / "run.bag").exists()
+    return json.loads((out / "metrics.json").read_text())
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    cases = [("exp1_nominal", "vet"), ("exp2_perturbation", "vet"), ("exp2_perturbation", "baseline"),
+             ("exp3_lawnmower", "vet"), ("dropout", "vet"), ("dropout", "baseline")]
+    out = {}
+    for scenario, controller in cases:
+        d = tmp_path_factory.mktemp("%s_%s" % (scenario, controller))
+        out[scenario, controller] = (d, caves_run(d, scenario, controller))
+    return out
+
+
+def final_positions(bag: Path):
+    s = read_topics(bag, ["/sim/auv/ground_truth", "/sim/asv/ground_truth"])
+    return [np.array([[m.pose.pose.position.x, m.pose.pose.position.y, m.pose.pose.position.z]
+                      for m in s[t].messages]) for t in ("/sim/auv/ground_truth", "/sim/asv/ground_truth")]
+
+
+def test_every_frame_was_answered_and_the_bag_is_complete(runs):
+    for (scenario, controller), (d, m) in runs.items():
+        assert m["unanswered_frames"] == 0, (scenario, controller)
+        assert m["sim_time_s"] == pytest.approx({"exp1_nominal": 40, "exp2_perturbation": 60,
+                                                 "exp3_lawnmower": 240, "dropout": 60}[scenario],
+                                                abs=0.1)
+        assert m["real_time_factor"] > 1.0
+
+
+def test_exp1_both_robots_converge_and_settle(runs):
+    d, m = runs["exp1_nominal", "vet"]
+    auv, asv = final_positions(d / "run.bag")
+    assert asv[-1][:2] == pytest.approx([1.0, 1.0], abs=0.05)
+    assert auv[-1][:2] == pytest.approx([1.0, 1.0], abs=0.05)
+    assert m["mission_completed"] and not m["formation_broken"]
+    assert m["settling_time_s"] < 35.0   # the paper: by 20 s; ours about 30 (docs/simulation.md)
+    tether = read_topics(d / "run.bag", ["/bluerov/tether_state"])["/bluerov/tether_state"]
+    late = [abs(s.error_x) + abs(s.error_y) for t, s in zip(tether.stamps, tether.messages) if t > 30]
+    assert max(late) < 0.05                     # tether state settled near xi_d = 0
+
+
+def test_exp2_vet_recovers_the_baseline_breaks(runs):
+    _, vet = runs["exp2_perturbation", "vet"]
+    _, base = runs["exp2_perturbation", "baseline"]
+    assert vet["perturbation_start_s"] is not None
+    assert not vet["formation_broken"] and vet["max_projected_distance_m"] < 0.6
+    assert vet["recovery_time_s"] is not None and vet["mission_completed"]
+    assert base["formation_broken"] and not base["mission_completed"]
+
+
+def test_exp3_vet_completes_the_lawnmower_within_0_2_m(runs):
+    _, m = runs["exp3_lawnmower", "vet"]
+    assert m["mission_completed"] and m["max_projected_distance_m"] < 0.2
+
+
+def test_dropout_vet_holds_the_baseline_breaks(runs):
+    _, vet = runs["dropout", "vet"]
+    _, base = runs["dropout", "baseline"]
+    assert vet["los_lost_s"]["auv"] >= 4.5 and vet["los_lost_s"]["asv"] < 0.5   # U blind, S not
+    assert not vet["formation_broken"] and vet["max_projected_distance_m"] < 0.3
+    assert base["formation_broken"]
+
+
+def test_render_mode_through_the_real_detector_nodelet(tmp_path):
+    m = caves_run(tmp_path, "exp1_nominal", "vet", "--camera-mode", "render")
+    assert m["camera_mode"] == "render" and m["unanswered_frames"] == 0
+    assert m["mission_completed"] and m["max_projected_distance_m"] < 0.2
+    s = read_topics(tmp_path / "run.bag", ["/bluerov/tag_detections", "/mallard/tag_detections"])
+    for topic, series in s.items():
+        seen = [d for msg in series.messages for d in msg.detections]
+        assert len(seen) > 0.9 * len(series.messages), topic
+        # libapriltag's own measure: the geometric cameras leave it at 0
+        assert min(d.decision_margin for d in seen) > 15.0, topic
+
+
+def test_a_bad_scenario_is_refused_before_anything_starts(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text((SCENARIOS / "exp1_nominal.yaml").read_text().replace("parameters: sim",
+                                                                         "parameters: pool"))
+    result = subprocess.run([str(ROOT / "caves"), "run", str(bad), "--out", str(tmp_path / "o")],
+                            capture_output=True, text=True, timeout=60)
+    assert result.returncode == 1 and "parameters: expected one of sim | tank" in result.stderr

@@ -1,0 +1,75 @@
+"""The 'no communication' constraint, checked on the running simulation's topic graph: no node of
+one robot subscribes to the other robot's topics or to any ground truth."""
+import os
+import subprocess
+import time
+
+import pytest
+import rosgraph
+
+from caves_sim.runner import _stop, free_port
+from conftest import ROOT
+
+NAMESPACES = {"/bluerov/": "/mallard/", "/mallard/": "/bluerov/"}
+SHARED = {"/clock", "/rosout"}
+EXPECTED = {"/bluerov/vet_controller", "/mallard/vet_controller", "/mallard/mission_planner",
+            "/bluerov/tag_detector", "/mallard/tag_detector"}
+
+
+@pytest.fixture
+def running_sim(tmp_path):
+    port = free_port()
+    uri = "http://127.0.0.1:%d" % port
+    env = dict(os.environ, ROS_MASTER_URI=uri, ROS_LOG_DIR=str(tmp_path), ROS_HOME=str(tmp_path))
+    core = subprocess.Popen(["roscore", "-p", str(port)], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.STDOUT, env=env, start_new_session=True)
+    launch = None
+    try:
+        master = rosgraph.Master("/topic_graph_test", master_uri=uri)
+        deadline = time.monotonic() + 30
+        while not master.is_online():
+            assert time.monotonic() < deadline, "roscore did not start"
+            time.sleep(0.05)
+        with open(tmp_path / "launch.log", "w") as log:
+            # render mode, so the detector nodelets are in the graph too; the lawnmower is long
+            launch = subprocess.Popen(
+                ["roslaunch", str(ROOT / "launch" / "sim.launch"),
+                 "scenario:=%s" % (ROOT / "config" / "scenarios" / "exp3_lawnmower.yaml"),
+                 "camera_mode:=render"], stdout=log, stderr=subprocess.STDOUT, env=env,
+                start_new_session=True)
+        yield master
+    finally:
+        _stop(launch)
+        _stop(core)
+
+
+def subscriptions(master):
+    _, subscribers, _ = master.getSystemState()
+    by_node = {}
+    for topic, nodes in subscribers:
+        for node in nodes:
+            by_node.setdefault(node, set()).add(topic)
+    return by_node
+
+
+def test_no_robot_reads_the_other_or_the_ground_truth(running_sim):
+    deadline = time.monotonic() + 90
+    while True:
+        by_node = subscriptions(running_sim)
+        if EXPECTED <= set(by_node) and "/bluerov/camera/image_raw" in by_node.get(
+                "/bluerov/tag_detector", set()) | by_node.get("/bluerov/vision_manager", set()):
+            break
+        assert time.monotonic() < deadline, "the stacks did not come up: %s" % sorted(by_node)
+        time.sleep(0.2)
+    checked = 0
+    for node, topics in by_node.items():
+        for own, other in NAMESPACES.items():
+            if node.startswith(own):
+                checked += 1
+                for topic in topics:
+                    assert not topic.startswith(other), "%s reads %s" % (node, topic)
+                    assert not topic.startswith("/sim/"), "%s reads ground truth %s" % (node, topic)
+                    assert topic.startswith(own) or topic in SHARED, "%s reads %s" % (node, topic)
+    assert checked >= len(EXPECTED)
+    readers = {n for n, topics in by_node.items() if any(t.startswith("/sim/") for t in topics)}
+    assert readers <= {"/record"}
