@@ -4,11 +4,12 @@ SHELL := /bin/bash
 .DEFAULT_GOAL := help
 VENV_STAMP := .venv/.installed-requirements
 
-.PHONY: help setup apt venv build test lint bench clean
+.PHONY: help setup apt venv build test lint demo bench clean
 
 help:
 	@echo "make setup   install Debian packages, .venv and build the workspace"
-	@echo "make test    setup, then catkin_lint, pytest, gtest and rostest"
+	@echo "make demo    setup, then the paper's experiments in simulation, VET against the baseline"
+	@echo "make test    setup, then catkin_lint, pytest, gtest, rostest and the simulated runs"
 	@echo "make bench   benchmarks of the detector: printed and saved in out/bench/"
 	@echo "make clean   remove build/, devel/ and .venv/"
 
@@ -33,6 +34,9 @@ lint: setup
 
 test: setup
 	@scripts/run_tests.sh all
+
+demo: setup
+	@source scripts/ros_env.sh && python -m caves_sim.demo --out out/demo
 
 bench: setup
 	@scripts/bench.sh

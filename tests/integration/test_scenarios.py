@@ -101,3 +101,19 @@ def test_a_bad_scenario_is_refused_before_anything_starts(tmp_path):
     result = subprocess.run([str(ROOT / "caves"), "run", str(bad), "--out", str(tmp_path / "o")],
                             capture_output=True, text=True, timeout=60)
     assert result.returncode == 1 and "parameters: expected one of sim | tank" in result.stderr
+
+
+def test_deterministic_for_a_seed_and_equal_to_the_in_process_loop(runs, tmp_path):
+    from caves_control.config import load_config
+    from caves_sim.closed_loop import run
+    from caves_sim.scenario import load_scenario
+    from caves_sim.sim_config import load_sim_config
+    first, _ = runs["exp2_perturbation", "vet"]
+    caves_run(tmp_path, "exp2_perturbation", "vet")
+    a_auv, a_asv = final_positions(first / "run.bag")
+    b_auv, b_asv = final_positions(tmp_path / "run.bag")
+    assert np.array_equal(a_auv, b_auv) and np.array_equal(a_asv, b_asv)
+    trace = run(load_config(str(ROOT / "config" / "vet.yaml")),
+                load_sim_config(str(ROOT / "config" / "sim.yaml")),
+                load_scenario(str(SCENARIOS / "exp2_perturbation.yaml")), "vet")
+    assert np.allclose(np.array(trace.auv)[:, :3], a_auv, atol=1e-9)

@@ -20,7 +20,7 @@ from typing import Dict
 import rospy
 from caves_msgs.msg import Depth, ImagePoint, TagDetection, TagDetectionArray, TetherState
 from geometry_msgs.msg import PoseStamped as PoseStampedType, Twist, WrenchStamped
-from nav_msgs.msg import Odometry
+from nav_msgs.msg import Odometry, Path
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, Imu
 
@@ -118,10 +118,11 @@ class PhysicsNode:
                 sys.exit(1)
             time.sleep(0.02)
 
-    def publish_frame(self, stamp: rospy.Time) -> None:
+    def publish_sensors(self, stamp: rospy.Time, draw: bool = True) -> None:
+        """U's depth and IMU, S's SLAM pose. ``draw=False`` repeats the noise-free truth, for the
+        wait before the first frame, so that the noise drawn in a run does not depend on it."""
         w = self.world
-        self.clock_pub.publish(Clock(clock=stamp))
-        s = w.sensors()
+        s = w.sensors() if draw else w.true_sensors()
         depth = Depth()
         depth.header.stamp, depth.header.frame_id, depth.z = stamp, self.ns["auv"][1:] + "/base_link", s.auv_depth
         imu = Imu()
@@ -136,6 +137,11 @@ class PhysicsNode:
         self.depth_pub.publish(depth)
         self.imu_pub.publish(imu)
         self.pose_pub.publish(pose)
+
+    def publish_frame(self, stamp: rospy.Time) -> None:
+        w = self.world
+        self.clock_pub.publish(Clock(clock=stamp))
+        self.publish_sensors(stamp)
         for r in ROBOTS:
             v = w.vehicle(r)
             odom = Odometry()
@@ -189,8 +195,23 @@ class PhysicsNode:
         info.P = [c.fx, 0.0, c.cx, 0.0, 0.0, c.fy, c.cy, 0.0, 0.0, 0.0, 1.0, 0.0]
         return info
 
+    def wait_for_mission(self) -> None:
+        """S's planner publishes its path once it has S's first pose: the world publishes its
+        initial instant until the path exists, so that S starts on the same frame every run."""
+        got = threading.Event()
+        sub = rospy.Subscriber(self.ns["asv"] + "/path", Path, lambda _m: got.set(), queue_size=1)
+        deadline = time.monotonic() + 30.0
+        while not got.is_set() and not rospy.is_shutdown():
+            if time.monotonic() > deadline:
+                rospy.logfatal("physics: S's mission planner published no path within 30 s")
+                sys.exit(1)
+            self.publish_sensors(rospy.Time.from_sec(self.world.time), draw=False)
+            got.wait(0.1)
+        sub.unregister()
+
     def run(self) -> None:
         self.wait_for_stacks()
+        self.wait_for_mission()
         frames = int(round(self.scenario.duration * self.sim.camera_rate_hz))
         rospy.loginfo("physics: %s, %s cameras, %d frames", self.scenario.name, self.mode, frames)
         start = time.monotonic()

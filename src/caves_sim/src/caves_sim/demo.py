@@ -1,0 +1,109 @@
+"""make demo: the paper's simulated experiments, VET beside the baseline, and a table.
+
+Runs exp1-3 and the dropout scenario for both controllers with ./caves run's machinery (each on
+its own master), shows progress with an ETA, keeps going when a run fails (reporting its log),
+and writes OUT/summary.md and OUT/summary.json beside each run's bag and metrics.
+"""
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Dict, List, Optional, Tuple
+
+from caves_sim.runner import ROOT, RunError, run
+from caves_sim.scenario import load_scenario
+
+SCENARIOS = ("exp1_nominal", "exp2_perturbation", "exp3_lawnmower", "dropout")
+CONTROLLERS = ("vet", "baseline")
+
+
+def claims(results: Dict[Tuple[str, str], Optional[dict]]) -> List[Tuple[str, Optional[bool], str]]:
+    """The paper's claims, checked against our runs: (claim, held, the numbers)."""
+    def get(s, c):
+        return results.get((s, c))
+
+    out = []
+    vet, base = get("exp2_perturbation", "vet"), get("exp2_perturbation", "baseline")
+    if vet and base:
+        out.append(("exp2: VET keeps the formation through the perturbation and recovers",
+                    not vet["formation_broken"] and vet["recovery_time_s"] is not None,
+                    "max %.2f m, back to the pre-perturbation distance %s s after the push"
+                    % (vet["max_projected_distance_m"], "never" if vet["recovery_time_s"] is None
+                       else "%.1f" % vet["recovery_time_s"])))
+        out.append(("exp2: the baseline breaks beyond 0.6 m", base["formation_broken"],
+                    "final %.2f m" % base["final_projected_distance_m"]))
+    lawn = get("exp3_lawnmower", "vet")
+    if lawn:
+        out.append(("exp3: VET completes the lawnmower below 0.2 m",
+                    lawn["mission_completed"] and lawn["max_projected_distance_m"] < 0.2,
+                    "max %.3f m, completed %s" % (lawn["max_projected_distance_m"],
+                                                  lawn["mission_completed"])))
+    vet, base = get("dropout", "vet"), get("dropout", "baseline")
+    if vet and base:
+        out.append(("dropout: VET holds the formation while U's camera is blind",
+                    not vet["formation_broken"],
+                    "U blind %.1f s, max %.2f m" % (vet["los_lost_s"]["auv"], vet["max_projected_distance_m"])))
+        out.append(("dropout: the baseline breaks", base["formation_broken"],
+                    "final %.2f m" % base["final_projected_distance_m"]))
+    exp1 = get("exp1_nominal", "vet")
+    if exp1:
+        out.append(("exp1: velocities settle (paper: by 20 s)", exp1["settling_time_s"] <= 20.0,
+                    "settled at %.1f s" % exp1["settling_time_s"]))
+    return out
+
+
+def table(results: Dict[Tuple[str, str], Optional[dict]], failures: Dict[Tuple[str, str], str]) -> str:
+    lines = ["| scenario | controller | max distance m | final m | formation | recovery s | "
+             "mission | LoS lost U / S s | real-time factor |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for (s, c), m in results.items():
+        if m is None:
+            lines.append("| %s | %s | FAILED: %s |||||||" % (s, c, failures[s, c]))
+            continue
+        lines.append("| %s | %s | %.3f | %.3f | %s | %s | %s | %.1f / %.1f | %.1fx |" % (
+            s, c, m["max_projected_distance_m"], m["final_projected_distance_m"],
+            "broken" if m["formation_broken"] else "kept",
+            "-" if m["recovery_time_s"] is None else "%.1f" % m["recovery_time_s"],
+            "done" if m["mission_completed"] else "not done", m["los_lost_s"]["auv"],
+            m["los_lost_s"]["asv"], m["real_time_factor"]))
+    lines += ["", "| the paper's claim | held | ours |", "|---|---|---|"]
+    for claim, held, numbers in claims(results):
+        lines.append("| %s | %s | %s |" % (claim, "yes" if held else "NO", numbers))
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="make demo", description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=ROOT / "out" / "demo")
+    args = parser.parse_args(argv)
+    cases = [(s, c) for s in SCENARIOS for c in CONTROLLERS]
+    durations = {s: load_scenario(str(ROOT / "config" / "scenarios" / (s + ".yaml"))).duration
+                 for s in SCENARIOS}
+    total_sim = sum(durations[s] for s, _ in cases)
+    results: Dict[Tuple[str, str], Optional[dict]] = {}
+    failures: Dict[Tuple[str, str], str] = {}
+    started, done_sim = time.monotonic(), 0.0
+    for i, (s, c) in enumerate(cases, start=1):
+        elapsed = time.monotonic() - started
+        eta = "" if done_sim == 0 else ", ETA %.0f s" % (elapsed / done_sim * (total_sim - done_sim))
+        print("[%d/%d] %s with %s (%.0f s simulated)%s" % (i, len(cases), s, c, durations[s], eta),
+              flush=True)
+        try:
+            results[s, c] = run(ROOT / "config" / "scenarios" / (s + ".yaml"), c, args.out / ("%s_%s" % (s, c)))
+        except RunError as error:
+            results[s, c], failures[s, c] = None, str(error)
+            print("    FAILED: %s" % error, flush=True)
+        done_sim += durations[s]
+    text = table(results, failures)
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "summary.md").write_text(text)
+    (args.out / "summary.json").write_text(json.dumps(
+        {"%s/%s" % k: v for k, v in results.items()}, indent=2) + "\n")
+    print("\n" + text)
+    print("runs, bags and metrics in %s (%.0f s)" % (args.out, time.monotonic() - started))
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
