@@ -3,7 +3,8 @@
 #  1. bench_detector: the detector core alone, ms per frame (full frame vs ROI tracking,
 #     decimate 1/2, threads 1/2, rendered sequence and real photographs);
 #  2. ../shared/bench/detector_bench.py: the TagDetector nodelet measured from outside, as a user
-#     sees it (recall, latency, CPU per frame of the manager), for the configurations below.
+#     sees it (recall, latency, CPU per frame of the manager), for the configurations below;
+#  3. the simulator's real-time factor on exp3 (the lawnmower) in both camera modes.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/ros_env.sh
@@ -26,5 +27,11 @@ for config in "roi 2.0 1 true" "full 2.0 1 false" "roi 1.0 1 true" "full 2.0 2 f
     --cmd "exec roslaunch $PWD/launch/detector.launch image:=/camera/image id_whitelist:=[1] decimate:=$decimate threads:=$threads roi_tracking:=$roi" \
     --image-topic /camera/image --det-topic /tag_detections --det-list detections --id-field id \
     --corners-field corners --out "out/bench/$label.json" > /dev/null
+done
+echo "== simulation real-time factor: exp3_lawnmower, both camera modes (out/bench/sim_*.json)"
+for mode in geometric render; do
+  ./caves run config/scenarios/exp3_lawnmower.yaml --controller vet --camera-mode "$mode" \
+    --out "out/bench/sim_$mode" > /dev/null
+  cp "out/bench/sim_$mode/metrics.json" "out/bench/sim_$mode.json"
 done
 /usr/bin/python3 scripts/bench_table.py out/bench | tee out/bench/summary.md

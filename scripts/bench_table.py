@@ -25,5 +25,16 @@ def main(directory: str) -> None:
             r["cpu_s_per_frame"] * 1e3, r["peak_rss_mb"]))
 
 
+    print("\nSimulation, exp3_lawnmower with VET (./caves run)\n")
+    print("| camera mode | simulated s | physics loop wall s | real-time factor | whole run wall s |")
+    print("|---|---|---|---|---|")
+    for mode in ("geometric", "render"):
+        path = root / ("sim_%s.json" % mode)
+        if path.exists():
+            r = json.loads(path.read_text())
+            print("| %s | %.0f | %.1f | %.1fx | %.1f |" % (mode, r["sim_time_s"], r["wall_time_s"],
+                                                         r["real_time_factor"], r["run_wall_time_s"]))
+
+
 if __name__ == "__main__":
     main(sys.argv[1] if len(sys.argv) > 1 else "out/bench")

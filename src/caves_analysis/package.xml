@@ -12,4 +12,5 @@
   <build_depend>python3-catkin-pkg</build_depend>
   <exec_depend>caves_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <!-- rosbags (PyPI, no rosdep key): installed into .venv from requirements.txt -->
 </package>

@@ -12,6 +12,7 @@
   <buildtool_depend>python3-setuptools</buildtool_depend>
   <build_depend>python3-catkin-pkg</build_depend>
 
+  <exec_depend>caves_analysis</exec_depend>
   <exec_depend>caves_control</exec_depend>
   <exec_depend>caves_msgs</exec_depend>
   <exec_depend>caves_vision</exec_depend>
@@ -21,6 +22,8 @@
   <exec_depend>python3-opencv</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>rosbag</exec_depend>
+  <exec_depend>rosgraph</exec_depend>
+  <exec_depend>roslaunch</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>rospy</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>

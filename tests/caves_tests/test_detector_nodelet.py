@@ -1,10 +1,12 @@
 #!/usr/bin/env python3
-"""rostest node: caves_vision/TagDetector in a nodelet manager, fed rendered frames at 30 Hz."""
+"""rostest node: caves_vision/TagDetector, in a nodelet manager or as its standalone node
+(~standalone), fed rendered frames at 30 Hz."""
 import subprocess
 import unittest
 
 import cv2
 import numpy as np
+import roslib.packages
 import rospy
 import rostest
 from caves_msgs.msg import TagDetectionArray
@@ -122,6 +124,14 @@ class DetectorNodeletTest(unittest.TestCase):
         self.assertEqual((shown.encoding, shown.width, shown.height), ("bgr8", W, H))
 
     def test_5_invalid_parameter_refuses_the_load(self) -> None:
+        if rospy.get_param("~standalone", False):
+            # the standalone node refuses to start, naming the parameter
+            node = roslib.packages.find_node("caves_vision", "tag_detector_node")[0]
+            result = subprocess.run([node, "__name:=bad_detector", "_decimate:=0.5"],
+                                    capture_output=True, text=True, timeout=30)
+            self.assertNotEqual(result.returncode, 0)
+            self.assertIn("invalid parameter ~decimate", result.stdout + result.stderr)
+            return
         rosout = Collector("/rosout", Log)  # every node publishes its log here
         self.assertTrue(wait_connected_subscriber(rosout))
         result = subprocess.run(
