@@ -45,6 +45,18 @@ def config(config_tree):
     return parse_config(config_tree)
 
 
+def edit_tree(tree, dotted: str, value) -> None:
+    """Set (or, with value KeyError, delete) the key at a dotted path; numbers index lists."""
+    node = tree
+    *path, last = dotted.split(".")
+    for key in path:
+        node = node[int(key)] if isinstance(node, list) else node[key]
+    if value is KeyError:
+        del node[last]
+    else:
+        node[last] = value
+
+
 def square(cx: float, cy: float, side: float, yaw: float = 0.0):
     """Corners a, b, c, d of a square tag of edge ``side`` px centred at (cx, cy), turned by yaw
     about the optical axis (clockwise on the screen for yaw > 0)."""

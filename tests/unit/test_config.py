@@ -2,7 +2,7 @@
 import pytest
 
 from caves_control.config import ConfigError, load_config, parse_config
-from conftest import CONFIG_PATH
+from conftest import CONFIG_PATH, edit_tree
 
 
 def test_shipped_config_has_both_paper_parameter_sets():
@@ -20,15 +20,6 @@ def test_shipped_config_has_both_paper_parameter_sets():
     assert (c.camera.width, c.camera.height) == (640, 480)
 
 
-def _set(tree, dotted, value):
-    node = tree
-    *path, last = dotted.split(".")
-    for key in path:
-        node = node[key]
-    if value is KeyError:
-        del node[last]
-    else:
-        node[last] = value
 
 
 @pytest.mark.parametrize("key,value,message", [
@@ -56,7 +47,7 @@ def _set(tree, dotted, value):
     ("colour", "red", "colour: unknown key"),
 ])
 def test_bad_values_are_refused_naming_the_key(tree, key, value, message):
-    _set(tree, key, value)
+    edit_tree(tree, key, value)
     with pytest.raises(ConfigError) as error:
         parse_config(tree)
     assert message in str(error.value)

@@ -8,7 +8,7 @@ import yaml
 from caves_control.validation import ConfigError
 from caves_sim.scenario import load_scenario, parse_scenario
 from caves_sim.sim_config import parse_sim_config
-from conftest import ROOT
+from conftest import ROOT, edit_tree
 
 SCENARIOS = sorted((ROOT / "config" / "scenarios").glob("*.yaml"))
 
@@ -23,15 +23,6 @@ def exp2():
     return yaml.safe_load((ROOT / "config" / "scenarios" / "exp2_perturbation.yaml").read_text())
 
 
-def edit(tree, dotted, value):
-    node = tree
-    *path, last = dotted.split(".")
-    for key in path:
-        node = node[int(key)] if isinstance(node, list) else node[key]
-    if value is KeyError:
-        del node[last]
-    else:
-        node[last] = value
 
 
 @pytest.mark.parametrize("key,value,message", [
@@ -54,7 +45,7 @@ def edit(tree, dotted, value):
     ("break_distance_m", 0.0, "break_distance_m: must be > 0"),
 ])
 def test_bad_scenarios_are_refused_naming_the_key(exp2, key, value, message):
-    edit(exp2, key, value)
+    edit_tree(exp2, key, value)
     with pytest.raises(ConfigError) as error:
         parse_scenario(exp2)
     assert message in str(error.value)
@@ -82,7 +73,7 @@ def sim_tree():
     ("sensors.gps", 1.0, "sensors.gps: unknown key"),
 ])
 def test_bad_sim_configs_are_refused_naming_the_key(sim_tree, key, value, message):
-    edit(sim_tree, key, value)
+    edit_tree(sim_tree, key, value)
     with pytest.raises(ConfigError) as error:
         parse_sim_config(sim_tree)
     assert message in str(error.value)

@@ -6,11 +6,10 @@ Every error is a ConfigError naming the offending key by its dotted path, e.g.
 from dataclasses import dataclass
 from typing import Any, Dict, Mapping, Sequence, Tuple
 
-import yaml
-
 from caves_control.frames import PinholeCamera, Pose
 from caves_control.tether_law import TetherGains
-from caves_control.validation import ConfigError, boolean, integer, mapping, number, vector
+from caves_control.validation import (ConfigError, boolean, integer, load_yaml, mapping, number,
+                                      vector)
 
 ROBOTS = ("auv", "asv")
 AUV_AXES = ("x", "y", "z", "roll", "pitch", "yaw")
@@ -189,11 +188,4 @@ def parse_config(node: Any) -> VetConfig:
 
 
 def load_config(path: str) -> VetConfig:
-    try:
-        with open(path, encoding="utf-8") as stream:
-            tree = yaml.safe_load(stream)
-    except OSError as error:
-        raise ConfigError("cannot read %s: %s" % (path, error)) from error
-    except yaml.YAMLError as error:
-        raise ConfigError("%s is not valid YAML: %s" % (path, error)) from error
-    return parse_config(tree)
+    return parse_config(load_yaml(path))

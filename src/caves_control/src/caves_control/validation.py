@@ -2,6 +2,8 @@
 import math
 from typing import Any, Mapping, Sequence, Tuple
 
+import yaml
+
 
 class ConfigError(ValueError):
     pass
@@ -56,3 +58,15 @@ def boolean(node: Mapping[str, Any], key: str, path: str) -> bool:
     if not isinstance(value, bool):
         raise ConfigError("%s.%s: expected true or false, got %r" % (path, key, value))
     return value
+
+
+def load_yaml(path: str, what: str = "") -> Any:
+    """The YAML tree of a file; an unreadable or invalid file is a ConfigError saying which."""
+    name = "%s %s" % (what, path) if what else str(path)
+    try:
+        with open(path, encoding="utf-8") as stream:
+            return yaml.safe_load(stream)
+    except OSError as error:
+        raise ConfigError("cannot read %s: %s" % (name, error)) from error
+    except yaml.YAMLError as error:
+        raise ConfigError("%s is not valid YAML: %s" % (name, error)) from error

@@ -13,9 +13,7 @@ Optional: break_distance_m (0.6), description.
 from dataclasses import dataclass
 from typing import Any, Sequence, Tuple
 
-import yaml
-
-from caves_control.validation import ConfigError, mapping, number, vector
+from caves_control.validation import ConfigError, load_yaml, mapping, number, vector
 
 ROBOTS = ("auv", "asv")
 TRIGGERS = ("time", "y_above", "y_below", "x_above", "x_below")
@@ -167,14 +165,7 @@ def parse_scenario(tree: Any) -> Scenario:
 
 
 def load_scenario(path: str) -> Scenario:
-    try:
-        with open(path, encoding="utf-8") as stream:
-            tree = yaml.safe_load(stream)
-    except OSError as error:
-        raise ConfigError("cannot read scenario %s: %s" % (path, error)) from error
-    except yaml.YAMLError as error:
-        raise ConfigError("scenario %s is not valid YAML: %s" % (path, error)) from error
-    return parse_scenario(tree)
+    return parse_scenario(load_yaml(path, "scenario"))
 
 
 def triggered(p: Perturbation, time: float, position: Sequence[float]) -> bool:

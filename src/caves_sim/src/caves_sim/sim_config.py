@@ -2,9 +2,7 @@
 from dataclasses import dataclass
 from typing import Any, Tuple
 
-import yaml
-
-from caves_control.validation import ConfigError, mapping, number, vector
+from caves_control.validation import ConfigError, load_yaml, mapping, number, vector
 from caves_sim.vehicles import Thruster, VehicleParams
 
 AUV_DOF = (True,) * 6
@@ -137,5 +135,4 @@ def parse_sim_config(tree: Any) -> SimConfig:
 
 
 def load_sim_config(path: str) -> SimConfig:
-    with open(path, encoding="utf-8") as stream:
-        return parse_sim_config(yaml.safe_load(stream))
+    return parse_sim_config(load_yaml(path, "simulator configuration"))
