@@ -62,4 +62,7 @@ case "${1:-all}" in
   *) echo "usage: $0 all | lint" >&2; exit 2 ;;
 esac
 python scripts/test_summary.py "$results" || status=1
+# catkin's own verdict on the same JUnit files, as a second check
+catkin_test_results "$results" > build/catkin_test_results.log 2>&1 \
+  || { echo "catkin_test_results reports failures (build/catkin_test_results.log)"; status=1; }
 exit $status

@@ -57,6 +57,15 @@ def edit_tree(tree, dotted: str, value) -> None:
         node[last] = value
 
 
+def assert_refused(parse, tree, key: str, value, message: str) -> None:
+    """parse(tree) with ``key`` set to ``value`` raises a ConfigError containing ``message``."""
+    from caves_control.validation import ConfigError
+    edit_tree(tree, key, value)
+    with pytest.raises(ConfigError) as error:
+        parse(tree)
+    assert message in str(error.value)
+
+
 def square(cx: float, cy: float, side: float, yaw: float = 0.0):
     """Corners a, b, c, d of a square tag of edge ``side`` px centred at (cx, cy), turned by yaw
     about the optical axis (clockwise on the screen for yaw > 0)."""

@@ -2,7 +2,7 @@
 import pytest
 
 from caves_control.config import ConfigError, load_config, parse_config
-from conftest import CONFIG_PATH, edit_tree
+from conftest import CONFIG_PATH, assert_refused
 
 
 def test_shipped_config_has_both_paper_parameter_sets():
@@ -47,10 +47,7 @@ def test_shipped_config_has_both_paper_parameter_sets():
     ("colour", "red", "colour: unknown key"),
 ])
 def test_bad_values_are_refused_naming_the_key(tree, key, value, message):
-    edit_tree(tree, key, value)
-    with pytest.raises(ConfigError) as error:
-        parse_config(tree)
-    assert message in str(error.value)
+    assert_refused(parse_config, tree, key, value, message)
 
 
 def test_unknown_parameter_set_is_named(config):

@@ -1,6 +1,4 @@
 """Scenario files and config/sim.yaml: the shipped ones parse; bad keys are named."""
-import copy
-from pathlib import Path
 
 import pytest
 import yaml
@@ -8,7 +6,7 @@ import yaml
 from caves_control.validation import ConfigError
 from caves_sim.scenario import load_scenario, parse_scenario
 from caves_sim.sim_config import parse_sim_config
-from conftest import ROOT, edit_tree
+from conftest import ROOT, assert_refused
 
 SCENARIOS = sorted((ROOT / "config" / "scenarios").glob("*.yaml"))
 
@@ -45,10 +43,7 @@ def exp2():
     ("break_distance_m", 0.0, "break_distance_m: must be > 0"),
 ])
 def test_bad_scenarios_are_refused_naming_the_key(exp2, key, value, message):
-    edit_tree(exp2, key, value)
-    with pytest.raises(ConfigError) as error:
-        parse_scenario(exp2)
-    assert message in str(error.value)
+    assert_refused(parse_scenario, exp2, key, value, message)
 
 
 def test_lawnmower_and_waypoint_missions(exp2):
@@ -73,10 +68,7 @@ def sim_tree():
     ("sensors.gps", 1.0, "sensors.gps: unknown key"),
 ])
 def test_bad_sim_configs_are_refused_naming_the_key(sim_tree, key, value, message):
-    edit_tree(sim_tree, key, value)
-    with pytest.raises(ConfigError) as error:
-        parse_sim_config(sim_tree)
-    assert message in str(error.value)
+    assert_refused(parse_sim_config, sim_tree, key, value, message)
 
 
 def test_thruster_direction_must_be_a_unit_vector(sim_tree):
