@@ -1,6 +1,7 @@
 <!-- The closed-loop simulation: the physics node (the world, /clock, both cameras) and both
      robots' stacks, each in its namespace and blind to the other's topics.
      roslaunch launch/sim.launch scenario:=$PWD/config/scenarios/exp2_perturbation.yaml controller:=vet
+     (add real_time:=true rviz:=true to watch it; camera_mode:=render for the camera images)
      `./caves run` starts the same headless on its own master and records the bag. -->
 <launch>
   <arg name="scenario" doc="scenario file (config/scenarios/*.yaml), absolute path"/>
@@ -10,6 +11,7 @@
             nodelets are started unless it is geometric)"/>
   <arg name="bag" default="" doc="record the analysis topics to this bag ('' = no bag)"/>
   <arg name="real_time" default="false" doc="keep pace with the wall clock"/>
+  <arg name="rviz" default="false" doc="show the world, the tether and the cameras (config/caves.rviz)"/>
   <arg name="vet_config" default="$(dirname)/../config/vet.yaml"/>
   <arg name="sim_config" default="$(dirname)/../config/sim.yaml"/>
   <arg name="detector_config" default="$(dirname)/../config/detector.yaml"/>
@@ -63,6 +65,8 @@
       <param name="area" command="$(arg value) planner-area $(arg sim_config)"/>
     </node>
   </group>
+
+  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(dirname)/../config/caves.rviz"/>
 
   <node if="$(eval bag != '')" pkg="rosbag" type="record" name="record"
         args="-O $(arg bag) /sim/auv/ground_truth /sim/asv/ground_truth /sim/auv/disturbance

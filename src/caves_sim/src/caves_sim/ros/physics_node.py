@@ -3,7 +3,7 @@ controllers: each camera frame is answered by both (their tether_state for that 
 cmd_vel) before the world moves on, so runs are as fast as the loop allows and deterministic for
 a seed. With ~real_time:=true it also keeps pace with the wall clock (for rviz).
 
-Publishes  /clock; U: /bluerov/depth, /bluerov/imu/data; S: /mallard/pose; per camera either
+Publishes  /clock; /sim/markers for rviz (only while subscribed); U: /bluerov/depth, /bluerov/imu/data; S: /mallard/pose; per camera either
            <ns>/tag_detections (geometric) or <ns>/camera/image_raw + camera_info (render);
            ground truth for analysis only: /sim/<robot>/ground_truth (nav_msgs/Odometry),
            /sim/<robot>/disturbance (geometry_msgs/WrenchStamped, world frame).
@@ -23,10 +23,12 @@ from geometry_msgs.msg import PoseStamped as PoseStampedType, Twist, WrenchStamp
 from nav_msgs.msg import Odometry, Path
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, Imu
+from visualization_msgs.msg import MarkerArray
 
 from caves_control.config import ConfigError, parse_config
 from caves_control.frames import quaternion_from_rotation, rotation_from_rpy
 from caves_sim.cameras import Camera, Renderer
+from caves_sim.ros.markers import world_markers
 from caves_sim.scenario import load_scenario
 from caves_sim.sim_config import load_sim_config
 from caves_sim.world import World
@@ -77,6 +79,8 @@ class PhysicsNode:
                                for r in ROBOTS}
             self.info_pub = {r: rospy.Publisher(ns[r] + "/camera/camera_info", CameraInfo,
                                                 queue_size=None) for r in ROBOTS}
+        self.marker_pub = rospy.Publisher("/sim/markers", MarkerArray, queue_size=1)
+        self.states: Dict[str, TetherState] = {}
         self.cond = threading.Condition()
         self.commands: Dict[str, tuple] = {r: (0.0,) * 6 for r in ROBOTS}
         self.cmd_count = {r: 0 for r in ROBOTS}
@@ -97,6 +101,7 @@ class PhysicsNode:
 
     def on_state(self, msg: TetherState, robot: str) -> None:
         with self.cond:
+            self.states[robot] = msg
             self.answered[robot] = max(self.answered[robot], msg.header.stamp.to_sec())
             self.cond.notify_all()
 
@@ -159,6 +164,12 @@ class PhysicsNode:
             f.header.stamp, f.header.frame_id = stamp, "map"
             f.wrench.force.x, f.wrench.force.y, f.wrench.force.z = w.external_force(r)
             self.force_pub[r].publish(f)
+        if self.marker_pub.get_num_connections() > 0:   # rviz is watching
+            with self.cond:
+                states = dict(self.states)
+            self.marker_pub.publish(world_markers(
+                stamp, self.sim.tank, {r: w.vehicle(r).eta for r in ROBOTS},
+                {r: self.vet.robot(r).tag_mount for r in ROBOTS}, self.vet.tag_size_m, states))
         for r, other in (("auv", "asv"), ("asv", "auv")):
             cam = self.cameras[r]
             view = cam.view(w.vehicle(r).eta, w.vehicle(other).eta)
