@@ -23,12 +23,8 @@ from typing import Dict, Optional
 
 import numpy as np
 
-from caves_analysis.bagio import Series, read_topics
+from caves_analysis.run_data import RunData
 
-TRUTH = {"auv": "/sim/auv/ground_truth", "asv": "/sim/asv/ground_truth"}
-DISTURBANCE = {"auv": "/sim/auv/disturbance", "asv": "/sim/asv/disturbance"}
-TETHER = {"auv": "/bluerov/tether_state", "asv": "/mallard/tether_state"}
-PATH = "/mallard/path"
 PRE_WINDOW_S = 2.0
 RECOVERY_TOLERANCE_M = 0.05
 
@@ -40,16 +36,6 @@ class MetricParams:
     goal_radius_m: float = 0.1
     u_max: float = 0.1
     u_max_yaw: float = 0.2
-
-
-def _positions(series: Series) -> np.ndarray:
-    return np.array([[m.pose.pose.position.x, m.pose.pose.position.y, m.pose.pose.position.z]
-                     for m in series.messages]).reshape(-1, 3)
-
-
-def projected_distance(auv: np.ndarray, asv: np.ndarray) -> np.ndarray:
-    n = min(len(auv), len(asv))
-    return np.hypot(auv[:n, 0] - asv[:n, 0], auv[:n, 1] - asv[:n, 1])
 
 
 def lost_time(stamps: np.ndarray, los: np.ndarray) -> float:
@@ -84,52 +70,30 @@ def recovery_time(t: np.ndarray, d: np.ndarray, start: Optional[float]) -> Optio
     return float(t[above[-1] + 1] - start)
 
 
-def perturbation_start(series: Dict[str, Series]) -> Optional[float]:
-    starts = []
-    for robot, topic in DISTURBANCE.items():
-        s = series.get(topic)
-        if s is None:
-            continue
-        for stamp, m in zip(s.stamps, s.messages):
-            f = m.wrench.force
-            if abs(f.x) + abs(f.y) + abs(f.z) > 0.0:
-                starts.append(stamp)
-                break
-    return min(starts) if starts else None
-
-
 def compute_metrics(bag: Path, params: MetricParams = MetricParams()) -> Dict:
-    topics = list(TRUTH.values()) + list(DISTURBANCE.values()) + list(TETHER.values()) + [PATH]
-    series = read_topics(bag, topics, required=list(TRUTH.values()) + list(TETHER.values()))
-    auv, asv = _positions(series[TRUTH["auv"]]), _positions(series[TRUTH["asv"]])
-    t = series[TRUTH["auv"]].stamps[:min(len(auv), len(asv))]
-    if len(t) < 2:
-        raise ValueError("%s holds fewer than two ground-truth samples" % bag)
-    d = projected_distance(auv, asv)
+    return metrics_of(RunData.load(bag), params)
+
+
+def metrics_of(run: RunData, params: MetricParams = MetricParams()) -> Dict:
+    t, d = run.t, run.projected_distance
     los_lost, for_good = {}, []
-    for robot, topic in TETHER.items():
-        s = series[topic]
-        los = np.array([m.line_of_sight for m in s.messages], dtype=bool)
-        los_lost[robot] = lost_time(s.stamps, los)
-        for_good.append(lost_for_good(s.stamps, los, params.lost_for_good_s))
+    for robot, tether in run.tether.items():
+        los_lost[robot] = lost_time(tether.t, tether.los)
+        for_good.append(lost_for_good(tether.t, tether.los, params.lost_for_good_s))
     above = d > params.break_distance_m
     broken = bool(above[-1]) or all(for_good)
-    start = perturbation_start(series)
+    interval = run.perturbation_interval()
+    start = interval[0] if interval else None
     frame = float(np.median(np.diff(t)))
-    goal_reached = False
-    path = series[PATH].messages
-    if path and path[-1].poses:
-        goal = path[-1].poses[-1].pose.position
-        goal_reached = bool(np.any(np.hypot(asv[:, 0] - goal.x, asv[:, 1] - goal.y)
-                                   < params.goal_radius_m))
+    goal_reached = run.goal is not None and bool(np.any(np.hypot(
+        run.position["asv"][:, 0] - run.goal[0], run.position["asv"][:, 1] - run.goal[1])
+        < params.goal_radius_m))
     settle = 0.0
-    for topic in TRUTH.values():
-        s = series[topic]
-        busy = [stamp for stamp, m in zip(s.stamps, s.messages)
-                if math.hypot(m.twist.twist.linear.x, m.twist.twist.linear.y) > 0.1 * params.u_max
-                or abs(m.twist.twist.angular.z) > 0.25 * params.u_max_yaw]
-        if busy:
-            settle = max(settle, busy[-1] + frame - t[0])
+    for v in run.velocity.values():
+        busy = np.nonzero((np.hypot(v[:, 0], v[:, 1]) > 0.1 * params.u_max)
+                          | (np.abs(v[:, 5]) > 0.25 * params.u_max_yaw))[0]
+        if len(busy):
+            settle = max(settle, float(t[busy[-1]] + frame - t[0]))
     return {
         "max_projected_distance_m": float(np.max(d)),
         "final_projected_distance_m": float(d[-1]),

@@ -1,8 +1,9 @@
-"""make demo: the paper's simulated experiments, VET beside the baseline, and a table.
+"""make demo: the paper's simulated experiments, VET beside the baseline, and a report.
 
 Runs exp1-3 and the dropout scenario for both controllers with ./caves run's machinery (each on
 its own master), shows progress with an ETA, keeps going when a run fails (reporting its log),
-and writes OUT/summary.md and OUT/summary.json beside each run's bag and metrics.
+analyses each bag (figures, PnP reconstruction) and writes OUT/summary.md, OUT/summary.json and
+the self-contained report OUT/../report.html (out/report.html by default).
 """
 import argparse
 import json
@@ -11,6 +12,8 @@ import time
 from pathlib import Path
 from typing import Dict, List, Optional, Tuple
 
+from caves_analysis.cli import analyze
+from caves_analysis.report import write_report
 from caves_sim.runner import ROOT, RunError, run
 from caves_sim.scenario import load_scenario
 
@@ -76,6 +79,7 @@ def table(results: Dict[Tuple[str, str], Optional[dict]], failures: Dict[Tuple[s
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="make demo", description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=ROOT / "out" / "demo")
+    parser.add_argument("--report", type=Path, default=ROOT / "out" / "report.html")
     args = parser.parse_args(argv)
     cases = [(s, c) for s in SCENARIOS for c in CONTROLLERS]
     durations = {s: load_scenario(str(ROOT / "config" / "scenarios" / (s + ".yaml"))).duration
@@ -89,8 +93,16 @@ def main(argv=None) -> int:
         eta = "" if done_sim == 0 else ", ETA %.0f s" % (elapsed / done_sim * (total_sim - done_sim))
         print("[%d/%d] %s with %s (%.0f s simulated)%s" % (i, len(cases), s, c, durations[s], eta),
               flush=True)
+        directory = args.out / ("%s_%s" % (s, c))
         try:
-            results[s, c] = run(ROOT / "config" / "scenarios" / (s + ".yaml"), c, args.out / ("%s_%s" % (s, c)))
+            metrics = run(ROOT / "config" / "scenarios" / (s + ".yaml"), c, directory)
+            metrics.update({k: v for k, v in analyze(directory / "run.bag", directory,
+                                                      ROOT / "config" / "vet.yaml",
+                                                      metrics["break_distance_m"],
+                                                      "%s, %s" % (s, c)).items()
+                            if k in ("pnp_reconstruction", "figures")})
+            (directory / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+            results[s, c] = metrics
         except RunError as error:
             results[s, c], failures[s, c] = None, str(error)
             print("    FAILED: %s" % error, flush=True)
@@ -100,8 +112,14 @@ def main(argv=None) -> int:
     (args.out / "summary.md").write_text(text)
     (args.out / "summary.json").write_text(json.dumps(
         {"%s/%s" % k: v for k, v in results.items()}, indent=2) + "\n")
+    scenarios = {s: load_scenario(str(ROOT / "config" / "scenarios" / (s + ".yaml"))).description
+                 for s in SCENARIOS}
+    report = write_report(args.report, scenarios,
+                          {k: (args.out / ("%s_%s" % k), v) for k, v in results.items()},
+                          claims(results), failures)
     print("\n" + text)
-    print("runs, bags and metrics in %s (%.0f s)" % (args.out, time.monotonic() - started))
+    print("runs, bags and metrics in %s; report %s (%.0f s)" % (args.out, report,
+                                                             time.monotonic() - started))
     return 1 if failures else 0
 
 

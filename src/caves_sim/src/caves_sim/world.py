@@ -121,11 +121,6 @@ class World:
                       wrap_angle(eta_s[5] + r.normal(0.0, n.pose_noise_rad))),
         )
 
-    def true_sensors(self) -> Sensors:
-        """The sensors without noise (and without drawing from the generator)."""
-        u, s = self.auv.eta, self.asv.eta
-        return Sensors(u[2], (u[3], u[4], u[5]), (s[0], s[1], s[5]))
-
     def projected_distance(self) -> float:
         """U and S on the z = 0 plane (the paper's distance norm)."""
         return math.hypot(self.auv.eta[0] - self.asv.eta[0], self.auv.eta[1] - self.asv.eta[1])

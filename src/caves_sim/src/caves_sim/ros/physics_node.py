@@ -15,7 +15,7 @@ import math
 import sys
 import threading
 import time
-from typing import Dict
+from typing import Dict, Optional
 
 import rospy
 from caves_msgs.msg import Depth, ImagePoint, TagDetection, TagDetectionArray, TetherState
@@ -31,7 +31,7 @@ from caves_sim.cameras import Camera, Renderer
 from caves_sim.ros.markers import world_markers
 from caves_sim.scenario import load_scenario
 from caves_sim.sim_config import load_sim_config
-from caves_sim.world import World
+from caves_sim.world import Sensors, World
 
 ROBOTS = ("auv", "asv")
 
@@ -81,6 +81,7 @@ class PhysicsNode:
                                                 queue_size=None) for r in ROBOTS}
         self.marker_pub = rospy.Publisher("/sim/markers", MarkerArray, queue_size=1)
         self.states: Dict[str, TetherState] = {}
+        self.first_sensors: Optional[Sensors] = None
         self.cond = threading.Condition()
         self.commands: Dict[str, tuple] = {r: (0.0,) * 6 for r in ROBOTS}
         self.cmd_count = {r: 0 for r in ROBOTS}
@@ -123,11 +124,8 @@ class PhysicsNode:
                 sys.exit(1)
             time.sleep(0.02)
 
-    def publish_sensors(self, stamp: rospy.Time, draw: bool = True) -> None:
-        """U's depth and IMU, S's SLAM pose. ``draw=False`` repeats the noise-free truth, for the
-        wait before the first frame, so that the noise drawn in a run does not depend on it."""
-        w = self.world
-        s = w.sensors() if draw else w.true_sensors()
+    def publish_sensors(self, stamp: rospy.Time, s: Sensors) -> None:
+        """U's depth and IMU, S's SLAM pose."""
         depth = Depth()
         depth.header.stamp, depth.header.frame_id, depth.z = stamp, self.ns["auv"][1:] + "/base_link", s.auv_depth
         imu = Imu()
@@ -146,7 +144,8 @@ class PhysicsNode:
     def publish_frame(self, stamp: rospy.Time) -> None:
         w = self.world
         self.clock_pub.publish(Clock(clock=stamp))
-        self.publish_sensors(stamp)
+        sensors, self.first_sensors = self.first_sensors or w.sensors(), None
+        self.publish_sensors(stamp, sensors)
         for r in ROBOTS:
             v = w.vehicle(r)
             odom = Odometry()
@@ -208,15 +207,18 @@ class PhysicsNode:
 
     def wait_for_mission(self) -> None:
         """S's planner publishes its path once it has S's first pose: the world publishes its
-        initial instant until the path exists, so that S starts on the same frame every run."""
+        first instant's sensors until the path exists, so that S starts on the same frame every
+        run. They are the very samples the first frame publishes again (drawn once), so a
+        controller answers the first frame alike whichever copy it holds."""
         got = threading.Event()
         sub = rospy.Subscriber(self.ns["asv"] + "/path", Path, lambda _m: got.set(), queue_size=1)
         deadline = time.monotonic() + 30.0
+        self.first_sensors = self.world.sensors()
         while not got.is_set() and not rospy.is_shutdown():
             if time.monotonic() > deadline:
                 rospy.logfatal("physics: S's mission planner published no path within 30 s")
                 sys.exit(1)
-            self.publish_sensors(rospy.Time.from_sec(self.world.time), draw=False)
+            self.publish_sensors(rospy.Time.from_sec(self.world.time), self.first_sensors)
             got.wait(0.1)
         sub.unregister()
 

@@ -1,0 +1,62 @@
+"""./caves analyze BAG... --out DIR: metrics, figures and (where S saw U) the PnP
+reconstruction of U's trajectory for each bag; no ROS install needed (rosbags).
+
+For BAG = X/run.bag the results go to DIR/X/, otherwise to DIR/<bag name>/.
+"""
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Dict
+
+from caves_analysis.bagio import BagError
+from caves_analysis.figures import all_figures
+from caves_analysis.metrics import MetricParams, metrics_of
+from caves_analysis.pnp import reconstruct_auv, reconstruction_error
+from caves_analysis.run_data import RunData
+from caves_control.config import load_config
+from caves_control.validation import ConfigError
+
+ROOT = Path(__file__).resolve().parents[4]
+
+
+def analyze(bag: Path, out: Path, config_path: Path, break_m: float = 0.6, title: str = "") -> Dict:
+    run = RunData.load(bag)
+    metrics = metrics_of(run, MetricParams(break_distance_m=break_m))
+    rec = reconstruct_auv(run, load_config(str(config_path)))
+    metrics["pnp_reconstruction"] = {"samples": int(len(rec.t)), "error": reconstruction_error(run, rec)}
+    figures = all_figures(run, out, break_m, title)
+    metrics["figures"] = {k: str(v.name) for k, v in figures.items()}
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    return metrics
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="caves analyze", description=__doc__.splitlines()[0])
+    parser.add_argument("bags", nargs="+", type=Path)
+    parser.add_argument("--out", type=Path, required=True)
+    parser.add_argument("--config", type=Path, default=ROOT / "config" / "vet.yaml",
+                        help="the VET configuration the run used (mountings, camera)")
+    parser.add_argument("--break-distance", type=float, default=0.6)
+    args = parser.parse_args(argv)
+    status = 0
+    for bag in args.bags:
+        name = bag.parent.name if bag.name == "run.bag" else bag.stem
+        out = args.out / name
+        out.mkdir(parents=True, exist_ok=True)
+        try:
+            m = analyze(bag, out, args.config, args.break_distance, name)
+        except (BagError, ConfigError, ValueError) as error:
+            print("caves analyze: %s" % error, file=sys.stderr)
+            status = 1
+            continue
+        err = m["pnp_reconstruction"]["error"]
+        print("%s: max distance %.3f m, formation %s, PnP %s -> %s" % (
+            bag, m["max_projected_distance_m"], "BROKEN" if m["formation_broken"] else "kept",
+            "none" if err is None else "RMS %.3f m over %d images" % (err["horizontal_rms_m"],
+                                                                      err["samples"]), out))
+    return status
+
+
+if __name__ == "__main__":
+    sys.exit(main())

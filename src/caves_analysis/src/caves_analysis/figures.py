@@ -1,0 +1,116 @@
+"""The paper's kind of figures, as PNG files (matplotlib, no display needed):
+trajectories  xy paths of U and S (fig:dis_sim), the perturbation stretch shaded;
+distance      projected distance over time with the 0.2 m and break thresholds;
+tether        each robot's zone over time with its line-of-sight losses shaded;
+velocities    the body-frame velocities of both robots (fig:convergence).
+"""
+from pathlib import Path
+from typing import Dict, Optional, Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from caves_analysis.run_data import RunData, intervals  # noqa: E402
+
+COLOURS = {"auv": "tab:blue", "asv": "tab:orange"}
+NAMES = {"auv": "U (BlueROV2)", "asv": "S (MallARD)"}
+ZONES = ("safe", "elastic", "danger", "lost")
+
+
+def _shade(ax, span: Optional[Sequence[float]], label: str = "perturbation") -> None:
+    if span is not None:
+        ax.axvspan(span[0], span[1], color="gold", alpha=0.35, label=label)
+
+
+def trajectories(run: RunData, path: Path, title: str = "") -> Path:
+    fig, ax = plt.subplots(figsize=(5.5, 6))
+    span = run.perturbation_interval()
+    for r in ("auv", "asv"):
+        p = run.position[r]
+        ax.plot(p[:, 0], p[:, 1], color=COLOURS[r], label=NAMES[r])
+        ax.plot(p[0, 0], p[0, 1], "o", color=COLOURS[r])
+        if span is not None:
+            on = (run.t >= span[0]) & (run.t <= span[1])
+            ax.plot(p[on, 0], p[on, 1], color="gold", linewidth=6, alpha=0.6,
+                    label="perturbed" if r == "auv" else None)
+    if run.goal is not None:
+        ax.plot(*run.goal, "k*", markersize=12, label="S's last waypoint")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    ax.set_title(title or "trajectories on the z = 0 plane")
+    return _save(fig, path)
+
+
+def distance(run: RunData, path: Path, break_m: float = 0.6, title: str = "") -> Path:
+    fig, ax = plt.subplots(figsize=(7, 3))
+    _shade(ax, run.perturbation_interval())
+    ax.plot(run.t, run.projected_distance, color="k", label="projected distance")
+    ax.axhline(break_m, color="tab:red", linestyle="--", label="break (%.1f m)" % break_m)
+    ax.axhline(0.2, color="tab:green", linestyle=":", label="0.2 m")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("m")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper right", fontsize=8)
+    ax.set_title(title or "projected distance of U and S")
+    return _save(fig, path)
+
+
+def tether(run: RunData, path: Path, title: str = "") -> Path:
+    fig, axes = plt.subplots(2, 1, figsize=(7, 4), sharex=True)
+    for ax, r in zip(axes, ("auv", "asv")):
+        s = run.tether[r]
+        for i, (a, b) in enumerate(intervals(s.t, ~s.los)):
+            ax.axvspan(a, b, color="tab:red", alpha=0.2, label="line of sight lost" if i == 0 else None)
+        ax.step(s.t, s.zone, where="post", color=COLOURS[r])
+        ax.set_yticks(range(len(ZONES)))
+        ax.set_yticklabels(ZONES, fontsize=8)
+        ax.set_ylim(-0.5, 3.5)
+        ax.set_ylabel(NAMES[r].split()[0])
+        ax.grid(True, alpha=0.3)
+        if len(intervals(s.t, ~s.los)):
+            ax.legend(loc="upper right", fontsize=8)
+    axes[-1].set_xlabel("time (s)")
+    axes[0].set_title(title or "tether zone and line of sight")
+    return _save(fig, path)
+
+
+def velocities(run: RunData, path: Path, title: str = "") -> Path:
+    fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+    labels = ("u (x)", "v (y)", "w (z)", "p (roll)", "q (pitch)", "r (yaw)")
+    for ax, r in zip(axes, ("auv", "asv")):
+        v = run.velocity[r]
+        for i in (range(6) if r == "auv" else (0, 1, 5)):
+            ax.plot(run.t, v[:, i], label=labels[i], linewidth=1)
+        ax.set_ylabel("%s\nm/s, rad/s" % NAMES[r].split()[0])
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="upper right", fontsize=7, ncol=3)
+    axes[-1].set_xlabel("time (s)")
+    axes[0].set_title(title or "body-frame velocities")
+    return _save(fig, path)
+
+
+def _save(fig, path: Path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def all_figures(run: RunData, directory: Path, break_m: float = 0.6,
+                title: str = "") -> Dict[str, Path]:
+    directory = Path(directory)
+    prefix = "%s: " % title if title else ""
+    return {
+        "trajectories": trajectories(run, directory / "trajectories.png", prefix + "trajectories"),
+        "distance": distance(run, directory / "distance.png", break_m, prefix + "projected distance"),
+        "tether": tether(run, directory / "tether.png", prefix + "tether zone and line of sight"),
+        "velocities": velocities(run, directory / "velocities.png", prefix + "velocities"),
+    }

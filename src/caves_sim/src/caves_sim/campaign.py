@@ -1,0 +1,158 @@
+"""./caves campaign SCENARIO.yaml --trials N --jobs J --out DIR [--seed S]
+
+The evidence the paper's single runs lack: N randomised variants of a scenario (perturbation
+magnitude, direction and timing; a camera-dropout burst on U in half of them; the world's seed),
+each run with VET and with the baseline, J at a time, each on its own roscore. Writes
+DIR/campaign.csv (one row per run, failed runs with their log path) and DIR/survival.png
+(formation-survival rate against perturbation size). Reproducible from --seed.
+"""
+import argparse
+import csv
+import math
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+from typing import Dict, List
+
+import numpy as np
+import yaml
+
+from caves_control.validation import ConfigError, load_yaml
+from caves_sim.runner import RunError, run
+from caves_sim.scenario import parse_scenario
+
+CONTROLLERS = ("vet", "baseline")
+FORCE_RANGE_N = (5.0, 25.0)
+FIELDS = ("trial", "controller", "force_n", "direction_rad", "time_s", "dropout_s", "seed",
+          "formation_broken", "max_projected_distance_m", "recovery_time_s", "status")
+
+
+def variants(base: Dict, trials: int, seed: int) -> List[Dict]:
+    """The randomised scenarios (as YAML trees), the same for a given base, count and seed."""
+    rng = np.random.default_rng(seed)
+    out = []
+    duration = float(base["duration"])
+    for i in range(trials):
+        force = float(rng.uniform(*FORCE_RANGE_N))
+        direction = float(rng.uniform(-math.pi, math.pi))
+        start = float(rng.uniform(0.2, 0.4) * duration)
+        tree = dict(base, name="%s_trial%03d" % (base["name"], i), seed=int(rng.integers(0, 2 ** 31)))
+        tree["perturbations"] = [{"robot": "auv", "when": {"time": round(start, 3)},
+                                  "force": [round(force * math.cos(direction), 3),
+                                            round(force * math.sin(direction), 3), 0.0],
+                                  "duration": 2.0}]
+        dropout = float(rng.uniform(1.0, 5.0)) if rng.random() < 0.5 else 0.0
+        tree["dropouts"] = ([{"camera": "auv", "start": round(float(rng.uniform(0.1, 0.6) * duration), 3),
+                              "duration": round(dropout, 3)}] if dropout else [])
+        parse_scenario(tree)                      # every variant is a valid scenario
+        out.append(tree)
+    return out
+
+
+def _run_one(path: Path, controller: str, out: Path) -> Dict:
+    try:
+        m = run(path, controller, out)
+        return {"formation_broken": m["formation_broken"],
+                "max_projected_distance_m": round(m["max_projected_distance_m"], 4),
+                "recovery_time_s": m["recovery_time_s"], "status": "ok"}
+    except (RunError, ConfigError) as error:
+        return {"formation_broken": "", "max_projected_distance_m": "", "recovery_time_s": "",
+                "status": "failed: %s" % error}
+
+
+def survival_plot(rows: List[Dict], path: Path, bins: int = 4) -> Path:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    edges = np.linspace(*FORCE_RANGE_N, bins + 1)
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    for controller, colour in (("vet", "tab:blue"), ("baseline", "tab:red")):
+        rates, centres, counts = [], [], []
+        for lo, hi in zip(edges[:-1], edges[1:]):
+            done = [r for r in rows if r["controller"] == controller and r["status"] == "ok"
+                    and lo <= r["force_n"] < hi + (1e-9 if hi == edges[-1] else 0.0)]
+            if done:
+                rates.append(np.mean([not r["formation_broken"] for r in done]))
+                centres.append((lo + hi) / 2)
+                counts.append(len(done))
+        ax.plot(centres, rates, "o-", color=colour, label=controller)
+        for x, y, n in zip(centres, rates, counts):
+            ax.annotate("n=%d" % n, (x, y), textcoords="offset points", xytext=(0, 6), fontsize=7,
+                        ha="center", color=colour)
+    ax.set_xlabel("perturbation force on U (N, for 2 s)")
+    ax.set_ylabel("formation survival rate")
+    ax.set_ylim(-0.05, 1.1)
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="caves campaign", description=__doc__.splitlines()[2])
+    parser.add_argument("scenario", type=Path)
+    parser.add_argument("--trials", type=int, required=True)
+    parser.add_argument("--jobs", type=int, default=1)
+    parser.add_argument("--out", type=Path, required=True)
+    parser.add_argument("--seed", type=int, default=1)
+    args = parser.parse_args(argv)
+    if args.trials < 1 or args.jobs < 1:
+        print("caves campaign: --trials and --jobs must be >= 1", file=sys.stderr)
+        return 2
+    try:
+        base = load_yaml(str(args.scenario), "scenario")
+        parse_scenario(base)
+        trees = variants(base, args.trials, args.seed)
+    except ConfigError as error:
+        print("caves campaign: %s" % error, file=sys.stderr)
+        return 1
+    rows: List[Dict] = []
+    jobs = {}
+    started = time.monotonic()
+    with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+        for i, tree in enumerate(trees):
+            trial_dir = args.out / "trials" / ("trial_%03d" % i)
+            trial_dir.mkdir(parents=True, exist_ok=True)
+            path = trial_dir / "scenario.yaml"
+            path.write_text(yaml.safe_dump(tree, sort_keys=False))
+            p = tree["perturbations"][0]
+            meta = {"trial": i, "force_n": round(math.hypot(*p["force"][:2]), 3),
+                    "direction_rad": round(math.atan2(p["force"][1], p["force"][0]), 3),
+                    "time_s": p["when"]["time"],
+                    "dropout_s": tree["dropouts"][0]["duration"] if tree["dropouts"] else 0.0,
+                    "seed": tree["seed"]}
+            for controller in CONTROLLERS:
+                future = pool.submit(_run_one, path, controller, trial_dir / controller)
+                jobs[future] = dict(meta, controller=controller)
+        for n, future in enumerate(as_completed(jobs), start=1):
+            row = dict(jobs[future], **future.result())
+            rows.append(row)
+            elapsed = time.monotonic() - started
+            print("[%d/%d] trial %d %s: %s (ETA %.0f s)" % (
+                n, len(jobs), row["trial"], row["controller"],
+                row["status"] if row["status"] != "ok" else
+                ("broken" if row["formation_broken"] else "kept"),
+                elapsed / n * (len(jobs) - n)), flush=True)
+    rows.sort(key=lambda r: (r["trial"], CONTROLLERS.index(r["controller"])))
+    args.out.mkdir(parents=True, exist_ok=True)
+    with open(args.out / "campaign.csv", "w", newline="") as stream:
+        writer = csv.DictWriter(stream, fieldnames=FIELDS)
+        writer.writeheader()
+        writer.writerows(rows)
+    survival_plot(rows, args.out / "survival.png")
+    failed = [r for r in rows if r["status"] != "ok"]
+    for controller in CONTROLLERS:
+        done = [r for r in rows if r["controller"] == controller and r["status"] == "ok"]
+        kept = sum(not r["formation_broken"] for r in done)
+        print("%s: formation kept in %d of %d runs" % (controller, kept, len(done)))
+    for r in failed:
+        print("FAILED trial %d %s: %s" % (r["trial"], r["controller"], r["status"]))
+    print("%s, %s" % (args.out / "campaign.csv", args.out / "survival.png"))
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,101 @@
+"""Analysis of recorded runs: ./caves analyze (figures, metrics, PnP ground truth), the report,
+and a campaign on a tiny grid."""
+import csv
+import json
+import os
+import subprocess
+from pathlib import Path
+
+import pytest
+import yaml
+
+from conftest import ROOT
+
+SCENARIOS = ROOT / "config" / "scenarios"
+PNP_RMS_LIMIT_M = 0.02      # stated in docs/analysis.md
+
+
+@pytest.fixture(scope="module")
+def exp2_bag(tmp_path_factory):
+    out = tmp_path_factory.mktemp("exp2")
+    result = subprocess.run([str(ROOT / "caves"), "run", str(SCENARIOS / "exp2_perturbation.yaml"),
+                             "--controller", "vet", "--out", str(out)],
+                            capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stderr
+    return out / "run.bag"
+
+
+def analyze(*args, env=None):
+    return subprocess.run([str(ROOT / "caves"), "analyze", *map(str, args)], capture_output=True,
+                          text=True, timeout=300, env=env)
+
+
+def test_analyze_without_a_ros_environment(exp2_bag, tmp_path):
+    bare = {"PATH": "/usr/bin:/bin", "HOME": os.environ.get("HOME", "/root")}   # nothing sourced
+    result = analyze(exp2_bag, "--out", tmp_path, env=bare)
+    assert result.returncode == 0, result.stderr
+    out = tmp_path / exp2_bag.parent.name
+    m = json.loads((out / "metrics.json").read_text())
+    assert not m["formation_broken"] and m["perturbation_start_s"] is not None
+    for name in ("trajectories", "distance", "tether", "velocities"):
+        png = out / ("%s.png" % name)
+        assert png.stat().st_size > 10000, name            # a drawn figure, not an empty canvas
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_pnp_reconstruction_matches_the_ground_truth(exp2_bag, tmp_path):
+    assert analyze(exp2_bag, "--out", tmp_path).returncode == 0
+    m = json.loads((tmp_path / exp2_bag.parent.name / "metrics.json").read_text())
+    err = m["pnp_reconstruction"]["error"]
+    assert err["samples"] > 1000
+    assert err["horizontal_rms_m"] < PNP_RMS_LIMIT_M and err["vertical_rms_m"] < PNP_RMS_LIMIT_M
+
+
+def test_analyze_reports_a_missing_topic(tmp_path):
+    import numpy as np
+    from bag_factory import write_run
+    t = np.arange(0.0, 2.0, 0.1)
+    xy = np.zeros((len(t), 2))
+    ones = np.ones(len(t), dtype=bool)
+    bag = write_run(tmp_path / "partial.bag", t, xy, xy, ones, ones, np.zeros(len(t)),
+                    np.zeros(len(t)), (0.0, 0.0), skip=("/mallard/tether_state",))
+    result = analyze(bag, "--out", tmp_path / "out")
+    assert result.returncode == 1
+    assert "lacks the topic /mallard/tether_state" in result.stderr
+
+
+def test_report_is_self_contained(exp2_bag, tmp_path):
+    from caves_analysis.cli import analyze as analyze_bag
+    from caves_analysis.report import write_report
+    run_dir = tmp_path / "exp2_perturbation_vet"
+    run_dir.mkdir()
+    metrics = analyze_bag(exp2_bag, run_dir, ROOT / "config" / "vet.yaml")
+    metrics["real_time_factor"] = 10.0
+    page = write_report(tmp_path / "report.html", {"exp2_perturbation": "the push"},
+                        {("exp2_perturbation", "vet"): (run_dir, metrics)},
+                        [("a claim", True, "1.0 m")], {})
+    text = page.read_text()
+    assert text.count("data:image/png;base64,") == 3 and "src=\"http" not in text
+    assert "a claim" in text and "exp2_perturbation" in text
+
+
+def test_campaign_on_a_tiny_grid(tmp_path):
+    from caves_sim.campaign import variants
+    base = yaml.safe_load((SCENARIOS / "exp2_perturbation.yaml").read_text())
+    base["duration"] = 20.0
+    assert variants(base, 3, 5) == variants(base, 3, 5)            # reproducible from the seed
+    assert variants(base, 3, 5) != variants(base, 3, 6)
+    scenario = tmp_path / "short.yaml"
+    scenario.write_text(yaml.safe_dump(base))
+    result = subprocess.run([str(ROOT / "caves"), "campaign", str(scenario), "--trials", "2",
+                             "--jobs", "2", "--out", str(tmp_path / "c"), "--seed", "5"],
+                            capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stdout + result.stderr
+    rows = list(csv.DictReader(open(tmp_path / "c" / "campaign.csv")))
+    assert [(r["trial"], r["controller"]) for r in rows] == [
+        ("0", "vet"), ("0", "baseline"), ("1", "vet"), ("1", "baseline")]
+    assert all(r["status"] == "ok" for r in rows)
+    trial0 = variants(base, 2, 5)[0]["perturbations"][0]
+    assert float(rows[0]["time_s"]) == trial0["when"]["time"]
+    assert (tmp_path / "c" / "survival.png").stat().st_size > 10000
+    assert "ETA" in result.stdout
