@@ -34,6 +34,9 @@ def claims(results: Dict[Tuple[str, str], Optional[dict]]) -> List[Tuple[str, Op
                     "max %.2f m, back to the pre-perturbation distance %s s after the push"
                     % (vet["max_projected_distance_m"], "never" if vet["recovery_time_s"] is None
                        else "%.1f" % vet["recovery_time_s"])))
+        out.append(("exp2: VET is back below 0.6 m within 5 s", vet["time_above_break_s"] <= 5.0,
+                    "%.1f s above 0.6 m (max %.2f m)" % (vet["time_above_break_s"],
+                                                         vet["max_projected_distance_m"])))
         out.append(("exp2: the baseline breaks beyond 0.6 m", base["formation_broken"],
                     "final %.2f m" % base["final_projected_distance_m"]))
     lawn = get("exp3_lawnmower", "vet")
