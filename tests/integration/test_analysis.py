@@ -4,7 +4,6 @@ import csv
 import json
 import os
 import subprocess
-from pathlib import Path
 
 import pytest
 import yaml

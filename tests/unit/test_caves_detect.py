@@ -3,7 +3,6 @@ import json
 import math
 import re
 import subprocess
-from pathlib import Path
 
 import cv2
 import numpy as np

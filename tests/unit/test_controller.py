@@ -1,7 +1,6 @@
 """F (eq:F_design) for both robots: combination, final saturation, safe reactions."""
 import math
 
-import numpy as np
 import pytest
 
 from caves_control.controller import AsvController, AuvController, saturate

@@ -1,7 +1,6 @@
 """TetherEnd: T_CB, behaviour without a detection, and bad input (counted, never raised)."""
 import math
 
-import numpy as np
 import pytest
 
 from caves_control.tether import Detection, Mode, TetherEnd, body_tether_term, zone_of

@@ -7,7 +7,6 @@ set-point that is constant between waypoints), so a new waypoint gives no deriva
 Angular errors are wrapped to [-pi, pi].
 """
 import math
-from dataclasses import dataclass
 from typing import List, Optional, Sequence, Tuple
 
 from caves_control.angles import wrap_angle

@@ -110,8 +110,8 @@ class Renderer:
         image = self.background.copy()
         if view.corners is not None and view.facing:
             c = view.corners
-            w, h = image.shape[1], image.shape[0]
-            if np.all((c > -w) & (c < 2 * w)):   # far outside: nothing to draw
+            size = np.array([image.shape[1], image.shape[0]])
+            if np.all((c > -size) & (c < 2 * size)):   # far outside: nothing to draw
                 self._draw_tag(image, self.camera.target.tag_id, [tuple(p) for p in c])
         keep = math.exp(-view.range_m / r.visibility_m)
         image = cv2.addWeighted(image, keep, image, 0.0, r.veil_grey * (1.0 - keep))
