@@ -20,13 +20,19 @@ from caves_control.validation import ConfigError
 ROOT = Path(__file__).resolve().parents[4]
 
 
-def analyze(bag: Path, out: Path, config_path: Path, break_m: float = 0.6, title: str = "") -> Dict:
-    run = RunData.load(bag)
+def analysis_of(run: RunData, out: Path, config_path: Path, break_m: float = 0.6,
+                title: str = "") -> Dict:
+    """Metrics, the PnP reconstruction of U and the figures (written to ``out``) of one run."""
     metrics = metrics_of(run, MetricParams(break_distance_m=break_m))
     rec = reconstruct_auv(run, load_config(str(config_path)))
     metrics["pnp_reconstruction"] = {"samples": int(len(rec.t)), "error": reconstruction_error(run, rec)}
     figures = all_figures(run, out, break_m, title)
     metrics["figures"] = {k: str(v.name) for k, v in figures.items()}
+    return metrics
+
+
+def analyze(bag: Path, out: Path, config_path: Path, break_m: float = 0.6, title: str = "") -> Dict:
+    metrics = analysis_of(RunData.load(bag), out, config_path, break_m, title)
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
     return metrics
 

@@ -12,7 +12,6 @@ import time
 from pathlib import Path
 from typing import Dict, List, Optional, Tuple
 
-from caves_analysis.cli import analyze
 from caves_analysis.report import write_report
 from caves_sim.runner import ROOT, RunError, run
 from caves_sim.scenario import load_scenario
@@ -98,13 +97,8 @@ def main(argv=None) -> int:
               flush=True)
         directory = args.out / ("%s_%s" % (s, c))
         try:
-            metrics = run(ROOT / "config" / "scenarios" / (s + ".yaml"), c, directory)
-            metrics.update({k: v for k, v in analyze(directory / "run.bag", directory,
-                                                      ROOT / "config" / "vet.yaml",
-                                                      metrics["break_distance_m"],
-                                                      "%s, %s" % (s, c)).items()
-                            if k in ("pnp_reconstruction", "figures")})
-            (directory / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+            metrics = run(ROOT / "config" / "scenarios" / (s + ".yaml"), c, directory,
+                          figures_title="%s, %s" % (s, c))
             results[s, c] = metrics
         except RunError as error:
             results[s, c], failures[s, c] = None, str(error)

@@ -17,7 +17,9 @@ from typing import Dict, Optional
 
 import rosgraph
 
-from caves_analysis.metrics import MetricParams, compute_metrics
+from caves_analysis.cli import analysis_of
+from caves_analysis.metrics import MetricParams, metrics_of
+from caves_analysis.run_data import RunData
 from caves_control.validation import ConfigError
 from caves_sim.scenario import load_scenario
 
@@ -51,7 +53,9 @@ def _stop(process: Optional[subprocess.Popen], grace_s: float = 10.0) -> None:
 
 
 def run(scenario_path: Path, controller: str, out: Path, camera_mode: str = "",
-        real_time: bool = False) -> Dict:
+        real_time: bool = False, figures_title: Optional[str] = None) -> Dict:
+    """One scenario run; metrics.json from its bag. With ``figures_title`` the bag's full analysis
+    (figures and PnP reconstruction, caves_analysis.cli) comes with it, from the same reading."""
     scenario = load_scenario(str(scenario_path))   # refuses a bad file before anything starts
     out.mkdir(parents=True, exist_ok=True)
     logs = out / "logs"
@@ -96,7 +100,12 @@ def run(scenario_path: Path, controller: str, out: Path, camera_mode: str = "",
         _stop(roscore)
     if not bag.exists():
         raise RunError("no bag was recorded (log: %s)" % (logs / "launch.log"))
-    metrics = compute_metrics(bag, MetricParams(break_distance_m=scenario.break_distance_m))
+    run_data = RunData.load(bag)
+    if figures_title is None:
+        metrics = metrics_of(run_data, MetricParams(break_distance_m=scenario.break_distance_m))
+    else:
+        metrics = analysis_of(run_data, out, ROOT / "config" / "vet.yaml",
+                              scenario.break_distance_m, figures_title)
     metrics.update({
         "scenario": scenario.name, "controller": controller, "camera_mode": mode,
         "wall_time_s": result["wall_time_s"],
