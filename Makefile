@@ -26,7 +26,7 @@ $(VENV_STAMP): requirements.txt
 	touch .venv/CATKIN_IGNORE
 	cp requirements.txt $@
 
-build: apt
+build: venv
 	@scripts/build.sh
 
 lint: setup

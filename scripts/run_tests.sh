@@ -26,6 +26,12 @@ run_integration() {
     -p no:cacheprovider || status=1
 }
 
+run_robot() {
+  echo "== the robots' stack (bridge against the fake PX4 over UDP, robot launch files)"
+  python -m pytest -q tests/robot --junitxml="$results/pytest/robot.xml" -p no:cacheprovider \
+    || status=1
+}
+
 run_gtest() {
   echo "== gtest"
   cmake --build build --target tests -- -j"$(nproc)" > build/gtest_build.log 2>&1 \
@@ -58,7 +64,7 @@ run_rostest() {
 rm -rf "$results"; mkdir -p "$results"
 case "${1:-all}" in
   lint) run_lint; exit $status ;;
-  all) run_lint; run_pytest; run_gtest; run_rostest; run_integration ;;
+  all) run_lint; run_pytest; run_gtest; run_rostest; run_robot; run_integration ;;
   *) echo "usage: $0 all | lint" >&2; exit 2 ;;
 esac
 python scripts/test_summary.py "$results" || status=1

@@ -1,14 +1,12 @@
 """The shipped rviz view: sim.launch rviz:=true at 1x on a virtual screen (Xvfb); rviz loads
 config/caves.rviz, subscribes to the world markers and the cameras, and keeps running."""
-import os
 import subprocess
 import time
 from pathlib import Path
 
 import pytest
-import rosgraph
 
-from caves_sim.runner import _stop, free_port
+from caves_sim.runner import _stop, ros_master
 from conftest import ROOT
 
 
@@ -21,35 +19,30 @@ def free_display() -> int:
 
 @pytest.fixture
 def rviz_sim(tmp_path):
-    display, port = free_display(), free_port()
-    uri = "http://127.0.0.1:%d" % port
-    env = dict(os.environ, ROS_MASTER_URI=uri, ROS_LOG_DIR=str(tmp_path), ROS_HOME=str(tmp_path),
-               DISPLAY=":%d" % display, XDG_RUNTIME_DIR=str(tmp_path))
-    procs = []
+    display = free_display()
+    xvfb = launch = None
     try:
-        procs.append(subprocess.Popen(["Xvfb", ":%d" % display, "-screen", "0", "1600x1000x24"],
-                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                                      start_new_session=True))
+        xvfb = subprocess.Popen(["Xvfb", ":%d" % display, "-screen", "0", "1600x1000x24"],
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                start_new_session=True)
         deadline = time.monotonic() + 20
         while not Path("/tmp/.X11-unix/X%d" % display).exists():
             assert time.monotonic() < deadline, "Xvfb did not start"
             time.sleep(0.05)
-        procs.append(subprocess.Popen(["roscore", "-p", str(port)], stdout=subprocess.DEVNULL,
-                                      stderr=subprocess.STDOUT, env=env, start_new_session=True))
-        master = rosgraph.Master("/rviz_test", master_uri=uri)
-        while not master.is_online():
-            assert time.monotonic() < deadline + 10, "roscore did not start"
-            time.sleep(0.05)
-        with open(tmp_path / "launch.log", "w") as log:
-            procs.append(subprocess.Popen(
-                ["roslaunch", str(ROOT / "launch" / "sim.launch"),
-                 "scenario:=%s" % (ROOT / "config" / "scenarios" / "exp1_nominal.yaml"),
-                 "camera_mode:=render", "real_time:=true", "rviz:=true"],
-                stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True))
-        yield master, tmp_path
+        with ros_master(tmp_path, {"DISPLAY": ":%d" % display,
+                                   "XDG_RUNTIME_DIR": str(tmp_path)}) as (env, master):
+            try:
+                with open(tmp_path / "launch.log", "w") as log:
+                    launch = subprocess.Popen(
+                        ["roslaunch", str(ROOT / "launch" / "sim.launch"),
+                         "scenario:=%s" % (ROOT / "config" / "scenarios" / "exp1_nominal.yaml"),
+                         "camera_mode:=render", "real_time:=true", "rviz:=true"],
+                        stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
+                yield master, tmp_path
+            finally:
+                _stop(launch)
     finally:
-        for p in reversed(procs):
-            _stop(p)
+        _stop(xvfb)
 
 
 def test_rviz_shows_the_world_and_the_cameras(rviz_sim):

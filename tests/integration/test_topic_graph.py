@@ -1,13 +1,11 @@
 """The 'no communication' constraint, checked on the running simulation's topic graph: no node of
 one robot subscribes to the other robot's topics or to any ground truth."""
-import os
 import subprocess
 import time
 
 import pytest
-import rosgraph
 
-from caves_sim.runner import _stop, free_port
+from caves_sim.runner import _stop, ros_master
 from conftest import ROOT
 
 NAMESPACES = {"/bluerov/": "/mallard/", "/mallard/": "/bluerov/"}
@@ -18,29 +16,19 @@ EXPECTED = {"/bluerov/vet_controller", "/mallard/vet_controller", "/mallard/miss
 
 @pytest.fixture
 def running_sim(tmp_path):
-    port = free_port()
-    uri = "http://127.0.0.1:%d" % port
-    env = dict(os.environ, ROS_MASTER_URI=uri, ROS_LOG_DIR=str(tmp_path), ROS_HOME=str(tmp_path))
-    core = subprocess.Popen(["roscore", "-p", str(port)], stdout=subprocess.DEVNULL,
-                            stderr=subprocess.STDOUT, env=env, start_new_session=True)
-    launch = None
-    try:
-        master = rosgraph.Master("/topic_graph_test", master_uri=uri)
-        deadline = time.monotonic() + 30
-        while not master.is_online():
-            assert time.monotonic() < deadline, "roscore did not start"
-            time.sleep(0.05)
-        with open(tmp_path / "launch.log", "w") as log:
-            # render mode, so the detector nodelets are in the graph too; the lawnmower is long
-            launch = subprocess.Popen(
-                ["roslaunch", str(ROOT / "launch" / "sim.launch"),
-                 "scenario:=%s" % (ROOT / "config" / "scenarios" / "exp3_lawnmower.yaml"),
-                 "camera_mode:=render"], stdout=log, stderr=subprocess.STDOUT, env=env,
-                start_new_session=True)
-        yield master
-    finally:
-        _stop(launch)
-        _stop(core)
+    with ros_master(tmp_path) as (env, master):
+        launch = None
+        try:
+            with open(tmp_path / "launch.log", "w") as log:
+                # render mode, so the detector nodelets are in the graph too; the lawnmower is long
+                launch = subprocess.Popen(
+                    ["roslaunch", str(ROOT / "launch" / "sim.launch"),
+                     "scenario:=%s" % (ROOT / "config" / "scenarios" / "exp3_lawnmower.yaml"),
+                     "camera_mode:=render"], stdout=log, stderr=subprocess.STDOUT, env=env,
+                    start_new_session=True)
+            yield master
+        finally:
+            _stop(launch)
 
 
 def subscriptions(master):

@@ -1,15 +1,20 @@
-"""The control logic must import and run without ROS (no rospy anywhere below caves_control,
-except the caves_control.ros shells)."""
+"""The control and bridge logic must import and run without ROS (no rospy below caves_control or
+caves_bridge, except their .ros shells)."""
 import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[2]
-PURE = ["angles", "validation", "config", "connectivity", "controller", "frames", "rate", "subtask",
-        "tag_geometry", "tether", "tether_law"]
+PURE = {"caves_control": ["angles", "validation", "config", "connectivity", "controller", "frames",
+                          "rate", "subtask", "tag_geometry", "tether", "tether_law"],
+        "caves_bridge": ["ned", "px4", "depth", "command_gate", "link_monitor", "bridge_config",
+                         "bridge", "fake_px4"]}
 
 
-def test_pure_modules_import_without_rospy():
+@pytest.mark.parametrize("package", sorted(PURE))
+def test_pure_modules_import_without_rospy(package):
     code = (
         "import sys\n"
         "class Block:\n"
@@ -17,8 +22,9 @@ def test_pure_modules_import_without_rospy():
         "        if name.split('.')[0] in ('rospy', 'roslib', 'tf2_ros', 'genpy'):\n"
         "            raise ImportError('ROS module imported: ' + name)\n"
         "sys.meta_path.insert(0, Block())\n"
-        "sys.path.insert(0, %r)\n" % str(ROOT / "src" / "caves_control" / "src")
-        + "".join("import caves_control.%s\n" % m for m in PURE)
+        + "".join("sys.path.insert(0, %r)\n" % str(ROOT / "src" / p / "src")
+                  for p in ("caves_control", package))
+        + "".join("import %s.%s\n" % (package, m) for m in PURE[package])
     )
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert result.returncode == 0, result.stderr

@@ -12,8 +12,9 @@ import socket
 import subprocess
 import sys
 import time
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Dict, Optional
+from typing import Dict, Iterator, Optional, Sequence, Tuple
 
 import rosgraph
 
@@ -52,6 +53,54 @@ def _stop(process: Optional[subprocess.Popen], grace_s: float = 10.0) -> None:
             continue
 
 
+@contextmanager
+def ros_master(logs: Path, extra_env: Optional[Dict[str, str]] = None
+               ) -> Iterator[Tuple[Dict[str, str], rosgraph.Master]]:
+    """roscore on a free port, logging into logs/: yields the environment for processes that
+    use it and a client of it; stops it on leaving, also on failure."""
+    port = free_port()
+    uri = "http://127.0.0.1:%d" % port
+    env = dict(os.environ, ROS_MASTER_URI=uri, ROS_LOG_DIR=str(logs), ROS_HOME=str(logs),
+               **(extra_env or {}))
+    roscore = None
+    try:
+        with open(logs / "roscore.log", "w") as log:
+            roscore = subprocess.Popen(["roscore", "-p", str(port)], stdout=log,
+                                       stderr=subprocess.STDOUT, env=env, start_new_session=True)
+        master = rosgraph.Master("/caves_run", master_uri=uri)
+        deadline = time.monotonic() + 30.0
+        while not master.is_online():
+            if roscore.poll() is not None or time.monotonic() > deadline:
+                raise RunError("roscore did not start on port %d (log: %s)" % (port, logs / "roscore.log"))
+            time.sleep(0.05)
+        yield env, master
+    finally:
+        _stop(roscore)
+
+
+def simulate(env: Dict[str, str], master: rosgraph.Master, logs: Path, args: Sequence[str],
+             limit_s: float) -> Dict:
+    """roslaunch launch/sim.launch with args on the master until it ends: the physics node's
+    /sim/result. Stops the launch on any failure."""
+    launch = None
+    try:
+        with open(logs / "launch.log", "w") as log:
+            launch = subprocess.Popen(["roslaunch", str(ROOT / "launch" / "sim.launch")] + list(args),
+                                      stdout=log, stderr=subprocess.STDOUT, env=env,
+                                      start_new_session=True)
+        try:
+            launch.wait(limit_s)
+        except subprocess.TimeoutExpired:
+            raise RunError("the simulation did not finish within %.0f s (log: %s)"
+                           % (limit_s, logs / "launch.log"))
+        result = master.getParam("/sim/result") if master.hasParam("/sim/result") else None
+        if result is None:
+            raise RunError("the simulation failed before the end (log: %s)" % (logs / "launch.log"))
+        return result
+    finally:
+        _stop(launch)
+
+
 def run(scenario_path: Path, controller: str, out: Path, camera_mode: str = "",
         real_time: bool = False, figures_title: Optional[str] = None) -> Dict:
     """One scenario run; metrics.json from its bag. With ``figures_title`` the bag's full analysis
@@ -63,41 +112,14 @@ def run(scenario_path: Path, controller: str, out: Path, camera_mode: str = "",
     bag = out / "run.bag"
     if bag.exists():
         bag.unlink()
-    port = free_port()
-    uri = "http://127.0.0.1:%d" % port
-    env = dict(os.environ, ROS_MASTER_URI=uri, ROS_LOG_DIR=str(logs), ROS_HOME=str(logs))
     mode = camera_mode or scenario.camera_mode
-    roscore = launch = None
     started = time.monotonic()
-    try:
-        with open(logs / "roscore.log", "w") as log:
-            roscore = subprocess.Popen(["roscore", "-p", str(port)], stdout=log,
-                                       stderr=subprocess.STDOUT, env=env, start_new_session=True)
-        master = rosgraph.Master("/caves_run", master_uri=uri)
-        deadline = time.monotonic() + 30.0
-        while not master.is_online():
-            if roscore.poll() is not None or time.monotonic() > deadline:
-                raise RunError("roscore did not start on port %d (log: %s)" % (port, logs / "roscore.log"))
-            time.sleep(0.05)
-        with open(logs / "launch.log", "w") as log:
-            launch = subprocess.Popen(
-                ["roslaunch", str(ROOT / "launch" / "sim.launch"),
-                 "scenario:=%s" % scenario_path.resolve(), "controller:=%s" % controller,
-                 "camera_mode:=%s" % mode, "bag:=%s" % bag.resolve(),
-                 "real_time:=%s" % ("true" if real_time else "false")],
-                stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
-        limit = scenario.duration * (1.5 if real_time else 1.0) + 300.0
-        try:
-            launch.wait(limit)
-        except subprocess.TimeoutExpired:
-            raise RunError("the simulation did not finish within %.0f s (log: %s)"
-                           % (limit, logs / "launch.log"))
-        result = master.getParam("/sim/result") if master.hasParam("/sim/result") else None
-        if result is None:
-            raise RunError("the simulation failed before the end (log: %s)" % (logs / "launch.log"))
-    finally:
-        _stop(launch)
-        _stop(roscore)
+    args = ["scenario:=%s" % scenario_path.resolve(), "controller:=%s" % controller,
+            "camera_mode:=%s" % mode, "bag:=%s" % bag.resolve(),
+            "real_time:=%s" % ("true" if real_time else "false")]
+    with ros_master(logs) as (env, master):
+        result = simulate(env, master, logs, args,
+                          scenario.duration * (1.5 if real_time else 1.0) + 300.0)
     if not bag.exists():
         raise RunError("no bag was recorded (log: %s)" % (logs / "launch.log"))
     run_data = RunData.load(bag)

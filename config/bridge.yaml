@@ -1,0 +1,15 @@
+# caves_bridge/fcu_bridge: each robot's link to its PX4 (docs/robots.md). The FCU URL and baud
+# come from the launch (auv.launch / asv.launch fcu_url:=...).
+setpoint_rate_hz: 20.0      # velocity setpoints streamed always (PX4 needs > 2 Hz; we keep >= 10)
+heartbeat_rate_hz: 1.0      # our HEARTBEAT, as an onboard computer
+cmd_vel_timeout_s: 0.5      # no cmd_vel for longer: zero-velocity setpoints
+fcu_timeout_s: 2.0          # no FCU HEARTBEAT for longer: link lost (error), reconnect
+reconnect_period_s: 1.0     # how often to reopen the connection while the link is lost
+offboard_stream_s: 1.0      # PX4: setpoints must stream for over this before OFFBOARD
+command_timeout_s: 3.0      # wait for COMMAND_ACK and the mode or arming in the HEARTBEAT
+pressure_message: SCALED_PRESSURE2   # the Bar30 on BlueROV2; SCALED_PRESSURE for the FCU's own
+water_density_kg_m3: 997.0  # fresh water (pond); 1025 for sea water
+surface_pressure_hpa: 0.0   # 0: calibrate from the first surface_samples (robot at the surface)
+surface_samples: 20
+system_id: 1                # ours: the vehicle's system id, onboard-computer component
+component_id: 191

@@ -1,0 +1,22 @@
+<!-- One robot's bridge to its PX4 (caves_bridge/fcu_bridge), in the robot's namespace.
+     roslaunch launch/bridge.launch robot:=auv fcu_url:=/dev/ttyAMA0:921600 -->
+<launch>
+  <arg name="robot" doc="auv (U, BlueROV2) or asv (S, MallARD)"/>
+  <arg name="fcu_url" doc="udpin:HOST:PORT, udpout:HOST:PORT, tcp:HOST:PORT or /dev/tty...[:BAUD]"/>
+  <arg name="baud" default="921600" doc="serial baud rate when fcu_url has none"/>
+  <arg name="namespace" default="$(eval {'auv': 'bluerov', 'asv': 'mallard'}.get(robot, robot))"/>
+  <arg name="config" default="$(dirname)/../config/vet.yaml" doc="VET configuration (u_max)"/>
+  <arg name="bridge_config" default="$(dirname)/../config/bridge.yaml"/>
+  <arg name="respawn" default="false" doc="restart the bridge if it dies (true on the robots)"/>
+
+  <group ns="$(arg namespace)">
+    <node pkg="caves_bridge" type="fcu_bridge" name="fcu_bridge" output="screen"
+          respawn="$(arg respawn)" respawn_delay="2">
+      <param name="robot" value="$(arg robot)"/>
+      <param name="fcu_url" value="$(arg fcu_url)"/>
+      <param name="baud" value="$(arg baud)"/>
+      <rosparam command="load" file="$(arg config)" ns="vet"/>
+      <rosparam command="load" file="$(arg bridge_config)" ns="bridge"/>
+    </node>
+  </group>
+</launch>

@@ -1,0 +1,5 @@
+from catkin_pkg.python_setup import generate_distutils_setup
+from setuptools import setup
+
+setup(**generate_distutils_setup(packages=["caves_bridge", "caves_bridge.ros"],
+                                 package_dir={"": "src"}))

@@ -1,0 +1,218 @@
+"""FcuBridge: the MAVLink side of one robot's bridge to PX4, without ROS.
+
+The shell (caves_bridge.ros.bridge_node) calls spin_once() in a loop and feeds cmd_vel to the gate;
+this class streams the setpoints and heartbeats, decodes telemetry into REP 103 callbacks, watches
+the link and reconnects, and runs the arm/disarm/OFFBOARD commands (blocking, from service threads).
+"""
+import threading
+import time
+from typing import Callable, Dict, Optional, Tuple
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from caves_bridge import ned, px4
+from caves_bridge.bridge_config import BridgeConfig
+from caves_bridge.command_gate import CommandGate
+from caves_bridge.depth import DepthFromPressure
+from caves_bridge.link_monitor import LOST, UP, LinkMonitor
+
+AttitudeCallback = Callable[[Tuple[float, float, float], Tuple[float, float, float]], None]
+Log = Callable[[str, str], None]   # (level: info | warn | error, message)
+
+
+class FcuBridge:
+    def __init__(self, config: BridgeConfig, gate: CommandGate, log: Log,
+                 on_attitude: AttitudeCallback, on_depth: Callable[[float], None],
+                 clock: Callable[[], float] = time.monotonic) -> None:
+        self.config, self.gate, self.log, self.clock = config, gate, log, clock
+        self.on_attitude, self.on_depth = on_attitude, on_depth
+        self.depth = DepthFromPressure(config.water_density_kg_m3, config.surface_pressure_hpa,
+                                       config.surface_samples)
+        self.link = LinkMonitor(config.fcu_timeout_s)
+        self.conn = None
+        self.open_error = ""
+        self.reconnects = 0
+        self.setpoints_sent = 0
+        self.stream_start: Optional[float] = None    # first setpoint since the link came up
+        self.target = (1, 1)                           # FCU system and component, from its heartbeat
+        self.fcu_mode, self.armed = "", False
+        self.start = clock()
+        self._next_setpoint = self._next_heartbeat = self._next_open = self.start
+        self._send_lock = threading.Lock()
+        self._changed = threading.Condition()          # heartbeats and acks, for the services
+        self._acks: Dict[int, int] = {}
+
+    # -- connection --------------------------------------------------------------------------
+    def _open(self, now: float) -> None:
+        self._next_open = now + self.config.reconnect_period_s
+        if self.conn is not None:
+            self.conn.close()
+            self.conn = None
+            self.reconnects += 1
+        try:
+            self.conn = px4.connect(self.config.fcu_url, self.config.baud, self.config.system_id,
+                                    self.config.component_id)
+            self.open_error = ""
+        except (OSError, ValueError) as error:   # serial.SerialException is an OSError
+            if str(error) != self.open_error:
+                self.log("error", "cannot open the FCU link %s: %s (retrying every %.1f s)"
+                         % (self.config.fcu_url, error, self.config.reconnect_period_s))
+            self.open_error = str(error)
+
+    def close(self) -> None:
+        if self.conn is not None:
+            self.conn.close()
+            self.conn = None
+
+    # -- the loop ----------------------------------------------------------------------------
+    def spin_once(self, timeout_s: float = 0.01) -> None:
+        now = self.clock()
+        if (self.conn is None or self.open_error or self.link.state == LOST) and now >= self._next_open:
+            self._open(now)
+        if self.conn is None:
+            time.sleep(timeout_s)
+            return
+        try:
+            msg = self.conn.recv_match(blocking=True, timeout=timeout_s)
+        except OSError as error:    # the device went away: reopen on the next period
+            self.log("error", "FCU link read failed: %s" % error)
+            msg, self.open_error = None, str(error)
+        now = self.clock()
+        if msg is not None:
+            self._handle(msg, now)
+        if self.link.update(now) == "lost":
+            self.stream_start = None
+            self.log("error", "FCU heartbeat lost for over %.1f s on %s: zero setpoints, "
+                     "reconnecting" % (self.config.fcu_timeout_s, self.config.fcu_url))
+        if now >= self._next_heartbeat:
+            self._next_heartbeat = now + 1.0 / self.config.heartbeat_rate_hz
+            self._send(lambda mav: mav.heartbeat_send(
+                mavlink.MAV_TYPE_ONBOARD_CONTROLLER, mavlink.MAV_AUTOPILOT_INVALID, 0, 0,
+                mavlink.MAV_STATE_ACTIVE))
+        if now >= self._next_setpoint:
+            self._next_setpoint = max(self._next_setpoint + 1.0 / self.config.setpoint_rate_hz, now)
+            if self.link.state == UP:
+                self._send_setpoint(now)
+
+    def _send(self, write: Callable) -> None:
+        if self.conn is None:
+            return
+        with self._send_lock:
+            try:
+                write(self.conn.mav)
+            except OSError as error:
+                self.open_error = str(error)
+
+    def _send_setpoint(self, now: float) -> None:
+        """cmd_vel (FLU, REP 103) -> SET_POSITION_TARGET_LOCAL_NED in MAV_FRAME_BODY_NED (FRD)."""
+        vx, vy, vz, yaw_rate = self.gate.setpoint(now)
+        fx, fy, fz = ned.flu_frd(vx, vy, vz)
+        _, _, f_yaw_rate = ned.body_rates_flu_frd(0.0, 0.0, yaw_rate)
+        boot_ms = int((now - self.start) * 1000.0) & 0xFFFFFFFF
+        self._send(lambda mav: mav.set_position_target_local_ned_send(
+            boot_ms, self.target[0], self.target[1], px4.SETPOINT_FRAME,
+            px4.VELOCITY_YAW_RATE_MASK, 0.0, 0.0, 0.0, fx, fy, fz, 0.0, 0.0, 0.0, 0.0, f_yaw_rate))
+        self.setpoints_sent += 1
+        if self.stream_start is None:
+            self.stream_start = now
+
+    def _handle(self, msg, now: float) -> None:
+        kind = msg.get_type()
+        if kind == "HEARTBEAT":
+            if msg.autopilot == mavlink.MAV_AUTOPILOT_INVALID:   # a GCS or another computer
+                return
+            with self._changed:
+                self.target = (msg.get_srcSystem(), msg.get_srcComponent())
+                self.fcu_mode, self.armed = px4.mode_name(msg.custom_mode), px4.is_armed(msg.base_mode)
+                if self.link.beat(now) == "recovered":
+                    self.log("info", "FCU heartbeat back on %s after %d reconnect(s)"
+                             % (self.config.fcu_url, self.reconnects))
+                self._changed.notify_all()
+        elif kind == "ATTITUDE":
+            self.on_attitude(ned.attitude_enu_ned(msg.roll, msg.pitch, msg.yaw),
+                             ned.body_rates_flu_frd(msg.rollspeed, msg.pitchspeed, msg.yawspeed))
+        elif kind == self.config.pressure_message:
+            z = self.depth.depth(msg.press_abs)
+            if z is not None:
+                self.on_depth(z)
+        elif kind == "COMMAND_ACK":
+            with self._changed:
+                self._acks[msg.command] = msg.result
+                self._changed.notify_all()
+
+    # -- services (blocking; called from other threads) --------------------------------------
+    def _command(self, command: int, *params: float) -> Optional[int]:
+        """COMMAND_LONG and its COMMAND_ACK result, None on no answer within command_timeout_s."""
+        values = list(params) + [0.0] * (7 - len(params))
+        with self._changed:
+            self._acks.pop(command, None)
+        self._send(lambda mav: mav.command_long_send(self.target[0], self.target[1], command, 0,
+                                                     *values))
+        with self._changed:
+            if self._changed.wait_for(lambda: command in self._acks, self.config.command_timeout_s):
+                return self._acks[command]
+        return None
+
+    def _await(self, condition: Callable[[], bool]) -> bool:
+        with self._changed:
+            return self._changed.wait_for(condition, self.config.command_timeout_s)
+
+    def set_armed(self, arm: bool) -> Tuple[bool, str]:
+        word = "arm" if arm else "disarm"
+        if self.link.state != UP:
+            return False, "cannot %s: no heartbeat from the FCU on %s" % (word, self.config.fcu_url)
+        result = self._command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1.0 if arm else 0.0)
+        if result != mavlink.MAV_RESULT_ACCEPTED:
+            return False, "PX4 refused to %s: %s" % (word, _result(result))
+        if not self._await(lambda: self.armed == arm):
+            return False, "PX4 accepted %s but its heartbeat does not show it" % word
+        return True, "armed" if arm else "disarmed"
+
+    def offboard(self) -> Tuple[bool, str]:
+        """OFFBOARD once the setpoints have streamed for over offboard_stream_s (PX4's rule)."""
+        if self.link.state != UP:
+            return False, "cannot enter OFFBOARD: no heartbeat from the FCU on %s" % self.config.fcu_url
+        # PX4 counts from the first setpoint it received: a margin of a few periods for the link
+        needed = self.config.offboard_stream_s + 4.0 / self.config.setpoint_rate_hz
+        deadline = self.clock() + needed + self.config.command_timeout_s
+        while self.stream_start is None or self.clock() - self.stream_start <= needed:
+            if self.clock() > deadline:
+                return False, "cannot enter OFFBOARD: the setpoint stream did not start"
+            time.sleep(0.02)
+        result = self._command(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+                               px4.MAIN_MODE_OFFBOARD, 0.0)
+        if result != mavlink.MAV_RESULT_ACCEPTED:
+            return False, "PX4 refused OFFBOARD: %s" % _result(result)
+        if not self._await(lambda: self.fcu_mode == "OFFBOARD"):
+            return False, "PX4 accepted OFFBOARD but its heartbeat does not show it"
+        return True, "OFFBOARD"
+
+    # -- diagnostics -------------------------------------------------------------------------
+    def status(self) -> Tuple[str, str, Dict[str, str]]:
+        """(level ok | warn | error, summary, key/values) for diagnostic_msgs."""
+        now = self.clock()
+        age, cmd_age = self.link.age(now), self.gate.age(now)
+        values = {"link": self.link.state, "fcu_url": self.config.fcu_url,
+                  "heartbeat_age_s": "none" if age is None else "%.2f" % age,
+                  "mode": self.fcu_mode or "unknown", "armed": str(self.armed),
+                  "setpoints_sent": str(self.setpoints_sent),
+                  "cmd_vel_age_s": "none" if cmd_age is None else "%.2f" % cmd_age,
+                  "cmd_vel_clamped": str(self.gate.clamped),
+                  "cmd_vel_malformed": str(self.gate.malformed),
+                  "pressure_rejected": str(self.depth.rejected),
+                  "surface_pressure_hpa": ("calibrating" if not self.depth.calibrated
+                                           else "%.2f" % self.depth.surface_hpa),
+                  "heartbeat_losses": str(self.link.losses), "reconnects": str(self.reconnects)}
+        if self.open_error:
+            return "error", "cannot open the FCU link: %s" % self.open_error, values
+        if self.link.state != UP:
+            return "error", "no FCU heartbeat (%s)" % self.link.state, values
+        if self.fcu_mode == "OFFBOARD" and self.gate.timed_out(now):
+            return "warn", "OFFBOARD without cmd_vel: zero-velocity setpoints", values
+        if not self.depth.calibrated:
+            return "warn", "calibrating the surface pressure", values
+        return "ok", "%s, %s" % (self.fcu_mode, "armed" if self.armed else "disarmed"), values
+
+
+def _result(result: Optional[int]) -> str:
+    return "no COMMAND_ACK" if result is None else px4.RESULTS.get(result, str(result))

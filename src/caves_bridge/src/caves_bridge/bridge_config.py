@@ -1,0 +1,75 @@
+"""The bridge's configuration (config/bridge.yaml plus the launch's FCU URL), validated at start."""
+import re
+from dataclasses import dataclass
+from typing import Any, Mapping, Optional
+
+from caves_control.validation import ConfigError, integer, mapping, number
+
+PRESSURE_MESSAGES = ("SCALED_PRESSURE", "SCALED_PRESSURE2")
+KEYS = ("setpoint_rate_hz", "heartbeat_rate_hz", "cmd_vel_timeout_s", "fcu_timeout_s",
+        "reconnect_period_s", "offboard_stream_s", "command_timeout_s", "pressure_message",
+        "water_density_kg_m3", "surface_pressure_hpa", "surface_samples", "system_id",
+        "component_id")
+_NETWORK = re.compile(r"^(udpin|udpout|udp|tcp|tcpin):[^:]+:(\d+)$")
+_SERIAL = re.compile(r"^(/dev/[^:,]+)(?:[:,](\d+))?$")
+
+
+@dataclass(frozen=True)
+class BridgeConfig:
+    fcu_url: str               # as pymavlink takes it: udpin:0.0.0.0:14540, /dev/ttyAMA0, ...
+    baud: int                  # serial only
+    setpoint_rate_hz: float
+    heartbeat_rate_hz: float
+    cmd_vel_timeout_s: float
+    fcu_timeout_s: float
+    reconnect_period_s: float
+    offboard_stream_s: float
+    command_timeout_s: float
+    pressure_message: str
+    water_density_kg_m3: float
+    surface_pressure_hpa: Optional[float]   # None: calibrate at start
+    surface_samples: int
+    system_id: int
+    component_id: int
+
+
+def parse_fcu_url(url: Any, baud: Any) -> tuple:
+    """(pymavlink device, baud) from 'udpin:HOST:PORT', 'udpout:..', 'tcp:..', '/dev/ttyX' or
+    '/dev/ttyX:BAUD'; anything else is refused (pymavlink would open it as a log file)."""
+    if not isinstance(url, str):
+        raise ConfigError("~fcu_url: expected a string such as udpin:0.0.0.0:14540 or "
+                          "/dev/ttyAMA0:921600, got %r" % (url,))
+    network = _NETWORK.match(url)
+    if network:
+        if not 0 < int(network.group(2)) < 65536:
+            raise ConfigError("~fcu_url: port out of range in %r" % url)
+        return url, 0
+    serial = _SERIAL.match(url)
+    if not serial:
+        raise ConfigError("~fcu_url: expected udpin:HOST:PORT, udpout:HOST:PORT, tcp:HOST:PORT or "
+                          "a serial device /dev/...[:BAUD], got %r" % url)
+    rate = int(serial.group(2)) if serial.group(2) else baud
+    if isinstance(rate, bool) or not isinstance(rate, int) or rate <= 0:
+        raise ConfigError("~baud: expected a positive integer for serial %s, got %r" % (url, rate))
+    return serial.group(1), rate
+
+
+def parse_bridge_config(node: Mapping[str, Any], fcu_url: Any, baud: Any = 921600) -> BridgeConfig:
+    node = mapping(node, "bridge", KEYS)
+    device, rate = parse_fcu_url(fcu_url, baud)
+    values = {k: number(node, k, "bridge", positive=True) for k in
+              ("heartbeat_rate_hz", "cmd_vel_timeout_s", "fcu_timeout_s", "reconnect_period_s",
+               "offboard_stream_s", "command_timeout_s", "water_density_kg_m3")}
+    values["setpoint_rate_hz"] = number(node, "setpoint_rate_hz", "bridge", minimum=10.0)
+    surface = number(node, "surface_pressure_hpa", "bridge", minimum=0.0)
+    if node["pressure_message"] not in PRESSURE_MESSAGES:
+        raise ConfigError("bridge.pressure_message: expected one of %s, got %r"
+                          % (", ".join(PRESSURE_MESSAGES), node["pressure_message"]))
+    system_id = integer(node, "system_id", "bridge", minimum=1)
+    component_id = integer(node, "component_id", "bridge", minimum=1)
+    if system_id > 255 or component_id > 255:
+        raise ConfigError("bridge.system_id, bridge.component_id: must be <= 255")
+    return BridgeConfig(fcu_url=device, baud=rate, pressure_message=node["pressure_message"],
+                        surface_pressure_hpa=surface or None,
+                        surface_samples=integer(node, "surface_samples", "bridge", minimum=1),
+                        system_id=system_id, component_id=component_id, **values)

@@ -1,0 +1,46 @@
+"""Depth from the pressure sensor, calibrated at the surface.
+
+    z = -(p - p_surface) * 100 / (rho * g)        [p in hPa, z in m, up positive: z < 0 under water]
+
+p_surface is given, or the mean of the first samples after start (the robot must then be at the
+surface, sensor just under it). rho: 997 kg/m^3 fresh water (1025 sea water), g = 9.80665 m/s^2.
+"""
+import math
+from typing import List, Optional
+
+G = 9.80665
+PA_PER_HPA = 100.0
+
+
+class DepthFromPressure:
+    def __init__(self, water_density: float, surface_hpa: Optional[float] = None,
+                 calibration_samples: int = 20) -> None:
+        if not (water_density > 0.0) or calibration_samples < 1:
+            raise ValueError("water density must be > 0 and calibration samples >= 1")
+        self.density = water_density
+        self.surface_hpa = surface_hpa
+        self.calibration_samples = calibration_samples
+        self._samples: List[float] = []
+        self.rejected = 0
+
+    @property
+    def calibrated(self) -> bool:
+        return self.surface_hpa is not None
+
+    def depth(self, pressure_hpa: float) -> Optional[float]:
+        """World z of the sensor for one absolute pressure; None while calibrating or for a
+        reading no sensor gives (not finite, or not positive), which is counted."""
+        if not math.isfinite(pressure_hpa) or pressure_hpa <= 0.0:
+            self.rejected += 1
+            return None
+        if self.surface_hpa is None:
+            self._samples.append(pressure_hpa)
+            if len(self._samples) < self.calibration_samples:
+                return None
+            self.surface_hpa = sum(self._samples) / len(self._samples)
+        return -(pressure_hpa - self.surface_hpa) * PA_PER_HPA / (self.density * G)
+
+    def pressure(self, z: float) -> float:
+        """The inverse, for the fake vehicle: absolute pressure in hPa at world z."""
+        assert self.surface_hpa is not None
+        return self.surface_hpa - z * self.density * G / PA_PER_HPA

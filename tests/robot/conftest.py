@@ -1,0 +1,201 @@
+"""The robots' stack tested on one roscore (free port) shared by this session, with this process as
+a rospy node (cmd_vel in, telemetry and diagnostics out, service calls); each test starts its own
+bridge and fake PX4 on a fresh loopback UDP port."""
+import json
+import math
+import os
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+from typing import Callable, Dict, List, Optional
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+for package in ("caves_control", "caves_sim", "caves_bridge"):
+    sys.path.insert(0, str(ROOT / "src" / package / "src"))
+
+from caves_sim.runner import _stop, ros_master  # noqa: E402
+
+
+def await_true(condition: Callable[[], object], timeout_s: float, what: str):
+    """Poll until condition() is truthy; fails naming what was awaited."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        value = condition()
+        if value:
+            return value
+        assert time.monotonic() < deadline, "timed out after %.1f s waiting for %s" % (timeout_s, what)
+        time.sleep(0.02)
+
+
+def free_udp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="session")
+def ros(tmp_path_factory):
+    """The session's master, and rospy initialised on it in this process."""
+    logs = tmp_path_factory.mktemp("ros")
+    with ros_master(logs) as (env, master):
+        os.environ.update({k: env[k] for k in ("ROS_MASTER_URI", "ROS_LOG_DIR", "ROS_HOME")})
+        import rospy
+        rospy.init_node("robot_tests", disable_signals=True)
+        yield env
+        rospy.signal_shutdown("tests done")
+
+
+class FakeRecord:
+    """What the fake PX4 received and did, from its JSON lines record."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+
+    def events(self, kind: str) -> List[Dict]:
+        if not self.path.exists():
+            return []
+        found = []
+        for line in self.path.read_text().splitlines():
+            try:
+                event = json.loads(line)
+            except ValueError:   # the line the fake is writing now
+                continue
+            if event["event"] == kind:
+                found.append(event)
+        return found
+
+    def last(self, kind: str) -> Optional[Dict]:
+        found = self.events(kind)
+        return found[-1] if found else None
+
+
+class Rig:
+    """One bridge (roslaunch launch/bridge.launch) and one fake PX4 process on a fresh UDP port."""
+
+    def __init__(self, env: Dict[str, str], tmp: Path, fake_args=(), bridge_config: str = "") -> None:
+        import rospy
+        from diagnostic_msgs.msg import DiagnosticArray
+        from geometry_msgs.msg import Twist
+        from caves_msgs.msg import Depth
+        from sensor_msgs.msg import Imu
+        self.tmp, self.env = tmp, env
+        self.port = free_udp_port()
+        self.record = FakeRecord(tmp / "fake.jsonl")
+        self.fake_args = list(fake_args)
+        self.fake = self.bridge = None
+        self.latest: Dict[str, object] = {}
+        self.cmd_pub = rospy.Publisher("/bluerov/cmd_vel", Twist, queue_size=10)
+        self.subs = [rospy.Subscriber("/diagnostics", DiagnosticArray, self._on_diag),
+                     rospy.Subscriber("/bluerov/depth", Depth, self._store, "depth"),
+                     rospy.Subscriber("/bluerov/imu/data", Imu, self._store, "imu")]
+        self.diagnostics: List = []
+        self._command: Optional[tuple] = None
+        self._stop_commanding = threading.Event()
+        self._commander = threading.Thread(target=self._command_loop, daemon=True)
+        self._commander.start()
+        self.start_fake()
+        args = ["roslaunch", str(ROOT / "launch" / "bridge.launch"), "robot:=auv",
+                "fcu_url:=udpin:127.0.0.1:%d" % self.port]
+        if bridge_config:
+            args.append("bridge_config:=%s" % bridge_config)
+        with open(tmp / "bridge.log", "w") as log:
+            self.bridge = subprocess.Popen(args, stdout=log, stderr=subprocess.STDOUT, env=env,
+                                           start_new_session=True)
+
+    def start_fake(self) -> None:
+        with open(self.tmp / "fake.log", "a") as log:
+            self.fake = subprocess.Popen(
+                [str(ROOT / "devel" / "lib" / "caves_bridge" / "fake_px4"), "--url",
+                 "udpout:127.0.0.1:%d" % self.port, "--record", str(self.record.path)]
+                + self.fake_args, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+
+    def _on_diag(self, msg) -> None:
+        for status in msg.status:
+            if status.name.startswith("bluerov/fcu_bridge"):
+                self.diagnostics.append((time.monotonic(), status.level, status.message,
+                                         {kv.key: kv.value for kv in status.values}))
+
+    def _store(self, msg, key: str) -> None:
+        self.latest[key] = msg
+
+    def diagnostic(self) -> Optional[tuple]:
+        return self.diagnostics[-1] if self.diagnostics else None
+
+    def await_link(self, timeout_s: float = 20.0) -> None:
+        await_true(lambda: self.diagnostic() and self.diagnostic()[3]["link"] == "up", timeout_s,
+                   "the bridge's diagnostics to report the FCU link up (log: %s)"
+                   % (self.tmp / "bridge.log"))
+
+    def command(self, linear=(0.0, 0.0, 0.0), angular=(0.0, 0.0, 0.0)) -> None:
+        """Publish this cmd_vel at 20 Hz from now on (None: stop publishing)."""
+        self._command = (tuple(linear), tuple(angular))
+
+    def stop_commanding(self) -> None:
+        self._command = None
+
+    def _command_loop(self) -> None:
+        from geometry_msgs.msg import Twist
+        while not self._stop_commanding.is_set():
+            if self._command is not None:
+                msg = Twist()
+                (msg.linear.x, msg.linear.y, msg.linear.z), (msg.angular.x, msg.angular.y,
+                                                            msg.angular.z) = self._command
+                self.cmd_pub.publish(msg)
+            time.sleep(0.05)
+
+    def node_pid(self, name: str) -> int:
+        """The pid of a node (roslaunch runs each node in its own process group)."""
+        import rosgraph
+        from xmlrpc.client import ServerProxy
+        uri = rosgraph.Master("/robot_tests").lookupNode(name)
+        code, _, pid = ServerProxy(uri).getPid("/robot_tests")
+        assert code == 1, "cannot ask %s for its pid" % name
+        return pid
+
+    def call(self, service: str):
+        import rospy
+        from std_srvs.srv import Trigger
+        rospy.wait_for_service("/bluerov/" + service, 20.0)
+        return rospy.ServiceProxy("/bluerov/" + service, Trigger)()
+
+    def await_setpoint(self, predicate: Callable[[Dict], bool], what: str, timeout_s: float = 5.0,
+                       after: float = -math.inf) -> Dict:
+        return await_true(lambda: next((e for e in reversed(self.record.events("setpoint"))
+                                        if e["t"] > after and predicate(e)), None), timeout_s, what)
+
+    def close(self) -> None:
+        self._stop_commanding.set()
+        self._commander.join(2.0)
+        for sub in self.subs:
+            sub.unregister()
+        self.cmd_pub.unregister()
+        if self.fake is not None and self.fake.poll() is None:
+            os.killpg(self.fake.pid, signal.SIGCONT)
+        _stop(self.bridge)
+        _stop(self.fake)
+
+
+@pytest.fixture
+def rig_factory(ros, tmp_path):
+    rigs = []
+
+    def make(**kwargs) -> Rig:
+        rigs.append(Rig(ros, tmp_path, **kwargs))
+        return rigs[-1]
+
+    yield make
+    for rig in rigs:
+        rig.close()
+
+
+@pytest.fixture
+def rig(rig_factory) -> Rig:
+    rig = rig_factory()
+    rig.await_link()
+    return rig

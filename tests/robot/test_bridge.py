@@ -1,0 +1,163 @@
+"""caves_bridge/fcu_bridge against the fake PX4 (tests/robot/conftest.py): real processes, real
+MAVLink over loopback UDP, a real roscore."""
+import math
+import os
+import signal
+import time
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from caves_bridge import px4
+from caves_control.frames import rotation_from_quaternion, rpy_from_rotation
+from conftest import await_true
+
+MASK, BODY_NED = 1479, 8   # velocity + yaw rate; MAV_FRAME_BODY_NED
+
+
+def near(values, expected, tolerance=1e-6) -> bool:
+    """MAVLink carries float32: 0.1 arrives as 0.10000000149."""
+    return len(values) == len(expected) and all(abs(a - b) < tolerance for a, b in zip(values, expected))
+
+
+def test_the_constants_are_the_mavlink_ones():
+    assert px4.VELOCITY_YAW_RATE_MASK == MASK and px4.SETPOINT_FRAME == BODY_NED
+
+
+def test_setpoints_have_the_frame_mask_and_signs_of_each_axis(rig):
+    # REP 103 body twist -> FRD: forward stays, left -> -y, up -> -z, yaw rate CCW -> -yaw rate
+    cases = [((0.05, 0.0, 0.0), (0.0, 0.0, 0.0), ([0.05, 0.0, 0.0], 0.0)),
+             ((0.0, 0.05, 0.0), (0.0, 0.0, 0.0), ([0.0, -0.05, 0.0], 0.0)),
+             ((0.0, 0.0, 0.05), (0.0, 0.0, 0.0), ([0.0, 0.0, -0.05], 0.0)),
+             ((0.0, 0.0, 0.0), (0.0, 0.0, 0.1), ([0.0, 0.0, 0.0], -0.1))]
+    for linear, angular, (v, yaw_rate) in cases:
+        rig.command(linear, angular)
+        rig.await_setpoint(lambda e: near(e["v"], v) and near([e["yaw_rate"]], [yaw_rate]),
+                           "setpoint v=%s yaw_rate=%s for cmd_vel %s %s" % (v, yaw_rate, linear, angular))
+    setpoints = await_true(lambda: (lambda s: s if s[-1]["t"] - s[0]["t"] > 2.1 else None)(
+        rig.record.events("setpoint")), 5.0, "2 s of setpoints")
+    assert {(e["frame"], e["type_mask"]) for e in setpoints} == {(BODY_NED, MASK)}
+    window = [e for e in setpoints if e["t"] > setpoints[-1]["t"] - 2.0]
+    assert len(window) >= 19, "fewer than 10 setpoints per second: %d in 2 s" % len(window)
+
+
+def test_out_of_range_commands_are_clamped_and_malformed_ones_zeroed_and_counted(rig):
+    rig.command((1.0, -1.0, 0.0), (0.0, 0.0, 5.0))   # u_max: 0.1 m/s, 0.2 rad/s
+    rig.await_setpoint(lambda e: near(e["v"], [0.1, 0.1, 0.0]) and near([e["yaw_rate"]], [-0.2]),
+                       "the clamped setpoint [0.1, 0.1 (FRD)], yaw rate -0.2")
+    rig.command((float("nan"), 0.05, 0.0))
+    since = rig.record.events("setpoint")[-1]["t"]
+    rig.await_setpoint(lambda e: e["v"] == [0.0, 0.0, 0.0] and e["yaw_rate"] == 0.0,
+                       "zero velocity for a NaN command", after=since)
+    await_true(lambda: int(rig.diagnostic()[3]["cmd_vel_clamped"]) >= 1
+               and int(rig.diagnostic()[3]["cmd_vel_malformed"]) >= 1, 5.0, "the counters")
+    assert all(math.isfinite(x) for e in rig.record.events("setpoint") for x in e["v"] + [e["yaw_rate"]])
+
+
+def test_no_cmd_vel_for_half_a_second_streams_zero_velocity(rig):
+    rig.command((0.08, 0.0, 0.0))
+    moving = rig.await_setpoint(lambda e: near(e["v"], [0.08, 0.0, 0.0]), "the forward setpoint")
+    stopped_at = time.monotonic()
+    rig.stop_commanding()
+    zero = rig.await_setpoint(lambda e: e["v"] == [0.0, 0.0, 0.0], "zero after the timeout",
+                              after=moving["t"])
+    elapsed = time.monotonic() - stopped_at
+    assert elapsed > 0.4, "zeroed before the 0.5 s timeout (%.2f s)" % elapsed
+    # the stream goes on (PX4 would leave OFFBOARD otherwise)
+    rig.await_setpoint(lambda e: e["v"] == [0.0, 0.0, 0.0], "the stream to continue",
+                       after=zero["t"] + 1.0)
+    assert all(e["v"] == [0.0, 0.0, 0.0] for e in rig.record.events("setpoint") if e["t"] > zero["t"])
+
+
+def test_offboard_handshake_arming_and_the_loss_of_the_stream(rig):
+    response = rig.call("offboard")
+    assert response.success, response.message
+    first = rig.record.events("setpoint")[0]["t"]
+    entered = rig.record.last("mode")
+    assert entered["mode"] == "OFFBOARD" and entered["t"] - first > 1.0, \
+        "OFFBOARD requested before the setpoints streamed for 1 s"
+    response = rig.call("arm")
+    assert response.success and rig.record.last("armed")["armed"], response.message
+    await_true(lambda: rig.diagnostic()[3]["mode"] == "OFFBOARD"
+               and rig.diagnostic()[3]["armed"] == "True", 5.0, "diagnostics: OFFBOARD, armed")
+    # the bridge stops streaming (frozen): PX4 leaves OFFBOARD after 0.5 s
+    bridge = rig.node_pid("/bluerov/fcu_bridge")
+    os.kill(bridge, signal.SIGSTOP)
+    try:
+        left = await_true(lambda: (lambda m: m if m["mode"] != "OFFBOARD" else None)(
+            rig.record.last("mode")), 5.0, "the fake to leave OFFBOARD")
+    finally:
+        os.kill(bridge, signal.SIGCONT)
+    assert left["mode"] == "HOLD"
+    assert rig.call("disarm").success and not rig.record.last("armed")["armed"]
+
+
+def test_the_fake_refuses_offboard_without_a_setpoint_stream(ros, tmp_path):
+    """A ground station asks the fake for OFFBOARD with no setpoints: DENIED, as PX4 does."""
+    import subprocess
+    from caves_sim.runner import _stop
+    from conftest import ROOT, free_udp_port
+    port = free_udp_port()
+    fake = subprocess.Popen([str(ROOT / "devel" / "lib" / "caves_bridge" / "fake_px4"), "--url",
+                             "udpout:127.0.0.1:%d" % port], start_new_session=True)
+    gcs = px4.connect("udpin:127.0.0.1:%d" % port, 0, 255, 190)
+    try:
+        assert gcs.wait_heartbeat(timeout=10) is not None
+        gcs.mav.command_long_send(1, 1, mavlink.MAV_CMD_DO_SET_MODE, 0,
+                                  mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, px4.MAIN_MODE_OFFBOARD,
+                                  0, 0, 0, 0, 0)
+        ack = gcs.recv_match(type="COMMAND_ACK", blocking=True, timeout=5)
+        assert ack is not None and ack.result == mavlink.MAV_RESULT_DENIED
+    finally:
+        gcs.close()
+        _stop(fake)
+
+
+def test_heartbeat_loss_is_an_error_and_the_link_recovers(rig):
+    os.killpg(rig.fake.pid, signal.SIGSTOP)   # the FCU goes silent
+    frozen = time.monotonic()
+    try:
+        lost = await_true(lambda: next((d for d in reversed(rig.diagnostics) if d[0] > frozen
+                                        and d[3]["link"] == "lost"), None), 6.0, "link lost")
+        assert lost[1] == 2 and "heartbeat" in lost[2]   # DiagnosticStatus.ERROR
+        assert lost[0] - frozen > 1.9, "lost declared before 2 s of silence"
+        time.sleep(2.0)   # let the bridge try to reconnect while the FCU stays silent
+    finally:
+        os.killpg(rig.fake.pid, signal.SIGCONT)
+    back = await_true(lambda: next((d for d in reversed(rig.diagnostics) if d[0] > lost[0]
+                                    and d[3]["link"] == "up"), None), 10.0, "link back up")
+    assert int(back[3]["heartbeat_losses"]) == 1 and int(back[3]["reconnects"]) >= 1
+    log = (rig.tmp / "bridge.log").read_text()
+    assert "FCU heartbeat lost" in log and "FCU heartbeat back" in log
+    since = rig.record.events("setpoint")[-1]["t"]
+    rig.await_setpoint(lambda e: True, "setpoints after the recovery", after=since)
+
+
+def test_depth_and_attitude_follow_the_vehicle_with_rep103_signs(rig):
+    """Calibrated at the surface, then down at 0.1 m/s turning left: depth from SCALED_PRESSURE2
+    (the hull's SCALED_PRESSURE stays at the surface pressure) and yaw from ATTITUDE, in REP 103."""
+    await_true(lambda: "depth" in rig.latest, 10.0, "the first depth (after calibration)")
+    assert abs(rig.latest["depth"].z) < 1e-3
+    assert rig.call("offboard").success and rig.call("arm").success
+    rig.command((0.0, 0.0, -0.1), (0.0, 0.0, 0.15))   # down, yaw CCW
+    await_true(lambda: rig.latest["depth"].z < -0.2, 10.0, "the depth to pass -0.2 m")
+    rig.command()
+    time.sleep(0.3)   # the vehicle holds still: compare the bridge's view with the fake's truth
+    truth = rig.record.last("truth")
+    imu = rig.latest["imu"]
+    q = imu.orientation
+    yaw = rpy_from_rotation(rotation_from_quaternion(q.x, q.y, q.z, q.w))[2]
+    assert abs(rig.latest["depth"].z - truth["z"]) < 0.005
+    assert yaw > 0.1 and abs(yaw - truth["yaw"]) < 0.01
+    assert rig.latest["depth"].header.frame_id == "bluerov/base_link"
+
+
+def test_a_given_surface_pressure_is_used_without_calibration(rig_factory, tmp_path):
+    config = (tmp_path / "bridge.yaml")
+    from conftest import ROOT
+    text = (ROOT / "config" / "bridge.yaml").read_text().replace(
+        "surface_pressure_hpa: 0.0", "surface_pressure_hpa: 1013.25")
+    config.write_text(text)
+    rig = rig_factory(fake_args=["--start-depth", "-0.5"], bridge_config=str(config))
+    rig.await_link()
+    await_true(lambda: "depth" in rig.latest, 10.0, "a depth")
+    assert abs(rig.latest["depth"].z + 0.5) < 1e-3

@@ -1,0 +1,154 @@
+"""The bridge's pure parts: REP 103 <-> PX4 conversion, the command gate, depth from pressure, the
+link monitor, PX4's offboard rules and the configuration."""
+import math
+
+import numpy as np
+import pytest
+import yaml
+from hypothesis import given, strategies as st
+
+from caves_bridge import ned, px4
+from caves_bridge.bridge_config import parse_bridge_config
+from caves_bridge.command_gate import CommandGate
+from caves_bridge.depth import DepthFromPressure
+from caves_bridge.fake_px4 import OffboardRules
+from caves_bridge.link_monitor import LinkMonitor
+from caves_control.frames import rotation_from_rpy
+from caves_control.validation import ConfigError
+from conftest import ROOT
+
+ENU_NED = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+FLU_FRD = np.diag([1.0, -1.0, -1.0])
+angle = st.floats(-1.4, 1.4)
+
+
+@given(angle, angle, st.floats(-math.pi, math.pi))
+def test_attitude_conversion_is_the_frame_change_of_the_rotation(roll, pitch, yaw):
+    """R_NED_FRD = P R_ENU_FLU F, and the map is its own inverse."""
+    expected = ENU_NED @ rotation_from_rpy(roll, pitch, yaw) @ FLU_FRD
+    converted = ned.attitude_enu_ned(roll, pitch, yaw)
+    assert np.allclose(rotation_from_rpy(*converted), expected, atol=1e-9)
+    back = ned.attitude_enu_ned(*converted)
+    assert np.allclose(rotation_from_rpy(*back), rotation_from_rpy(roll, pitch, yaw), atol=1e-9)
+
+
+def test_named_headings_and_body_vectors():
+    assert ned.attitude_enu_ned(0.0, 0.0, 0.0)[2] == pytest.approx(math.pi / 2)   # east
+    assert ned.attitude_enu_ned(0.0, 0.0, math.pi / 2)[2] == pytest.approx(0.0)   # north
+    assert ned.flu_frd(1.0, 2.0, 3.0) == (1.0, -2.0, -3.0)       # left -> -right, up -> -down
+    assert ned.enu_ned(1.0, 2.0, 3.0) == (2.0, 1.0, -3.0)        # east, north, up -> N, E, D
+    assert ned.body_rates_flu_frd(0.1, 0.2, 0.3) == (0.1, -0.2, -0.3)
+
+
+def test_px4_modes_and_the_setpoint_mask():
+    assert px4.VELOCITY_YAW_RATE_MASK == 1479 and px4.SETPOINT_FRAME == 8
+    offboard = px4.custom_mode(px4.MAIN_MODE_OFFBOARD)
+    assert offboard == 6 << 16 and px4.mode_name(offboard) == "OFFBOARD"
+    assert px4.mode_name(px4.custom_mode(4, 3)) == "HOLD"
+    assert px4.is_armed(128 | 1) and not px4.is_armed(1)
+
+
+U_MAX = {"x": 0.1, "y": 0.1, "z": 0.2, "roll": 0.2, "pitch": 0.2, "yaw": 0.2}
+
+
+def test_the_gate_clamps_counts_and_drops_roll_and_pitch_rates():
+    gate = CommandGate(U_MAX, 0.5)
+    gate.receive((0.05, -0.5, 0.1, 0.3, -0.3, 0.4), now=0.0)
+    assert gate.setpoint(0.1) == (0.05, -0.1, 0.1, 0.2)
+    assert gate.clamped == 1 and gate.malformed == 0
+    gate.receive((0.05, 0.0, 0.0, 0.0, 0.0, 0.0), now=0.2)
+    assert gate.clamped == 1
+
+
+def test_the_surface_robot_gets_no_vertical_velocity():
+    gate = CommandGate({"x": 0.1, "y": 0.1, "yaw": 0.2}, 0.5)
+    gate.receive((0.05, 0.0, 0.3, 0.0, 0.0, 0.1), now=0.0)
+    assert gate.setpoint(0.0) == (0.05, 0.0, 0.0, 0.1) and gate.clamped == 1
+
+
+@pytest.mark.parametrize("bad", [(math.nan, 0, 0, 0, 0, 0), (0, 0, 0, 0, 0, math.inf), (0.0,) * 5])
+def test_a_malformed_command_means_zero_velocity(bad):
+    gate = CommandGate(U_MAX, 0.5)
+    gate.receive((0.05, 0.0, 0.0, 0.0, 0.0, 0.0), now=0.0)
+    gate.receive(bad, now=0.1)
+    assert gate.setpoint(0.2) == (0.0, 0.0, 0.0, 0.0) and gate.malformed == 1
+
+
+def test_no_command_for_the_timeout_means_zero_velocity():
+    gate = CommandGate(U_MAX, 0.5)
+    assert gate.setpoint(0.0) == (0.0,) * 4 and gate.timed_out(0.0)   # none yet
+    gate.receive((0.05, 0.0, 0.0, 0.0, 0.0, 0.1), now=1.0)
+    assert gate.setpoint(1.5) == (0.05, 0.0, 0.0, 0.1)
+    assert gate.setpoint(1.51) == (0.0,) * 4 and gate.age(1.51) == pytest.approx(0.51)
+
+
+def test_depth_is_calibrated_at_the_surface_and_rejects_impossible_readings():
+    depth = DepthFromPressure(997.0, calibration_samples=3)
+    assert [depth.depth(p) for p in (1013.0, 1013.5, 1014.0)][:2] == [None, None]
+    assert depth.surface_hpa == pytest.approx(1013.5)
+    # 1 m of fresh water: 997 * 9.80665 Pa = 97.77 hPa
+    assert depth.depth(1013.5 + 97.7723) == pytest.approx(-1.0, abs=1e-4)
+    assert depth.depth(math.nan) is None and depth.depth(-1.0) is None and depth.rejected == 2
+    assert depth.depth(depth.pressure(-0.42)) == pytest.approx(-0.42)
+
+
+def test_a_given_surface_pressure_needs_no_calibration():
+    depth = DepthFromPressure(1025.0, surface_hpa=1000.0)
+    assert depth.depth(1000.0) == 0.0 and depth.calibrated
+
+
+def test_the_link_is_lost_once_after_the_timeout_and_recovers():
+    link = LinkMonitor(2.0)
+    assert link.state == "waiting" and link.update(100.0) is None   # never up: not "lost"
+    assert link.beat(0.0) is None and link.state == "up"
+    assert link.update(2.0) is None
+    assert link.update(2.01) == "lost" and link.update(3.0) is None and link.losses == 1
+    assert link.beat(5.0) == "recovered" and link.state == "up"
+
+
+def test_px4_offboard_rules():
+    rules = OffboardRules(stream_s=1.0, loss_s=0.5)
+    assert not rules.may_enter(0.0)
+    for k in range(11):
+        rules.setpoint(k * 0.1)
+    assert not rules.may_enter(1.0)        # streamed for exactly 1 s, not over
+    rules.setpoint(1.05)
+    assert rules.may_enter(1.06)
+    assert rules.lost(1.56) and not rules.may_enter(1.56)
+    rules.setpoint(2.0)                    # a new stream starts its own second
+    assert not rules.may_enter(2.5)
+
+
+@pytest.fixture
+def bridge_tree():
+    with open(ROOT / "config" / "bridge.yaml", encoding="utf-8") as stream:
+        return yaml.safe_load(stream)
+
+
+def test_the_shipped_bridge_configuration_parses(bridge_tree):
+    config = parse_bridge_config(bridge_tree, "/dev/ttyAMA0:921600")
+    assert (config.fcu_url, config.baud) == ("/dev/ttyAMA0", 921600)
+    assert config.surface_pressure_hpa is None and config.setpoint_rate_hz >= 10.0
+    assert parse_bridge_config(bridge_tree, "/dev/ttyACM0", 57600).baud == 57600
+    assert parse_bridge_config(bridge_tree, "udpin:0.0.0.0:14540").fcu_url == "udpin:0.0.0.0:14540"
+
+
+@pytest.mark.parametrize("url, message", [("fcu.log", "~fcu_url: expected udpin"),
+                                          ("udpin:0.0.0.0:99999", "port out of range"),
+                                          (14540, "~fcu_url: expected a string")])
+def test_bad_fcu_urls_are_refused(bridge_tree, url, message):
+    with pytest.raises(ConfigError, match=message):
+        parse_bridge_config(bridge_tree, url)
+
+
+@pytest.mark.parametrize("key, value, message", [
+    ("setpoint_rate_hz", 5.0, "bridge.setpoint_rate_hz: must be >= 10"),
+    ("cmd_vel_timeout_s", 0.0, "bridge.cmd_vel_timeout_s: must be > 0"),
+    ("pressure_message", "VFR_HUD", "bridge.pressure_message: expected one of"),
+    ("system_id", 300, "must be <= 255"),
+    ("surface_pressure_hpa", -1.0, "bridge.surface_pressure_hpa: must be >= 0"),
+    ("setpoint_hz", 20.0, "bridge.setpoint_hz: unknown key")])
+def test_bad_bridge_settings_are_refused_by_name(bridge_tree, key, value, message):
+    bridge_tree[key] = value
+    with pytest.raises(ConfigError, match=message):
+        parse_bridge_config(bridge_tree, "udpin:0.0.0.0:14540")
