@@ -12,12 +12,14 @@
   <arg name="decimate" default="2.0"/>
   <arg name="roi_tracking" default="true"/>
   <arg name="estimate_pose" default="false"/>
+  <arg name="respawn" default="false" doc="restart if it dies (a loader reloads into a new manager)"/>
 
   <node if="$(eval start_manager and not standalone)" pkg="nodelet" type="nodelet"
-        name="$(arg manager)" args="manager" output="screen"/>
+        name="$(arg manager)" args="manager" output="screen" respawn="$(arg respawn)"/>
 
   <node pkg="nodelet" type="nodelet" name="tag_detector" unless="$(arg standalone)"
-        args="load caves_vision/TagDetector $(arg manager)" output="screen">
+        args="load caves_vision/TagDetector $(arg manager)" output="screen"
+        respawn="$(arg respawn)" respawn_delay="2">
     <rosparam command="load" file="$(arg config)"/>
     <rosparam param="id_whitelist" subst_value="true">$(arg id_whitelist)</rosparam>
     <param name="threads" value="$(arg threads)"/>
@@ -29,7 +31,7 @@
   </node>
 
   <node pkg="caves_vision" type="tag_detector_node" name="tag_detector" if="$(arg standalone)"
-        output="screen">
+        output="screen" respawn="$(arg respawn)" respawn_delay="2">
     <rosparam command="load" file="$(arg config)"/>
     <rosparam param="id_whitelist" subst_value="true">$(arg id_whitelist)</rosparam>
     <param name="threads" value="$(arg threads)"/>

@@ -9,17 +9,17 @@ endif()
 add_compile_options(-Wall -Wextra)
 
 find_package(catkin REQUIRED COMPONENTS
-  caves_msgs cv_bridge diagnostic_updater geometry_msgs image_transport nodelet pluginlib roscpp
-  sensor_msgs)
+  camera_info_manager caves_msgs cv_bridge diagnostic_updater geometry_msgs image_transport nodelet
+  pluginlib roscpp sensor_msgs)
 find_package(apriltag REQUIRED)
-find_package(OpenCV REQUIRED COMPONENTS core imgcodecs imgproc)
+find_package(OpenCV REQUIRED COMPONENTS core imgcodecs imgproc videoio)
 
 catkin_python_setup()
 
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES ${PROJECT_NAME}_core ${PROJECT_NAME}_nodelet
-  CATKIN_DEPENDS caves_msgs cv_bridge diagnostic_updater geometry_msgs image_transport nodelet
+  CATKIN_DEPENDS camera_info_manager caves_msgs cv_bridge diagnostic_updater geometry_msgs image_transport nodelet
                  pluginlib roscpp sensor_msgs
   DEPENDS OpenCV
 )
@@ -30,7 +30,8 @@ include_directories(include ${catkin_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
 add_library(${PROJECT_NAME}_core src/tag_detector_core.cpp)
 target_link_libraries(${PROJECT_NAME}_core apriltag::apriltag)
 
-add_library(${PROJECT_NAME}_nodelet src/debug_image.cpp src/tag_detector_nodelet.cpp)
+add_library(${PROJECT_NAME}_nodelet src/camera_driver_nodelet.cpp src/debug_image.cpp
+  src/tag_detector_nodelet.cpp)
 add_dependencies(${PROJECT_NAME}_nodelet ${catkin_EXPORTED_TARGETS})
 target_link_libraries(${PROJECT_NAME}_nodelet ${PROJECT_NAME}_core ${catkin_LIBRARIES} ${OpenCV_LIBS})
 

@@ -1,0 +1,22 @@
+# mallard's camera in ROS's calibration format (camera_calibration writes this file): replace it with
+# your calibration, and keep config/vet.yaml's camera block equal to it (tests/unit/test_camera_files.py).
+image_width: 640
+image_height: 480
+camera_name: mallard_camera
+camera_matrix:
+  rows: 3
+  cols: 3
+  data: [533.0, 0.0, 319.5, 0.0, 533.0, 239.5, 0.0, 0.0, 1.0]
+distortion_model: plumb_bob
+distortion_coefficients:
+  rows: 1
+  cols: 5
+  data: [0.0, 0.0, 0.0, 0.0, 0.0]
+rectification_matrix:
+  rows: 3
+  cols: 3
+  data: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
+projection_matrix:
+  rows: 3
+  cols: 4
+  data: [533.0, 0.0, 319.5, 0.0, 0.0, 533.0, 239.5, 0.0, 0.0, 0.0, 1.0, 0.0]

@@ -1,0 +1,36 @@
+<!-- One robot's camera and tag detector in one nodelet manager: frames pass as shared pointers.
+     roslaunch launch/camera.launch robot:=auv device:=/dev/video0 -->
+<launch>
+  <arg name="robot" doc="auv (U, BlueROV2) or asv (S, MallARD)"/>
+  <arg name="namespace" default="$(eval {'auv': 'bluerov', 'asv': 'mallard'}.get(robot, robot))"/>
+  <arg name="device" default="/dev/video0" doc="V4L2 device, index, or a video file (replay, tests)"/>
+  <arg name="camera_info_url" default="file://$(dirname)/../config/cameras/$(arg namespace).yaml"/>
+  <arg name="rate_hz" default="30.0"/>
+  <arg name="loop" default="false" doc="video files: start again at the end"/>
+  <arg name="id_whitelist" doc="the other robot's tag, e.g. [0]"/>
+  <arg name="detector_config" default="$(dirname)/../config/detector.yaml"/>
+  <arg name="respawn" default="false" doc="restart the manager if it dies (true on the robots)"/>
+
+  <group ns="$(arg namespace)">
+    <node pkg="nodelet" type="nodelet" name="vision_manager" args="manager" output="screen"
+          respawn="$(arg respawn)" respawn_delay="2"/>
+    <node pkg="nodelet" type="nodelet" name="camera" args="load caves_vision/CameraDriver vision_manager"
+          output="screen" respawn="$(arg respawn)" respawn_delay="2">
+      <param name="device" value="$(arg device)"/>
+      <param name="rate_hz" value="$(arg rate_hz)"/>
+      <param name="loop" value="$(arg loop)"/>
+      <param name="frame_id" value="$(arg namespace)/camera_optical_frame"/>
+      <param name="camera_name" value="$(arg namespace)_camera"/>
+      <param name="camera_info_url" value="$(arg camera_info_url)"/>
+      <remap from="image_raw" to="camera/image_raw"/>
+      <remap from="camera_info" to="camera/camera_info"/>
+    </node>
+    <include file="$(dirname)/detector.launch">
+      <arg name="start_manager" value="false"/>
+      <arg name="image" value="camera/image_raw"/>
+      <arg name="id_whitelist" value="$(arg id_whitelist)"/>
+      <arg name="config" value="$(arg detector_config)"/>
+      <arg name="respawn" value="$(arg respawn)"/>
+    </include>
+  </group>
+</launch>
