@@ -8,6 +8,7 @@
   <arg name="namespace" default="$(eval {'auv': 'bluerov', 'asv': 'mallard'}.get(robot, robot))"
        doc="must match the robot's namespace in the configuration"/>
   <arg name="await_self_state_s" default="0.0" doc="lockstep simulation only (see the node)"/>
+  <arg name="pose_topic" default="pose" doc="S's SLAM pose (geometry_msgs/PoseStamped) topic"/>
   <arg name="parameter_set_command" default=""
        doc="a command printing the parameter set (sim.launch reads it from the scenario)"/>
 
@@ -15,6 +16,7 @@
     <!-- each robot has its own tf tree, as on its own master: no robot reads the other's -->
     <remap from="/tf" to="tf"/>
     <remap from="/tf_static" to="tf_static"/>
+    <remap from="pose" to="$(arg pose_topic)"/>
     <node pkg="caves_control" type="mounting_tf" name="mounting_tf" required="true">
       <param name="robot" value="$(arg robot)"/>
       <param name="parameter_set" value="$(arg parameter_set)"/>

@@ -1,0 +1,47 @@
+<!-- S's (MallARD's) whole onboard stack, on its Raspberry Pi: camera and detector (one nodelet
+     manager), VET controller and mountings, mission planner, the SLAM pose as S's self-state, PX4
+     bridge, and a bag of what the analysis needs. Bring-up and checks: docs/robots.md.
+     roslaunch launch/asv.launch fcu_url:=/dev/ttyAMA0:921600 pose_topic:=/slam/pose -->
+<launch>
+  <arg name="fcu_url" default="/dev/ttyAMA0:921600"
+       doc="PX4 link: /dev/tty...[:BAUD], udpin:HOST:PORT (e.g. udpin:0.0.0.0:14540), tcp:HOST:PORT"/>
+  <arg name="parameter_set" default="tank" doc="sim | tank: the paper's two gain sets"/>
+  <arg name="controller" default="vet" doc="vet | baseline"/>
+  <arg name="camera_device" default="/dev/video0" doc="downward camera: V4L2 device or a video file"/>
+  <arg name="pose_topic" default="/mallard/pose"
+       doc="S's SLAM pose (geometry_msgs/PoseStamped, map frame) from your SLAM node"/>
+  <arg name="mission" default="$(dirname)/../config/mission.yaml" doc="the planner's mission and area"/>
+  <arg name="record" default="true" doc="record the analysis topics"/>
+  <arg name="bag_prefix" default="$(env HOME)/caves_mallard" doc="bag name prefix (a timestamp follows)"/>
+  <arg name="respawn" default="true" doc="restart the camera, detector and bridge if they die"/>
+  <arg name="vet_config" default="$(dirname)/../config/vet.yaml"/>
+
+  <include file="$(dirname)/camera.launch">
+    <arg name="robot" value="asv"/>
+    <arg name="device" value="$(arg camera_device)"/>
+    <arg name="id_whitelist" value="[1]"/>   <!-- U's tag -->
+    <arg name="respawn" value="$(arg respawn)"/>
+  </include>
+  <include file="$(dirname)/controller.launch">
+    <arg name="robot" value="asv"/>
+    <arg name="parameter_set" value="$(arg parameter_set)"/>
+    <arg name="controller" value="$(arg controller)"/>
+    <arg name="config" value="$(arg vet_config)"/>
+    <arg name="pose_topic" value="$(arg pose_topic)"/>
+  </include>
+  <group ns="mallard">
+    <node pkg="caves_control" type="mission_planner" name="mission_planner" required="true">
+      <rosparam command="load" file="$(arg mission)"/>
+      <remap from="pose" to="$(arg pose_topic)"/>
+    </node>
+  </group>
+  <include file="$(dirname)/bridge.launch">
+    <arg name="robot" value="asv"/>
+    <arg name="fcu_url" value="$(arg fcu_url)"/>
+    <arg name="config" value="$(arg vet_config)"/>
+    <arg name="respawn" value="$(arg respawn)"/>
+  </include>
+  <node if="$(arg record)" pkg="rosbag" type="record" name="record" ns="mallard" respawn="$(arg respawn)"
+        args="-o $(arg bag_prefix) --lz4 /mallard/tether_state /mallard/cmd_vel /mallard/tag_detections
+              $(arg pose_topic) /mallard/path /mallard/imu/data /diagnostics"/>
+</launch>

@@ -1,0 +1,37 @@
+<!-- U's (BlueROV2's) whole onboard stack, on its Raspberry Pi: camera and detector (one nodelet
+     manager), VET controller and mountings, PX4 bridge (depth and IMU come from it), and a bag of
+     what the analysis needs. Bring-up and checks: docs/robots.md.
+     roslaunch launch/auv.launch fcu_url:=/dev/ttyAMA0:921600 parameter_set:=tank -->
+<launch>
+  <arg name="fcu_url" default="/dev/ttyAMA0:921600"
+       doc="PX4 link: /dev/tty...[:BAUD], udpin:HOST:PORT (e.g. udpin:0.0.0.0:14540), tcp:HOST:PORT"/>
+  <arg name="parameter_set" default="tank" doc="sim | tank: the paper's two gain sets"/>
+  <arg name="controller" default="vet" doc="vet | baseline"/>
+  <arg name="camera_device" default="/dev/video0" doc="upward camera: V4L2 device or a video file"/>
+  <arg name="record" default="true" doc="record the analysis topics"/>
+  <arg name="bag_prefix" default="$(env HOME)/caves_bluerov" doc="bag name prefix (a timestamp follows)"/>
+  <arg name="respawn" default="true" doc="restart the camera, detector and bridge if they die"/>
+  <arg name="vet_config" default="$(dirname)/../config/vet.yaml"/>
+
+  <include file="$(dirname)/camera.launch">
+    <arg name="robot" value="auv"/>
+    <arg name="device" value="$(arg camera_device)"/>
+    <arg name="id_whitelist" value="[0]"/>   <!-- S's tag -->
+    <arg name="respawn" value="$(arg respawn)"/>
+  </include>
+  <include file="$(dirname)/controller.launch">
+    <arg name="robot" value="auv"/>
+    <arg name="parameter_set" value="$(arg parameter_set)"/>
+    <arg name="controller" value="$(arg controller)"/>
+    <arg name="config" value="$(arg vet_config)"/>
+  </include>
+  <include file="$(dirname)/bridge.launch">
+    <arg name="robot" value="auv"/>
+    <arg name="fcu_url" value="$(arg fcu_url)"/>
+    <arg name="config" value="$(arg vet_config)"/>
+    <arg name="respawn" value="$(arg respawn)"/>
+  </include>
+  <node if="$(arg record)" pkg="rosbag" type="record" name="record" ns="bluerov" respawn="$(arg respawn)"
+        args="-o $(arg bag_prefix) --lz4 /bluerov/tether_state /bluerov/cmd_vel /bluerov/tag_detections
+              /bluerov/depth /bluerov/imu/data /diagnostics"/>
+</launch>

@@ -1,0 +1,94 @@
+"""launch/auv.launch and launch/asv.launch resolve with no hardware: the nodes, their executables,
+namespaces, respawn and required flags, the FCU URL, camera device and parameter set from the
+args, configurations that pass validation, and bags with what the analysis needs."""
+import os
+import shlex
+import subprocess
+
+import pytest
+
+from caves_bridge.bridge_config import parse_bridge_config
+from caves_control.config import parse_config
+from conftest import ROOT
+
+ROBOTS = {
+    "auv": dict(ns="/bluerov/", other="mallard", nodes={"vision_manager", "camera", "tag_detector",
+                                                          "mounting_tf", "vet_controller",
+                                                          "fcu_bridge", "record"},
+                recorded={"/bluerov/tether_state", "/bluerov/cmd_vel", "/bluerov/tag_detections",
+                          "/bluerov/depth", "/bluerov/imu/data"}),
+    "asv": dict(ns="/mallard/", other="bluerov", nodes={"vision_manager", "camera", "tag_detector",
+                                                          "mounting_tf", "vet_controller",
+                                                          "mission_planner", "fcu_bridge", "record"},
+                recorded={"/mallard/tether_state", "/mallard/cmd_vel", "/mallard/tag_detections",
+                          "/slam/pose", "/mallard/path"}),
+}
+RESPAWN = {"vision_manager", "camera", "tag_detector", "fcu_bridge", "record"}
+REQUIRED = {"mounting_tf", "vet_controller", "mission_planner"}
+
+
+def launch_args(robot):
+    args = ["fcu_url:=udpin:0.0.0.0:14550", "camera_device:=/dev/video3", "parameter_set:=sim"]
+    return args + (["pose_topic:=/slam/pose"] if robot == "asv" else [])
+
+
+def roslaunch(*args) -> str:
+    result = subprocess.run(["roslaunch"] + list(args), capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0, result.stderr
+    return result.stdout
+
+
+@pytest.mark.parametrize("robot", sorted(ROBOTS))
+def test_roslaunch_lists_the_nodes_and_resolves_each_executable(robot):
+    path = str(ROOT / "launch" / ("%s.launch" % robot))
+    nodes = roslaunch("--nodes", path, *launch_args(robot)).split()
+    expected = ROBOTS[robot]
+    assert {n[len(expected["ns"]):] for n in nodes} == expected["nodes"]
+    assert all(n.startswith(expected["ns"]) for n in nodes)
+    for node in nodes:
+        command = shlex.split(roslaunch("--args", node, path, *launch_args(robot)))
+        executable = next(w for w in command if "=" not in w.split("/")[0])
+        assert os.access(executable, os.X_OK), "%s: %s is not executable" % (node, executable)
+
+
+@pytest.mark.parametrize("robot", sorted(ROBOTS))
+def test_the_launch_configuration(robot):
+    import roslaunch.config
+    path = str(ROOT / "launch" / ("%s.launch" % robot))
+    config = roslaunch.config.load_config_default([(path, launch_args(robot))], None)
+    expected, ns = ROBOTS[robot], ROBOTS[robot]["ns"]
+    nodes = {n.name: n for n in config.nodes}
+    for name, node in nodes.items():
+        assert node.namespace == ns
+        assert node.respawn == (name in RESPAWN) and node.required == (name in REQUIRED), name
+        text = " ".join([node.args] + [a + " " + b for a, b in node.remap_args])
+        assert "/" + expected["other"] not in text, "%s reads the other robot: %s" % (name, text)
+    params = {k: p.value for k, p in config.params.items()}
+    assert params[ns + "fcu_bridge/fcu_url"] == "udpin:0.0.0.0:14550"
+    assert params[ns + "camera/device"] == "/dev/video3"
+    assert params[ns + "vet_controller/parameter_set"] == "sim"
+    # what the nodes will read passes their own start-up validation
+    vet = parse_config(params_under(params, ns + "vet_controller/vet/"))
+    assert vet.robot(robot).namespace == ns.strip("/")
+    parse_bridge_config(params_under(params, ns + "fcu_bridge/bridge/"), params[ns + "fcu_bridge/fcu_url"])
+    assert params[ns + "camera/camera_info_url"].startswith("file://")
+    assert os.path.exists(params[ns + "camera/camera_info_url"][len("file://"):])
+    recorded = set(nodes["record"].args.split())
+    assert expected["recorded"] | {"/diagnostics"} <= recorded
+    if robot == "asv":
+        assert ["pose", "/slam/pose"] in nodes["vet_controller"].remap_args
+        assert ["pose", "/slam/pose"] in nodes["mission_planner"].remap_args
+        assert params_under(params, ns + "mission_planner/mission/")["type"] == "lawnmower"
+
+
+def params_under(params, prefix):
+    """The nested tree of the parameters below prefix, as rospy.get_param would return it."""
+    tree = {}
+    for key, value in params.items():
+        if key.startswith(prefix):
+            node = tree
+            *parents, leaf = key[len(prefix):].split("/")
+            for part in parents:
+                node = node.setdefault(part, {})
+            node[leaf] = value
+    return tree
