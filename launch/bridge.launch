@@ -8,6 +8,7 @@
   <arg name="config" default="$(dirname)/../config/vet.yaml" doc="VET configuration (u_max)"/>
   <arg name="bridge_config" default="$(dirname)/../config/bridge.yaml"/>
   <arg name="respawn" default="false" doc="restart the bridge if it dies (true on the robots)"/>
+  <arg name="surface_pressure_hpa" default="" doc="'' = the configuration's (0: calibrate at start)"/>
 
   <group ns="$(arg namespace)">
     <node pkg="caves_bridge" type="fcu_bridge" name="fcu_bridge" output="screen"
@@ -17,6 +18,8 @@
       <param name="baud" value="$(arg baud)"/>
       <rosparam command="load" file="$(arg config)" ns="vet"/>
       <rosparam command="load" file="$(arg bridge_config)" ns="bridge"/>
+      <param if="$(eval surface_pressure_hpa != '')" name="bridge/surface_pressure_hpa" type="double"
+             value="$(arg surface_pressure_hpa)"/>
     </node>
   </group>
 </launch>

@@ -1,7 +1,8 @@
 <!-- The closed-loop simulation: the physics node (the world, /clock, both cameras) and both
      robots' stacks, each in its namespace and blind to the other's topics.
      roslaunch launch/sim.launch scenario:=$PWD/config/scenarios/exp2_perturbation.yaml controller:=vet
-     (add real_time:=true rviz:=true to watch it; camera_mode:=render for the camera images)
+     (add real_time:=true rviz:=true to watch it; camera_mode:=render for the camera images;
+     fcu:=mavlink to fly both robots through their PX4 bridges and fake PX4s, in real time)
      `./caves run` starts the same headless on its own master and records the bag. -->
 <launch>
   <arg name="scenario" doc="scenario file (config/scenarios/*.yaml), absolute path"/>
@@ -12,6 +13,11 @@
   <arg name="bag" default="" doc="record the analysis topics to this bag ('' = no bag)"/>
   <arg name="real_time" default="false" doc="keep pace with the wall clock"/>
   <arg name="rviz" default="false" doc="show the world, the tether and the cameras (config/caves.rviz)"/>
+  <arg name="fcu" default="ros" doc="ros: cmd_vel straight to the physics (lockstep) | mavlink: through
+       each robot's bridge and a fake PX4 over loopback UDP (real time)"/>
+  <arg name="auv_fcu_port" default="14540" doc="mavlink: U's bridge listens on this UDP port"/>
+  <arg name="asv_fcu_port" default="14541" doc="mavlink: S's bridge listens on this UDP port"/>
+  <arg name="mavlink" default="$(eval fcu == 'mavlink')"/>
   <arg name="vet_config" default="$(dirname)/../config/vet.yaml"/>
   <arg name="sim_config" default="$(dirname)/../config/sim.yaml"/>
   <arg name="detector_config" default="$(dirname)/../config/detector.yaml"/>
@@ -25,6 +31,10 @@
     <param name="camera_mode" value="$(arg camera_mode)"/>
     <param name="real_time" value="$(arg real_time)"/>
     <param name="await_recorder" value="$(eval bag != '')"/>
+    <param name="fcu" value="$(arg fcu)"/>
+    <rosparam if="$(arg mavlink)" param="fcu_urls" subst_value="true">
+      {auv: "udpout:127.0.0.1:$(arg auv_fcu_port)", asv: "udpout:127.0.0.1:$(arg asv_fcu_port)"}
+    </rosparam>
     <rosparam command="load" file="$(arg vet_config)" ns="vet"/>
   </node>
 
@@ -33,7 +43,7 @@
     <arg name="robot" value="auv"/>
     <arg name="controller" value="$(arg controller)"/>
     <arg name="config" value="$(arg vet_config)"/>
-    <arg name="await_self_state_s" value="5.0"/>
+    <arg name="await_self_state_s" value="$(eval 0.0 if mavlink else 5.0)"/>
     <arg name="parameter_set_command" value="$(arg value) scenario $(arg scenario) parameters"/>
   </include>
   <group ns="bluerov" if="$(eval camera_mode != 'geometric')">
@@ -49,7 +59,7 @@
     <arg name="robot" value="asv"/>
     <arg name="controller" value="$(arg controller)"/>
     <arg name="config" value="$(arg vet_config)"/>
-    <arg name="await_self_state_s" value="5.0"/>
+    <arg name="await_self_state_s" value="$(eval 0.0 if mavlink else 5.0)"/>
     <arg name="parameter_set_command" value="$(arg value) scenario $(arg scenario) parameters"/>
   </include>
   <group ns="mallard" if="$(eval camera_mode != 'geometric')">
@@ -64,6 +74,23 @@
       <param name="mission" command="$(arg value) scenario $(arg scenario) mission"/>
       <param name="area" command="$(arg value) planner-area $(arg sim_config)"/>
     </node>
+  </group>
+
+  <!-- fcu:=mavlink: each robot's PX4 bridge, and the operator's OFFBOARD + arm -->
+  <group if="$(arg mavlink)">
+    <include file="$(dirname)/bridge.launch">
+      <arg name="robot" value="auv"/>
+      <arg name="fcu_url" value="udpin:127.0.0.1:$(arg auv_fcu_port)"/>
+      <arg name="config" value="$(arg vet_config)"/>
+      <arg name="surface_pressure_hpa" value="1013.25"/>   <!-- U starts under water -->
+    </include>
+    <include file="$(dirname)/bridge.launch">
+      <arg name="robot" value="asv"/>
+      <arg name="fcu_url" value="udpin:127.0.0.1:$(arg asv_fcu_port)"/>
+      <arg name="config" value="$(arg vet_config)"/>
+    </include>
+    <node ns="bluerov" pkg="caves_bridge" type="engage" name="engage" output="screen"/>
+    <node ns="mallard" pkg="caves_bridge" type="engage" name="engage" output="screen"/>
   </group>
 
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(dirname)/../config/caves.rviz"/>

@@ -19,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[2]
 for package in ("caves_control", "caves_sim", "caves_bridge"):
     sys.path.insert(0, str(ROOT / "src" / package / "src"))
 
-from caves_sim.runner import _stop, ros_master  # noqa: E402
+from caves_sim.runner import _stop, free_port, ros_master  # noqa: E402
 
 
 def await_true(condition: Callable[[], object], timeout_s: float, what: str):
@@ -34,9 +34,7 @@ def await_true(condition: Callable[[], object], timeout_s: float, what: str):
 
 
 def free_udp_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+    return free_port(socket.SOCK_DGRAM)
 
 
 @pytest.fixture(scope="session")

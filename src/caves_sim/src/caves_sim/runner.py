@@ -31,8 +31,9 @@ class RunError(RuntimeError):
     pass
 
 
-def free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+def free_port(kind: int = socket.SOCK_STREAM) -> int:
+    """A free loopback port, TCP (the master) or UDP (socket.SOCK_DGRAM: MAVLink)."""
+    with socket.socket(socket.AF_INET, kind) as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
 
@@ -102,9 +103,10 @@ def simulate(env: Dict[str, str], master: rosgraph.Master, logs: Path, args: Seq
 
 
 def run(scenario_path: Path, controller: str, out: Path, camera_mode: str = "",
-        real_time: bool = False, figures_title: Optional[str] = None) -> Dict:
+        real_time: bool = False, figures_title: Optional[str] = None, fcu: str = "ros") -> Dict:
     """One scenario run; metrics.json from its bag. With ``figures_title`` the bag's full analysis
-    (figures and PnP reconstruction, caves_analysis.cli) comes with it, from the same reading."""
+    (figures and PnP reconstruction, caves_analysis.cli) comes with it, from the same reading.
+    With fcu="mavlink" the robots fly through their PX4 bridges and fake PX4s, in real time."""
     scenario = load_scenario(str(scenario_path))   # refuses a bad file before anything starts
     out.mkdir(parents=True, exist_ok=True)
     logs = out / "logs"
@@ -116,7 +118,11 @@ def run(scenario_path: Path, controller: str, out: Path, camera_mode: str = "",
     started = time.monotonic()
     args = ["scenario:=%s" % scenario_path.resolve(), "controller:=%s" % controller,
             "camera_mode:=%s" % mode, "bag:=%s" % bag.resolve(),
-            "real_time:=%s" % ("true" if real_time else "false")]
+            "real_time:=%s" % ("true" if real_time else "false"), "fcu:=%s" % fcu]
+    if fcu == "mavlink":
+        real_time = True
+        args += ["auv_fcu_port:=%d" % free_port(socket.SOCK_DGRAM),
+                 "asv_fcu_port:=%d" % free_port(socket.SOCK_DGRAM)]
     with ros_master(logs) as (env, master):
         result = simulate(env, master, logs, args,
                           scenario.duration * (1.5 if real_time else 1.0) + 300.0)
@@ -133,8 +139,11 @@ def run(scenario_path: Path, controller: str, out: Path, camera_mode: str = "",
         "wall_time_s": result["wall_time_s"],
         "real_time_factor": metrics["sim_time_s"] / max(result["wall_time_s"], 1e-9),
         "run_wall_time_s": time.monotonic() - started,
-        "unanswered_frames": result["unanswered_frames"],
+        "unanswered_frames": result["unanswered_frames"], "fcu": fcu,
     })
+    for key in ("fcu_inactive_frames", "fcu_ignored_setpoints"):
+        if key in result:
+            metrics[key] = result[key]
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
     return metrics
 
@@ -147,9 +156,12 @@ def main(argv=None) -> int:
     parser.add_argument("--camera-mode", choices=("geometric", "render"), default="",
                         help="override the scenario's camera mode")
     parser.add_argument("--real-time", action="store_true", help="keep pace with the wall clock")
+    parser.add_argument("--fcu", choices=("ros", "mavlink"), default="ros",
+                        help="mavlink: through each robot's PX4 bridge and a fake PX4 (real time)")
     args = parser.parse_args(argv)
     try:
-        m = run(args.scenario, args.controller, args.out, args.camera_mode, args.real_time)
+        m = run(args.scenario, args.controller, args.out, args.camera_mode, args.real_time,
+                fcu=args.fcu)
     except (ConfigError, RunError) as error:
         print("caves run: %s" % error, file=sys.stderr)
         return 1

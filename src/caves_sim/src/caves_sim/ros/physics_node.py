@@ -2,14 +2,18 @@
 controllers: each camera frame is answered by both (their tether_state for that image stamp and a
 cmd_vel) before the world moves on, so runs are as fast as the loop allows and deterministic for
 a seed. With ~real_time:=true it also keeps pace with the wall clock (for rviz).
+With ~fcu:=mavlink the robots are flown through MAVLink instead (caves_sim.fcu): each robot's
+bridge talks to a fake PX4 here, the run is in real time and starts once both are armed in
+OFFBOARD, and U's depth and IMU come from its bridge.
 
 Publishes  /clock; /sim/markers for rviz (only while subscribed); U: /bluerov/depth, /bluerov/imu/data; S: /mallard/pose; per camera either
            <ns>/tag_detections (geometric) or <ns>/camera/image_raw + camera_info (render);
            ground truth for analysis only: /sim/<robot>/ground_truth (nav_msgs/Odometry),
            /sim/<robot>/disturbance (geometry_msgs/WrenchStamped, world frame).
-Subscribes <ns>/cmd_vel and <ns>/tether_state of both robots.
+Subscribes <ns>/cmd_vel (~fcu:=ros) and <ns>/tether_state of both robots.
 Parameters ~scenario (file), ~sim_config (file), ~vet (config/vet.yaml via rosparam),
-           ~camera_mode (override), ~real_time (false), ~answer_timeout_s (10, wall).
+           ~camera_mode (override), ~real_time (false), ~answer_timeout_s (10, wall),
+           ~fcu (ros | mavlink), ~fcu_urls ({auv: udpout:HOST:PORT, asv: ...}, mavlink only).
 """
 import math
 import sys
@@ -28,6 +32,7 @@ from visualization_msgs.msg import MarkerArray
 from caves_control.config import ConfigError, parse_config
 from caves_control.frames import quaternion_from_rotation, rotation_from_rpy
 from caves_sim.cameras import Camera, Renderer
+from caves_sim.fcu import SimulatedFcus
 from caves_sim.ros.markers import world_markers
 from caves_sim.scenario import load_scenario
 from caves_sim.sim_config import load_sim_config
@@ -53,7 +58,18 @@ class PhysicsNode:
         if self.mode not in ("geometric", "render"):
             rospy.logfatal("physics: ~camera_mode must be geometric or render, got %r", self.mode)
             sys.exit(1)
-        self.real_time = rospy.get_param("~real_time", False)
+        self.fcus: Optional[SimulatedFcus] = None
+        fcu = rospy.get_param("~fcu", "ros")
+        if fcu not in ("ros", "mavlink"):
+            rospy.logfatal("physics: ~fcu must be ros or mavlink, got %r", fcu)
+            sys.exit(1)
+        if fcu == "mavlink":
+            urls = rospy.get_param("~fcu_urls", {})
+            if not isinstance(urls, dict) or set(urls) != set(ROBOTS):
+                rospy.logfatal("physics: ~fcu_urls must map auv and asv to MAVLink URLs, got %r", urls)
+                sys.exit(1)
+            self.fcus = SimulatedFcus(urls)
+        self.real_time = rospy.get_param("~real_time", False) or self.fcus is not None
         self.timeout = rospy.get_param("~answer_timeout_s", 10.0)
         self.world = World(self.sim, self.scenario)
         self.cameras = {r: Camera(self.vet, self.sim.cameras, r, self.scenario.dropouts) for r in ROBOTS}
@@ -64,8 +80,9 @@ class PhysicsNode:
         # Synchronous publishers (queue_size=None): no hand-over to a sender thread per frame and
         # connection, which halves the cost of a frame; the lockstep waits for answers anyway.
         self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=None)
-        self.depth_pub = rospy.Publisher(ns["auv"] + "/depth", Depth, queue_size=None)
-        self.imu_pub = rospy.Publisher(ns["auv"] + "/imu/data", Imu, queue_size=None)
+        if self.fcus is None:   # otherwise U's bridge publishes them from MAVLink
+            self.depth_pub = rospy.Publisher(ns["auv"] + "/depth", Depth, queue_size=None)
+            self.imu_pub = rospy.Publisher(ns["auv"] + "/imu/data", Imu, queue_size=None)
         self.pose_pub = rospy.Publisher(ns["asv"] + "/pose", PoseStampedType, queue_size=None)
         self.truth_pub = {r: rospy.Publisher("/sim/%s/ground_truth" % r, Odometry, queue_size=None)
                           for r in ROBOTS}
@@ -88,8 +105,9 @@ class PhysicsNode:
         self.answered = {r: -1.0 for r in ROBOTS}
         self.subs = []
         for r in ROBOTS:
-            self.subs.append(rospy.Subscriber(ns[r] + "/cmd_vel", Twist, self.on_cmd, r, queue_size=10,
-                                              tcp_nodelay=True))
+            if self.fcus is None:
+                self.subs.append(rospy.Subscriber(ns[r] + "/cmd_vel", Twist, self.on_cmd, r,
+                                                  queue_size=10, tcp_nodelay=True))
             self.subs.append(rospy.Subscriber(ns[r] + "/tether_state", TetherState, self.on_state, r,
                                               queue_size=10, tcp_nodelay=True))
 
@@ -107,14 +125,18 @@ class PhysicsNode:
             self.cond.notify_all()
 
     def wait_for_stacks(self) -> None:
-        """Until both controllers (and, in render mode, detectors) are connected, and with
-        ~await_recorder the bag recorder too, so that the bag holds the run from its first frame."""
+        """Until both controllers (and, in render mode, detectors) are connected, with
+        ~await_recorder the bag recorder too, so that the bag holds the run from its first frame,
+        and with ~fcu:=mavlink both fake PX4s armed in OFFBOARD."""
         deadline = time.monotonic() + 60.0
         recorder = rospy.get_param("~await_recorder", False)
         while not rospy.is_shutdown():
+            if self.fcus is not None:
+                self.fcus.poll(self.world)
             ready = all(self.camera_pub[r].get_num_connections() > 0 for r in ROBOTS) and \
                 all(s.get_num_connections() > 0 for s in self.subs) and \
-                self.depth_pub.get_num_connections() > 0 and self.pose_pub.get_num_connections() > 0 and \
+                (self.fcus.engaged() if self.fcus else self.depth_pub.get_num_connections() > 0) and \
+                self.pose_pub.get_num_connections() > 0 and \
                 (not recorder or all(p.get_num_connections() > 0 for p in
                                      list(self.truth_pub.values()) + list(self.force_pub.values())))
             if ready:
@@ -125,21 +147,23 @@ class PhysicsNode:
             time.sleep(0.02)
 
     def publish_sensors(self, stamp: rospy.Time, s: Sensors) -> None:
-        """U's depth and IMU, S's SLAM pose."""
+        """S's SLAM pose, and U's depth and IMU unless its bridge gives them."""
+        pose = PoseStampedType()
+        pose.header.stamp, pose.header.frame_id = stamp, "map"
+        pose.pose.position.x, pose.pose.position.y = s.asv_pose[0], s.asv_pose[1]
+        q = pose.pose.orientation
+        q.x, q.y, q.z, q.w = _quaternion(0.0, 0.0, s.asv_pose[2])
+        self.pose_pub.publish(pose)
+        if self.fcus is not None:
+            return
         depth = Depth()
         depth.header.stamp, depth.header.frame_id, depth.z = stamp, self.ns["auv"][1:] + "/base_link", s.auv_depth
         imu = Imu()
         imu.header.stamp, imu.header.frame_id = stamp, self.ns["auv"][1:] + "/base_link"
         q = imu.orientation
         q.x, q.y, q.z, q.w = _quaternion(*s.auv_attitude)
-        pose = PoseStampedType()
-        pose.header.stamp, pose.header.frame_id = stamp, "map"
-        pose.pose.position.x, pose.pose.position.y = s.asv_pose[0], s.asv_pose[1]
-        q = pose.pose.orientation
-        q.x, q.y, q.z, q.w = _quaternion(0.0, 0.0, s.asv_pose[2])
         self.depth_pub.publish(depth)
         self.imu_pub.publish(imu)
-        self.pose_pub.publish(pose)
 
     def publish_frame(self, stamp: rospy.Time) -> None:
         w = self.world
@@ -219,8 +243,26 @@ class PhysicsNode:
                 rospy.logfatal("physics: S's mission planner published no path within 30 s")
                 sys.exit(1)
             self.publish_sensors(rospy.Time.from_sec(self.world.time), self.first_sensors)
+            if self.fcus is not None:
+                self.fcus.poll(self.world)
             got.wait(0.1)
         sub.unregister()
+
+    def lockstep_frame(self, stamp: rospy.Time):
+        """Publish the frame and wait until both controllers answered it: (commands, answered)."""
+        with self.cond:
+            counts = dict(self.cmd_count)
+        self.publish_frame(stamp)
+        t = stamp.to_sec()
+        with self.cond:
+            ok = self.cond.wait_for(lambda: all(
+                self.answered[r] >= t - 1e-9 and self.cmd_count[r] > counts[r] for r in ROBOTS),
+                timeout=self.timeout)
+            commands = dict(self.commands)
+        if not ok:
+            rospy.logwarn_throttle(5.0, "physics: frame at %.3f s not answered by both "
+                                   "controllers within %.1f s" % (t, self.timeout))
+        return commands, ok
 
     def run(self) -> None:
         self.wait_for_stacks()
@@ -233,19 +275,13 @@ class PhysicsNode:
             if rospy.is_shutdown():
                 return
             stamp = rospy.Time.from_sec(self.world.time)
-            with self.cond:
-                counts = dict(self.cmd_count)
-            self.publish_frame(stamp)
-            t = stamp.to_sec()
-            with self.cond:
-                ok = self.cond.wait_for(lambda: all(
-                    self.answered[r] >= t - 1e-9 and self.cmd_count[r] > counts[r] for r in ROBOTS),
-                    timeout=self.timeout)
-                commands = dict(self.commands)
-            if not ok:
-                late += 1
-                rospy.logwarn_throttle(5.0, "physics: frame at %.3f s not answered by both "
-                                       "controllers within %.1f s" % (t, self.timeout))
+            if self.fcus is not None:   # real time: the latest setpoints, no lockstep
+                self.fcus.poll(self.world)
+                self.publish_frame(stamp)
+                commands = self.fcus.commands()
+            else:
+                commands, answered = self.lockstep_frame(stamp)
+                late += not answered
             self.world.step_frame(commands)
             if self.real_time:
                 ahead = self.world.time - (time.monotonic() - start)
@@ -253,8 +289,13 @@ class PhysicsNode:
                     time.sleep(ahead)
         self.clock_pub.publish(Clock(clock=rospy.Time.from_sec(self.world.time)))
         wall = time.monotonic() - start
-        rospy.set_param("/sim/result", {"sim_time_s": self.world.time, "wall_time_s": wall,
-                                        "unanswered_frames": late})
+        result = {"sim_time_s": self.world.time, "wall_time_s": wall, "unanswered_frames": late}
+        if self.fcus is not None:
+            result["fcu_inactive_frames"] = dict(self.fcus.inactive_frames)
+            result["fcu_ignored_setpoints"] = {r: f.ignored_setpoints
+                                               for r, f in self.fcus.fakes.items()}
+            self.fcus.close()
+        rospy.set_param("/sim/result", result)
         rospy.loginfo("physics: done, %.1f s simulated in %.1f s (%.1fx), %d frames unanswered",
                       self.world.time, wall, self.world.time / max(wall, 1e-9), late)
 
