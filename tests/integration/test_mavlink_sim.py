@@ -40,3 +40,49 @@ def test_u_depth_comes_from_pressure_over_mavlink_and_matches_the_truth(mavlink_
     z_true = np.interp(depth.stamps, truth.stamps, [m.pose.pose.position.z for m in truth.messages])
     z = np.array([m.z for m in depth.messages])
     assert np.max(np.abs(z - z_true)) < 0.01
+
+
+def split_by_robot(bag, out_dir):
+    """The simulated run's bag as the two robots would have recorded it (auv/asv.launch): each
+    robot's own topics only, no ground truth."""
+    from rosbags.highlevel import AnyReader
+    from rosbags.rosbag1 import Writer
+    from caves_analysis.bagio import typestore
+    store = typestore()
+    bags = {}
+    with AnyReader([bag], default_typestore=store) as reader:
+        for ns in ("bluerov", "mallard"):
+            bags[ns] = out_dir / ("%s.bag" % ns)
+            mine = [c for c in reader.connections if c.topic.startswith("/%s/" % ns)]
+            with Writer(bags[ns]) as writer:
+                conns = {c.id: writer.add_connection(c.topic, c.msgtype, typestore=store) for c in mine}
+                for c, t, raw in reader.messages(connections=mine):
+                    writer.write(conns[c.id], t, raw)
+    return bags
+
+
+def test_the_robots_bags_analyse_like_the_ground_truth(mavlink_run, tmp_path):
+    """./caves analyze --robots on the robots' own bags: the PnP-estimated distance agrees with the
+    simulator's ground truth, the mission and U's depth are read as they were."""
+    import json
+    import subprocess
+    from conftest import ROOT
+    out, truth = mavlink_run
+    bags = split_by_robot(out / "run.bag", tmp_path)
+    result = subprocess.run([str(ROOT / "caves"), "analyze", "--robots", str(bags["mallard"]),
+                             str(bags["bluerov"]), "--out", str(tmp_path / "field")],
+                            capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stdout + result.stderr
+    m = json.loads((tmp_path / "field" / "metrics.json").read_text())
+    # the maximum over ~1200 images of PnP (9 mm RMS, docs/analysis.md) and S's noisy SLAM pose
+    assert m["max_estimated_distance_m"] == pytest.approx(truth["max_projected_distance_m"], abs=0.03)
+    assert m["mission_completed"] and not m["formation_broken"]
+    assert m["los_lost_s"] == {"auv": 0.0, "asv": 0.0}
+    assert m["auv_depth_m"]["mean"] == pytest.approx(-1.0, abs=0.05)
+    assert m["duration_s"] == pytest.approx(40.0, abs=0.5)
+    for name in m["figures"].values():
+        assert (tmp_path / "field" / name).stat().st_size > 10000
+    # S's bag alone is enough for the distance; U's bag alone is refused with the reason
+    alone = subprocess.run([str(ROOT / "caves"), "analyze", "--robots", str(bags["bluerov"]),
+                            "--out", str(tmp_path / "u_only")], capture_output=True, text=True)
+    assert alone.returncode == 1 and "S's bag is needed" in alone.stderr

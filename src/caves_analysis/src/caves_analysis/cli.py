@@ -2,6 +2,8 @@
 reconstruction of U's trajectory for each bag; no ROS install needed (rosbags).
 
 For BAG = X/run.bag the results go to DIR/X/, otherwise to DIR/<bag name>/.
+With --robots the bags are one run on the robots (S's bag, and U's if you have it; see
+caves_analysis.field_run): metrics and figures go to DIR/.
 """
 import argparse
 import json
@@ -10,7 +12,8 @@ from pathlib import Path
 from typing import Dict
 
 from caves_analysis.bagio import BagError
-from caves_analysis.figures import all_figures
+from caves_analysis.field_run import FieldRun, estimated_distance, field_metrics
+from caves_analysis.figures import all_figures, field_overview, tether
 from caves_analysis.metrics import MetricParams, metrics_of
 from caves_analysis.pnp import reconstruct_auv, reconstruction_error
 from caves_analysis.run_data import RunData
@@ -24,7 +27,7 @@ def analysis_of(run: RunData, out: Path, config_path: Path, break_m: float = 0.6
                 title: str = "") -> Dict:
     """Metrics, the PnP reconstruction of U and the figures (written to ``out``) of one run."""
     metrics = metrics_of(run, MetricParams(break_distance_m=break_m))
-    rec = reconstruct_auv(run, load_config(str(config_path)))
+    rec = reconstruct_auv(run.asv_pose, run.asv_detections, load_config(str(config_path)))
     metrics["pnp_reconstruction"] = {"samples": int(len(rec.t)), "error": reconstruction_error(run, rec)}
     figures = all_figures(run, out, break_m, title)
     metrics["figures"] = {k: str(v.name) for k, v in figures.items()}
@@ -37,6 +40,19 @@ def analyze(bag: Path, out: Path, config_path: Path, break_m: float = 0.6, title
     return metrics
 
 
+def analyze_field(bags, out: Path, config_path: Path, pose_topic: str, break_m: float = 0.6) -> Dict:
+    """A run on the robots: PnP-estimated distance, line of sight, the mission (field_run)."""
+    run = FieldRun.load(bags, pose_topic)
+    rec = reconstruct_auv(run.asv_pose, run.asv_detections, load_config(str(config_path)))
+    metrics = field_metrics(run, rec, MetricParams(break_distance_m=break_m))
+    figures = {"overview": field_overview(run, rec, estimated_distance(run, rec),
+                                          out / "field_overview.png", break_m),
+               "tether": tether(run, out / "tether.png")}
+    metrics["figures"] = {k: v.name for k, v in figures.items()}
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    return metrics
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="caves analyze", description=__doc__.splitlines()[0])
     parser.add_argument("bags", nargs="+", type=Path)
@@ -44,7 +60,24 @@ def main(argv=None) -> int:
     parser.add_argument("--config", type=Path, default=ROOT / "config" / "vet.yaml",
                         help="the VET configuration the run used (mountings, camera)")
     parser.add_argument("--break-distance", type=float, default=0.6)
+    parser.add_argument("--robots", action="store_true",
+                        help="the bags are one run on the robots (S's, and U's if given)")
+    parser.add_argument("--pose-topic", default="/mallard/pose",
+                        help="--robots: S's SLAM pose topic in its bag (asv.launch pose_topic)")
     args = parser.parse_args(argv)
+    if args.robots:
+        args.out.mkdir(parents=True, exist_ok=True)
+        try:
+            m = analyze_field(args.bags, args.out, args.config, args.pose_topic, args.break_distance)
+        except (BagError, ConfigError, ValueError) as error:
+            print("caves analyze: %s" % error, file=sys.stderr)
+            return 1
+        print("run on the robots: %.1f s, estimated max distance %s, formation %s, S lost U for "
+              "%.1f s -> %s" % (m["duration_s"], "-" if m["max_estimated_distance_m"] is None else
+                                "%.3f m" % m["max_estimated_distance_m"],
+                                "BROKEN" if m["formation_broken"] else "kept", m["los_lost_s"]["asv"],
+                                args.out))
+        return 0
     status = 0
     for bag in args.bags:
         name = bag.parent.name if bag.name == "run.bag" else bag.stem

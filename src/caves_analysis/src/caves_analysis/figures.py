@@ -60,9 +60,12 @@ def distance(run: RunData, path: Path, break_m: float = 0.6, title: str = "") ->
     return _save(fig, path)
 
 
-def tether(run: RunData, path: Path, title: str = "") -> Path:
-    fig, axes = plt.subplots(2, 1, figsize=(7, 4), sharex=True)
-    for ax, r in zip(axes, ("auv", "asv")):
+def tether(run, path: Path, title: str = "") -> Path:
+    """Of a RunData or FieldRun: the robots whose tether states it holds."""
+    robots = [r for r in ("auv", "asv") if r in run.tether]
+    fig, axes = plt.subplots(len(robots), 1, figsize=(7, 2 * len(robots)), sharex=True, squeeze=False)
+    axes = axes[:, 0]
+    for ax, r in zip(axes, robots):
         s = run.tether[r]
         for i, (a, b) in enumerate(intervals(s.t, ~s.los)):
             ax.axvspan(a, b, color="tab:red", alpha=0.2, label="line of sight lost" if i == 0 else None)
@@ -113,3 +116,28 @@ def all_figures(run: RunData, directory: Path, break_m: float = 0.6,
         "tether": tether(run, directory / "tether.png", prefix + "tether zone and line of sight"),
         "velocities": velocities(run, directory / "velocities.png", prefix + "velocities"),
     }
+
+
+def field_overview(run, rec, distance_m, path: Path, break_m: float = 0.6, title: str = "") -> Path:
+    """A run on the robots (field_run.FieldRun): S's SLAM path with U's PnP reconstruction, and
+    their estimated projected distance while S saw U."""
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.5))
+    s = run.asv_xy()
+    ax.plot(s[:, 0], s[:, 1], color=COLOURS["asv"], label=NAMES["asv"] + ", SLAM")
+    ax.plot(rec.position[:, 0], rec.position[:, 1], ".", markersize=2, color=COLOURS["auv"],
+            label=NAMES["auv"] + ", PnP from S")
+    if run.goal is not None:
+        ax.plot(*run.goal, "k*", markersize=10, label="S's last waypoint")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    bx.plot(rec.t, distance_m, ".", markersize=2, color="tab:green")
+    bx.axhline(break_m, color="tab:red", linestyle="--", label="break (%.1f m)" % break_m)
+    bx.set_xlabel("time (s)")
+    bx.set_ylabel("estimated projected distance (m)")
+    bx.grid(True, alpha=0.3)
+    bx.legend(fontsize=8)
+    fig.suptitle(title or "run on the robots")
+    return _save(fig, path)

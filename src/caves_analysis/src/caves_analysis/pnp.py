@@ -6,7 +6,7 @@ U's tag mounting to give U's body origin. Works on any bag with S's pose and det
 simulated bag the result is compared with the simulator's ground truth.
 """
 from dataclasses import dataclass
-from typing import Dict, Optional
+from typing import Dict, List, Optional, Tuple
 
 import cv2
 import numpy as np
@@ -27,16 +27,20 @@ def _slam_pose(msg) -> Pose:
     return Pose(rotation_from_quaternion(q.x, q.y, q.z, q.w), np.array([p.x, p.y, p.z]))
 
 
-def reconstruct_auv(run: RunData, config: VetConfig) -> Reconstruction:
+Stamped = Tuple[np.ndarray, List]   # stamps and messages of one topic
+
+
+def reconstruct_auv(asv_pose: Stamped, asv_detections: Stamped, config: VetConfig) -> Reconstruction:
+    """U's body origin in the world for each of S's images that saw U's tag."""
     cam = config.camera
     k = np.array([[cam.fx, 0.0, cam.cx], [0.0, cam.fy, cam.cy], [0.0, 0.0, 1.0]])
     corners_tag = tag_corners_in_tag_frame(config.tag_size_m)
     tag_to_body = config.auv.tag_mount.inverse()
-    pose_t, poses = run.asv_pose
+    pose_t, poses = asv_pose
     times, points = [], []
     if not len(pose_t):
         return Reconstruction(np.zeros(0), np.zeros((0, 3)))
-    for stamp, array in zip(*run.asv_detections):
+    for stamp, array in zip(*asv_detections):
         tags = [d for d in array.detections if d.id == config.auv.tag_id]
         if not tags:
             continue

@@ -5,7 +5,7 @@ from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 
-from caves_analysis.bagio import read_topics
+from caves_analysis.bagio import Series, read_topics
 
 ROBOTS = ("auv", "asv")
 TRUTH = {"auv": "/sim/auv/ground_truth", "asv": "/sim/asv/ground_truth"}
@@ -70,18 +70,25 @@ class RunData:
             fm = s[DISTURBANCE[r]].messages[:n]
             force[r] = np.array([[m.wrench.force.x, m.wrench.force.y, m.wrench.force.z]
                                  for m in fm]).reshape(-1, 3)
-            ts = s[TETHER[r]]
-            tether[r] = Tether(ts.stamps, np.array([m.zone for m in ts.messages], dtype=int),
-                               np.array([m.line_of_sight for m in ts.messages], dtype=bool),
-                               np.array([[m.error_x, m.error_y] for m in ts.messages]).reshape(-1, 2))
-        goal = None
-        path = s[PATH].messages
-        if path and path[-1].poses:
-            p = path[-1].poses[-1].pose.position
-            goal = (p.x, p.y)
-        return cls(s[TRUTH["auv"]].stamps[:n], position, velocity, force, tether, goal,
+            tether[r] = tether_of(s[TETHER[r]])
+        return cls(s[TRUTH["auv"]].stamps[:n], position, velocity, force, tether, goal_of(s[PATH]),
                    (s[ASV_POSE].stamps, s[ASV_POSE].messages),
                    (s[ASV_DETECTIONS].stamps, s[ASV_DETECTIONS].messages))
+
+
+def tether_of(series: Series) -> Tether:
+    m = series.messages
+    return Tether(series.stamps, np.array([x.zone for x in m], dtype=int),
+                  np.array([x.line_of_sight for x in m], dtype=bool),
+                  np.array([[x.error_x, x.error_y] for x in m]).reshape(-1, 2))
+
+
+def goal_of(path: Series) -> Optional[Tuple[float, float]]:
+    """S's last waypoint, from the last nav_msgs/Path published."""
+    if path.messages and path.messages[-1].poses:
+        p = path.messages[-1].poses[-1].pose.position
+        return (p.x, p.y)
+    return None
 
 
 def intervals(t: np.ndarray, flag: np.ndarray) -> List[Tuple[float, float]]:

@@ -1,0 +1,99 @@
+"""Runs on the robots: the bags of launch/asv.launch (S) and, optionally, launch/auv.launch (U).
+
+There is no ground truth in the water, so U's position is the PnP reconstruction from S's
+detections and SLAM pose (pnp.py), and the projected distance is |U_pnp - S_slam| in the plane,
+known only while S sees U. Both robots' clocks must agree (docs/robots.md): their tether states are
+compared by stamp.
+
+estimated distance   projected distance of U's reconstruction to S's SLAM position
+formation_broken     both present cameras lost sight for good (metrics.lost_for_good), or the
+                     last estimated distance is above the break threshold
+mission_completed    S's SLAM pose came within goal_radius_m of its last waypoint, formation held
+"""
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Dict, Optional, Sequence, Tuple
+
+import numpy as np
+
+from caves_analysis.bagio import BagError, read_topics
+from caves_analysis.metrics import MetricParams, lost_for_good, lost_time
+from caves_analysis.pnp import Reconstruction, Stamped
+from caves_analysis.run_data import ASV_DETECTIONS, PATH, ROBOTS, TETHER, Tether, goal_of, tether_of
+
+AUV_DEPTH = "/bluerov/depth"
+
+
+@dataclass
+class FieldRun:
+    tether: Dict[str, Tether]            # the robots whose bag was given
+    asv_pose: Stamped
+    asv_detections: Stamped
+    goal: Optional[Tuple[float, float]]
+    auv_depth: Optional[Tuple[np.ndarray, np.ndarray]]   # stamps, world z
+
+    @classmethod
+    def load(cls, bags: Sequence[Path], pose_topic: str = "/mallard/pose") -> "FieldRun":
+        tether: Dict[str, Tether] = {}
+        found: Dict[str, object] = {}
+        for bag in bags:
+            s = read_topics(bag, list(TETHER.values()) + [ASV_DETECTIONS, PATH, pose_topic, AUV_DEPTH])
+            held = [r for r in ROBOTS if s[TETHER[r]].messages]
+            if not held:
+                raise BagError("%s holds neither robot's tether_state (%s)"
+                               % (bag, ", ".join(TETHER.values())))
+            for r in held:
+                if r in tether:
+                    raise BagError("two bags hold %s" % TETHER[r])
+                tether[r] = tether_of(s[TETHER[r]])
+            for topic in (ASV_DETECTIONS, PATH, pose_topic, AUV_DEPTH):
+                if s[topic].messages:
+                    found[topic] = s[topic]
+        if "asv" not in tether or pose_topic not in found or ASV_DETECTIONS not in found:
+            raise BagError("S's bag is needed: %s, %s and %s (see --pose-topic)"
+                           % (TETHER["asv"], ASV_DETECTIONS, pose_topic))
+        pose, detections = found[pose_topic], found[ASV_DETECTIONS]
+        depth = found.get(AUV_DEPTH)
+        return cls(tether, (pose.stamps, pose.messages), (detections.stamps, detections.messages),
+                   goal_of(found[PATH]) if PATH in found else None,
+                   (depth.stamps, np.array([m.z for m in depth.messages])) if depth else None)
+
+    def asv_xy(self) -> np.ndarray:
+        return np.array([[m.pose.position.x, m.pose.position.y] for m in self.asv_pose[1]]).reshape(-1, 2)
+
+
+def estimated_distance(run: FieldRun, rec: Reconstruction) -> np.ndarray:
+    """|U_pnp - S_slam| at each reconstructed instant."""
+    s = run.asv_xy()
+    if not len(rec.t):
+        return np.zeros(0)
+    t = run.asv_pose[0]
+    sx, sy = np.interp(rec.t, t, s[:, 0]), np.interp(rec.t, t, s[:, 1])
+    return np.hypot(rec.position[:, 0] - sx, rec.position[:, 1] - sy)
+
+
+def field_metrics(run: FieldRun, rec: Reconstruction, params: MetricParams = MetricParams()) -> Dict:
+    d = estimated_distance(run, rec)
+    dt = np.diff(rec.t) if len(rec.t) > 1 else np.zeros(0)
+    frame = float(np.median(dt)) if len(dt) else 0.0
+    for_good = [lost_for_good(tt.t, tt.los, params.lost_for_good_s) for tt in run.tether.values()]
+    broken = all(for_good) or (len(d) > 0 and bool(d[-1] > params.break_distance_m))
+    s = run.asv_xy()
+    reached = run.goal is not None and bool(np.any(
+        np.hypot(s[:, 0] - run.goal[0], s[:, 1] - run.goal[1]) < params.goal_radius_m))
+    stamps = run.tether["asv"].t
+    out = {
+        "duration_s": float(stamps[-1] - stamps[0]) if len(stamps) else 0.0,
+        "reconstructed_images": int(len(rec.t)),
+        "max_estimated_distance_m": float(np.max(d)) if len(d) else None,
+        "final_estimated_distance_m": float(d[-1]) if len(d) else None,
+        "time_above_break_s": float(np.sum(d > params.break_distance_m) * frame),
+        "formation_broken": bool(broken),
+        "mission_completed": reached and not broken,
+        "los_lost_s": {r: lost_time(tt.t, tt.los) for r, tt in run.tether.items()},
+        "break_distance_m": params.break_distance_m,
+    }
+    if run.auv_depth is not None and len(run.auv_depth[1]):
+        z = run.auv_depth[1]
+        out["auv_depth_m"] = {"min": float(np.min(z)), "max": float(np.max(z)), "mean": float(np.mean(z))}
+    return out
