@@ -197,3 +197,8 @@ def rig(rig_factory) -> Rig:
     rig = rig_factory()
     rig.await_link()
     return rig
+
+
+def pytest_configure(config):
+    # rospy's own (Debian 12): threading's notifyAll is deprecated since Python 3.10
+    config.addinivalue_line("filterwarnings", "ignore:notifyAll\\(\\) is deprecated:DeprecationWarning")

@@ -161,3 +161,21 @@ def test_a_given_surface_pressure_is_used_without_calibration(rig_factory, tmp_p
     rig.await_link()
     await_true(lambda: "depth" in rig.latest, 10.0, "a depth")
     assert abs(rig.latest["depth"].z + 0.5) < 1e-3
+
+
+def test_a_bad_fcu_url_is_refused_at_start_naming_the_key(ros, tmp_path):
+    import subprocess
+    from caves_sim.runner import _stop
+    from conftest import ROOT
+    log = tmp_path / "bridge.log"
+    with open(log, "w") as out:
+        launch = subprocess.Popen(["roslaunch", str(ROOT / "launch" / "bridge.launch"), "robot:=auv",
+                                   "fcu_url:=fcu.log"], stdout=out, stderr=subprocess.STDOUT,
+                                  env=ros, start_new_session=True)
+    try:
+        await_true(lambda: "process has died" in log.read_text(), 30.0, "the bridge to exit")
+        text = log.read_text()
+        assert "configuration refused: ~fcu_url: expected udpin:HOST:PORT" in text
+        assert "exit code 1" in text
+    finally:
+        _stop(launch)

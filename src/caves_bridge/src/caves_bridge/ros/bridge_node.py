@@ -41,6 +41,9 @@ class BridgeNode:
             config = parse_bridge_config(rospy.get_param("~bridge"), rospy.get_param("~fcu_url"),
                                          rospy.get_param("~baud", 921600))
             robot = parse_config(rospy.get_param("~vet")).robot(rospy.get_param("~robot", ""))
+            if rospy.get_namespace().strip("/") != robot.namespace:
+                raise ConfigError("%s.namespace: the bridge runs in %r but the configuration says %r"
+                                  % (rospy.get_param("~robot"), rospy.get_namespace(), robot.namespace))
         except ConfigError as error:
             rospy.logfatal("configuration refused: %s", error)
             sys.exit(1)
