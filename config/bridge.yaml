@@ -8,6 +8,8 @@ reconnect_period_s: 1.0     # how often to reopen the connection while the link 
 offboard_stream_s: 1.0      # PX4: setpoints must stream for over this before OFFBOARD
 command_timeout_s: 3.0      # wait for COMMAND_ACK and the mode or arming in the HEARTBEAT
 pressure_message: SCALED_PRESSURE2   # the Bar30 on BlueROV2; SCALED_PRESSURE for the FCU's own
+attitude_rate_hz: 50.0      # asked of PX4 (SET_MESSAGE_INTERVAL) each time the link comes up
+pressure_rate_hz: 20.0      # likewise for pressure_message: U's self-state times out after 0.5 s
 water_density_kg_m3: 997.0  # fresh water (pond); 1025 for sea water
 surface_pressure_hpa: 0.0   # 0: calibrate from the first surface_samples (robot at the surface)
 surface_samples: 20

@@ -91,6 +91,14 @@ def test_offboard_handshake_arming_and_the_loss_of_the_stream(rig):
     assert rig.call("disarm").success and not rig.record.last("armed")["armed"]
 
 
+def test_the_bridge_asks_px4_for_its_telemetry_rates(rig):
+    """SET_MESSAGE_INTERVAL for ATTITUDE (50 Hz) and SCALED_PRESSURE2 (20 Hz) when the link is up."""
+    intervals = await_true(lambda: (lambda e: e if len(e) >= 2 else None)(rig.record.events("interval")),
+                           5.0, "two SET_MESSAGE_INTERVAL requests")
+    assert {(e["message"], round(e["period_s"], 6)) for e in intervals} == \
+        {(mavlink.MAVLINK_MSG_ID_ATTITUDE, 0.02), (mavlink.MAVLINK_MSG_ID_SCALED_PRESSURE2, 0.05)}
+
+
 def test_the_fake_refuses_offboard_without_a_setpoint_stream(ros, tmp_path):
     """A ground station asks the fake for OFFBOARD with no setpoints: DENIED, as PX4 does."""
     import subprocess
@@ -126,6 +134,8 @@ def test_heartbeat_loss_is_an_error_and_the_link_recovers(rig):
     back = await_true(lambda: next((d for d in reversed(rig.diagnostics) if d[0] > lost[0]
                                     and d[3]["link"] == "up"), None), 10.0, "link back up")
     assert int(back[3]["heartbeat_losses"]) == 1 and int(back[3]["reconnects"]) >= 1
+    # the telemetry rates are asked again of the returned FCU
+    await_true(lambda: len(rig.record.events("interval")) >= 4, 5.0, "the rates asked again")
     log = (rig.tmp / "bridge.log").read_text()
     assert "FCU heartbeat lost" in log and "FCU heartbeat back" in log
     since = rig.record.events("setpoint")[-1]["t"]

@@ -124,10 +124,13 @@ class FcuBridge:
             with self._changed:
                 self.target = (msg.get_srcSystem(), msg.get_srcComponent())
                 self.fcu_mode, self.armed = px4.mode_name(msg.custom_mode), px4.is_armed(msg.base_mode)
+                was_up = self.link.state == UP
                 if self.link.beat(now) == "recovered":
                     self.log("info", "FCU heartbeat back on %s after %d reconnect(s)"
                              % (self.config.fcu_url, self.reconnects))
                 self._changed.notify_all()
+            if not was_up:
+                self._request_streams()
         elif kind == "ATTITUDE":
             self.on_attitude(ned.attitude_enu_ned(msg.roll, msg.pitch, msg.yaw),
                              ned.body_rates_flu_frd(msg.rollspeed, msg.pitchspeed, msg.yawspeed))
@@ -136,9 +139,23 @@ class FcuBridge:
             if z is not None:
                 self.on_depth(z)
         elif kind == "COMMAND_ACK":
+            if msg.command == mavlink.MAV_CMD_SET_MESSAGE_INTERVAL and \
+                    msg.result != mavlink.MAV_RESULT_ACCEPTED:
+                self.log("warn", "PX4 refused a telemetry rate (%s): attitude or depth may be slow"
+                         % _result(msg.result))
             with self._changed:
                 self._acks[msg.command] = msg.result
                 self._changed.notify_all()
+
+    def _request_streams(self) -> None:
+        """ATTITUDE and the pressure message at the configured rates (PX4's defaults per link
+        differ): asked each time the link comes up, the answers arrive as COMMAND_ACKs."""
+        pressure = getattr(mavlink, "MAVLINK_MSG_ID_" + self.config.pressure_message)
+        for message, rate in ((mavlink.MAVLINK_MSG_ID_ATTITUDE, self.config.attitude_rate_hz),
+                              (pressure, self.config.pressure_rate_hz)):
+            self._send(lambda mav, m=message, r=rate: mav.command_long_send(
+                self.target[0], self.target[1], mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 0,
+                m, 1e6 / r, 0, 0, 0, 0, 0))
 
     # -- services (blocking; called from other threads) --------------------------------------
     def _command(self, command: int, *params: float) -> Optional[int]:

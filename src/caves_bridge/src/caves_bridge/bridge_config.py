@@ -8,6 +8,7 @@ from caves_control.validation import ConfigError, integer, mapping, number
 PRESSURE_MESSAGES = ("SCALED_PRESSURE", "SCALED_PRESSURE2")
 KEYS = ("setpoint_rate_hz", "heartbeat_rate_hz", "cmd_vel_timeout_s", "fcu_timeout_s",
         "reconnect_period_s", "offboard_stream_s", "command_timeout_s", "pressure_message",
+        "attitude_rate_hz", "pressure_rate_hz",
         "water_density_kg_m3", "surface_pressure_hpa", "surface_samples", "system_id",
         "component_id")
 _NETWORK = re.compile(r"^(udpin|udpout|udp|tcp|tcpin):[^:]+:(\d+)$")
@@ -26,6 +27,8 @@ class BridgeConfig:
     offboard_stream_s: float
     command_timeout_s: float
     pressure_message: str
+    attitude_rate_hz: float    # requested of the FCU with SET_MESSAGE_INTERVAL
+    pressure_rate_hz: float
     water_density_kg_m3: float
     surface_pressure_hpa: Optional[float]   # None: calibrate at start
     surface_samples: int
@@ -59,7 +62,8 @@ def parse_bridge_config(node: Mapping[str, Any], fcu_url: Any, baud: Any = 92160
     device, rate = parse_fcu_url(fcu_url, baud)
     values = {k: number(node, k, "bridge", positive=True) for k in
               ("heartbeat_rate_hz", "cmd_vel_timeout_s", "fcu_timeout_s", "reconnect_period_s",
-               "offboard_stream_s", "command_timeout_s", "water_density_kg_m3")}
+               "offboard_stream_s", "command_timeout_s", "water_density_kg_m3",
+               "attitude_rate_hz", "pressure_rate_hz")}
     values["setpoint_rate_hz"] = number(node, "setpoint_rate_hz", "bridge", minimum=10.0)
     surface = number(node, "surface_pressure_hpa", "bridge", minimum=0.0)
     if node["pressure_message"] not in PRESSURE_MESSAGES:

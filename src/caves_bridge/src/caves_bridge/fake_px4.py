@@ -3,7 +3,8 @@
 It speaks what CAVES uses of PX4 over a real MAVLink link: HEARTBEAT (mode, armed) at 1 Hz,
 ATTITUDE, SCALED_PRESSURE (the hull's barometer) and SCALED_PRESSURE2 (the Bar30 in the water)
 from the vehicle behind it; COMMAND_LONG arm/disarm and DO_SET_MODE with COMMAND_ACK; velocity
-setpoints in MAV_FRAME_BODY_NED. It enforces PX4's offboard rules: OFFBOARD is refused unless
+setpoints in MAV_FRAME_BODY_NED; SET_MESSAGE_INTERVAL for its telemetry (slow until asked, as
+PX4's defaults on a link may be). It enforces PX4's offboard rules: OFFBOARD is refused unless
 setpoints have streamed for over offboard_stream_s, and left for HOLD when they stop for
 offboard_loss_s. Only while armed in OFFBOARD does it pass the setpoint on as a command.
 
@@ -27,6 +28,8 @@ Twist6 = Tuple[float, float, float, float, float, float]
 STILL: Twist6 = (0.0,) * 6
 VEHICLE_TYPES = {"auv": mavlink.MAV_TYPE_SUBMARINE, "asv": mavlink.MAV_TYPE_SURFACE_BOAT}
 HOLD = px4.custom_mode(px4.MAIN_MODE_AUTO, px4.SUB_MODE_AUTO_LOITER)
+STREAMS = {mavlink.MAVLINK_MSG_ID_ATTITUDE: "attitude", mavlink.MAVLINK_MSG_ID_SCALED_PRESSURE: "pressure",
+           mavlink.MAVLINK_MSG_ID_SCALED_PRESSURE2: "pressure"}   # SET_MESSAGE_INTERVAL targets
 
 
 @dataclass
@@ -65,7 +68,7 @@ class FakePx4:
     def __init__(self, url: str, vehicle: str = "auv", system_id: int = 1,
                  surface_hpa: float = 1013.25, water_density: float = 997.0,
                  offboard_stream_s: float = 1.0, offboard_loss_s: float = 0.5,
-                 attitude_rate_hz: float = 50.0, pressure_rate_hz: float = 20.0,
+                 attitude_rate_hz: float = 10.0, pressure_rate_hz: float = 1.0,
                  record: Optional[IO[str]] = None, clock: Callable[[], float] = time.monotonic) -> None:
         self.conn = px4.connect(url, 0, system_id, mavlink.MAV_COMP_ID_AUTOPILOT1)
         self.vehicle_type = VEHICLE_TYPES[vehicle]
@@ -155,6 +158,13 @@ class FakePx4:
         if msg.command == mavlink.MAV_CMD_COMPONENT_ARM_DISARM:
             self.armed = msg.param1 == 1.0
             self._log("armed", armed=self.armed)
+            return mavlink.MAV_RESULT_ACCEPTED
+        if msg.command == mavlink.MAV_CMD_SET_MESSAGE_INTERVAL:
+            stream = STREAMS.get(int(msg.param1))
+            if stream is None or not msg.param2 > 0:
+                return mavlink.MAV_RESULT_DENIED
+            self.periods[stream] = msg.param2 * 1e-6
+            self._log("interval", message=int(msg.param1), period_s=self.periods[stream])
             return mavlink.MAV_RESULT_ACCEPTED
         if msg.command == mavlink.MAV_CMD_DO_SET_MODE:
             if not int(msg.param1) & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
