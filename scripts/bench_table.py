@@ -34,6 +34,16 @@ def main(directory: str) -> None:
             r = json.loads(path.read_text())
             print("| %s | %.0f | %.1f | %.1fx | %.1f |" % (mode, r["sim_time_s"], r["wall_time_s"],
                                                          r["real_time_factor"], r["run_wall_time_s"]))
+    path = root / "bridge.json"
+    if path.exists():
+        r = json.loads(path.read_text())
+        print("\nPX4 bridge, cmd_vel at 23 Hz to a fake PX4 over UDP (scripts/bench_bridge.py)\n")
+        print("| latency p50 ms | p95 ms | max ms | setpoints Hz | interval std ms | max ms | bridge CPU % |")
+        print("|---|---|---|---|---|---|---|")
+        print("| %.1f | %.1f | %.1f | %.2f | %.2f | %.1f | %.1f |" % (
+            r["latency_ms"]["median"], r["latency_ms"]["p95"], r["latency_ms"]["max"],
+            r["setpoint_rate_hz"], r["setpoint_interval_ms"]["std"], r["setpoint_interval_ms"]["max"],
+            r["bridge_cpu_percent"]))
 
 
 if __name__ == "__main__":

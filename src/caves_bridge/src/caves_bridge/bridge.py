@@ -72,8 +72,10 @@ class FcuBridge:
         if self.conn is None:
             time.sleep(timeout_s)
             return
+        # wait for input at most until the next setpoint is due: the stream keeps its period
+        wait = max(0.0, min(timeout_s, self._next_setpoint - now))
         try:
-            msg = self.conn.recv_match(blocking=True, timeout=timeout_s)
+            msg = self.conn.recv_match(blocking=True, timeout=wait)
         except OSError as error:    # the device went away: reopen on the next period
             self.log("error", "FCU link read failed: %s" % error)
             msg, self.open_error = None, str(error)
