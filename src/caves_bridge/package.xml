@@ -19,6 +19,7 @@
   <exec_depend>rospy</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
+  <exec_depend>python3-serial</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <!-- pymavlink comes from PyPI into the workspace's venv (requirements.txt): no Debian package -->
 </package>

@@ -76,7 +76,9 @@ class FakeRecord:
 class Rig:
     """One bridge (roslaunch launch/bridge.launch) and one fake PX4 process on a fresh UDP port."""
 
-    def __init__(self, env: Dict[str, str], tmp: Path, fake_args=(), bridge_config: str = "") -> None:
+    def __init__(self, env: Dict[str, str], tmp: Path, fake_args=(), bridge_config: str = "",
+                 fcu_url: str = "") -> None:
+        """With fcu_url the bridge uses that link and no fake PX4 is started."""
         import rospy
         from diagnostic_msgs.msg import DiagnosticArray
         from geometry_msgs.msg import Twist
@@ -97,9 +99,10 @@ class Rig:
         self._stop_commanding = threading.Event()
         self._commander = threading.Thread(target=self._command_loop, daemon=True)
         self._commander.start()
-        self.start_fake()
+        if not fcu_url:
+            self.start_fake()
         args = ["roslaunch", str(ROOT / "launch" / "bridge.launch"), "robot:=auv",
-                "fcu_url:=udpin:127.0.0.1:%d" % self.port]
+                "fcu_url:=%s" % (fcu_url or "udpin:127.0.0.1:%d" % self.port)]
         if bridge_config:
             args.append("bridge_config:=%s" % bridge_config)
         with open(tmp / "bridge.log", "w") as log:

@@ -189,3 +189,66 @@ def test_a_bad_fcu_url_is_refused_at_start_naming_the_key(ros, tmp_path):
         assert "exit code 1" in text
     finally:
         _stop(launch)
+
+
+class SerialFcu:
+    """The FCU's end of a pseudo-terminal: the bridge opens the other end as its serial device."""
+
+    def __init__(self) -> None:
+        import pty
+        import tty
+        self.master, self.slave = pty.openpty()
+        tty.setraw(self.slave)   # no echo of what the FCU writes before the bridge opens it
+        os.set_blocking(self.master, False)
+        self.path = os.ttyname(self.slave)
+        self.mav = mavlink.MAVLink(self, srcSystem=1, srcComponent=1)
+        self.mav.robust_parsing = True
+        self.received = []
+
+    def write(self, data: bytes) -> None:   # for mavlink.MAVLink's sends
+        os.write(self.master, data)
+
+    def heartbeat(self) -> None:
+        self.mav.heartbeat_send(mavlink.MAV_TYPE_SUBMARINE, mavlink.MAV_AUTOPILOT_PX4,
+                                mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, px4.custom_mode(1), 3)
+
+    def read(self) -> None:
+        try:
+            data = os.read(self.master, 4096)
+        except BlockingIOError:
+            return
+        self.received.extend(self.mav.parse_buffer(data) or [])
+
+    def close(self) -> None:
+        os.close(self.master)
+        os.close(self.slave)
+
+
+def test_the_bridge_speaks_mavlink_over_a_serial_line(rig_factory):
+    """The robots' default link: a serial device (here a pty) at 921600 baud, through pyserial."""
+    fcu = SerialFcu()
+    try:
+        rig = rig_factory(fcu_url="%s:921600" % fcu.path)
+        rig.command((0.05, 0.0, 0.0))
+
+        def forward_setpoint():
+            fcu.heartbeat()
+            fcu.read()
+            return next((m for m in fcu.received if m.get_type() == "SET_POSITION_TARGET_LOCAL_NED"
+                         and near([m.vx], [0.05])), None)
+
+        sp = await_true(forward_setpoint, 20.0, "a forward setpoint over the serial line (log: %s)"
+                        % (rig.tmp / "bridge.log"))
+        assert (sp.coordinate_frame, sp.type_mask) == (BODY_NED, MASK)
+        assert any(m.get_type() == "HEARTBEAT" and m.autopilot == mavlink.MAV_AUTOPILOT_INVALID
+                   for m in fcu.received)
+    finally:
+        fcu.close()
+
+
+def test_a_missing_serial_device_is_an_error_and_retried(rig_factory):
+    rig = rig_factory(fcu_url="/dev/ttyCAVES_none:921600")
+    error = await_true(lambda: next((d for d in rig.diagnostics if d[1] == 2), None), 20.0,
+                       "an ERROR on diagnostics")
+    assert "cannot open the FCU link" in error[2] and "ttyCAVES_none" in error[2]
+    assert rig.bridge.poll() is None   # still running, retrying

@@ -84,8 +84,8 @@ class FcuBridge:
             self._handle(msg, now)
         if self.link.update(now) == "lost":
             self.stream_start = None
-            self.log("error", "FCU heartbeat lost for over %.1f s on %s: zero setpoints, "
-                     "reconnecting" % (self.config.fcu_timeout_s, self.config.fcu_url))
+            self.log("error", "FCU heartbeat lost for over %.1f s on %s: no setpoints until it "
+                     "returns, reconnecting" % (self.config.fcu_timeout_s, self.config.fcu_url))
         if now >= self._next_heartbeat:
             self._next_heartbeat = now + 1.0 / self.config.heartbeat_rate_hz
             self._send(lambda mav: mav.heartbeat_send(
