@@ -1,7 +1,8 @@
 """make demo: the paper's simulated experiments, VET beside the baseline, and a report.
 
 Runs exp1-3 and the dropout scenario for both controllers with ./caves run's machinery (each on
-its own master), shows progress with an ETA, keeps going when a run fails (reporting its log),
+its own master), and exp1 with VET once more through MAVLink (each robot's PX4 bridge and a fake
+PX4, in real time, as on the robots), shows progress with an ETA, keeps going when a run fails (reporting its log),
 analyses each bag (figures, PnP reconstruction) and writes OUT/summary.md, OUT/summary.json and
 the self-contained report OUT/../report.html (out/report.html by default).
 """
@@ -18,6 +19,7 @@ from caves_sim.scenario import load_scenario
 
 SCENARIOS = ("exp1_nominal", "exp2_perturbation", "exp3_lawnmower", "dropout")
 CONTROLLERS = ("vet", "baseline")
+MAVLINK = "vet via MAVLink"   # the label of exp1 flown through the bridges
 
 
 def claims(results: Dict[Tuple[str, str], Optional[dict]]) -> List[Tuple[str, Optional[bool], str]]:
@@ -55,6 +57,14 @@ def claims(results: Dict[Tuple[str, str], Optional[dict]]) -> List[Tuple[str, Op
     if exp1:
         out.append(("exp1: velocities settle (paper: by 20 s)", exp1["settling_time_s"] <= 20.0,
                     "settled at %.1f s" % exp1["settling_time_s"]))
+    mav = get("exp1_nominal", MAVLINK)
+    if mav:
+        out.append(("ours: exp1 flown through MAVLink (PX4 bridges, fake PX4s) completes too",
+                    mav["mission_completed"] and not mav["formation_broken"]
+                    and sum(mav["fcu_inactive_frames"].values()) == 0,
+                    "max %.3f m, settled at %.1f s, %d frames without an engaged FCU"
+                    % (mav["max_projected_distance_m"], mav["settling_time_s"],
+                       sum(mav["fcu_inactive_frames"].values()))))
     return out
 
 
@@ -78,12 +88,16 @@ def table(results: Dict[Tuple[str, str], Optional[dict]], failures: Dict[Tuple[s
     return "\n".join(lines) + "\n"
 
 
+def directory_name(scenario: str, label: str) -> str:
+    return "%s_%s" % (scenario, "vet_mavlink" if label == MAVLINK else label)
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="make demo", description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=ROOT / "out" / "demo")
     parser.add_argument("--report", type=Path, default=ROOT / "out" / "report.html")
     args = parser.parse_args(argv)
-    cases = [(s, c) for s in SCENARIOS for c in CONTROLLERS]
+    cases = [(s, c) for s in SCENARIOS for c in CONTROLLERS] + [("exp1_nominal", MAVLINK)]
     durations = {s: load_scenario(str(ROOT / "config" / "scenarios" / (s + ".yaml"))).duration
                  for s in SCENARIOS}
     total_sim = sum(durations[s] for s, _ in cases)
@@ -95,10 +109,10 @@ def main(argv=None) -> int:
         eta = "" if done_sim == 0 else ", ETA %.0f s" % (elapsed / done_sim * (total_sim - done_sim))
         print("[%d/%d] %s with %s (%.0f s simulated)%s" % (i, len(cases), s, c, durations[s], eta),
               flush=True)
-        directory = args.out / ("%s_%s" % (s, c))
+        directory = args.out / directory_name(s, c)
         try:
-            metrics = run(ROOT / "config" / "scenarios" / (s + ".yaml"), c, directory,
-                          figures_title="%s, %s" % (s, c))
+            metrics = run(ROOT / "config" / "scenarios" / (s + ".yaml"), c.split()[0], directory,
+                          figures_title="%s, %s" % (s, c), fcu="mavlink" if c == MAVLINK else "ros")
             results[s, c] = metrics
         except RunError as error:
             results[s, c], failures[s, c] = None, str(error)
@@ -112,7 +126,7 @@ def main(argv=None) -> int:
     scenarios = {s: load_scenario(str(ROOT / "config" / "scenarios" / (s + ".yaml"))).description
                  for s in SCENARIOS}
     report = write_report(args.report, scenarios,
-                          {k: (args.out / ("%s_%s" % k), v) for k, v in results.items()},
+                          {k: (args.out / directory_name(*k), v) for k, v in results.items()},
                           claims(results), failures)
     print("\n" + text)
     print("runs, bags and metrics in %s; report %s (%.0f s)" % (args.out, report,

@@ -1,0 +1,33 @@
+"""make demo's claims table: each claim judged from the runs' metrics."""
+from caves_sim.demo import MAVLINK, claims, directory_name, table
+
+
+def metrics(**changes):
+    m = {"max_projected_distance_m": 0.07, "final_projected_distance_m": 0.01,
+         "formation_broken": False, "recovery_time_s": None, "time_above_break_s": 0.0,
+         "mission_completed": True, "los_lost_s": {"auv": 0.0, "asv": 0.0},
+         "settling_time_s": 31.0, "real_time_factor": 1.0,
+         "fcu_inactive_frames": {"auv": 0, "asv": 0}}
+    m.update(changes)
+    return m
+
+
+def judged(results):
+    return {claim: held for claim, held, _ in claims(results)}
+
+
+def test_the_mavlink_run_is_judged_on_completion_and_an_engaged_fcu():
+    name = "ours: exp1 flown through MAVLink (PX4 bridges, fake PX4s) completes too"
+    assert judged({("exp1_nominal", MAVLINK): metrics()})[name] is True
+    assert judged({("exp1_nominal", MAVLINK): metrics(
+        fcu_inactive_frames={"auv": 3, "asv": 0})})[name] is False
+    assert judged({("exp1_nominal", MAVLINK): metrics(formation_broken=True)})[name] is False
+    assert name not in judged({("exp1_nominal", "vet"): metrics()})
+
+
+def test_the_exp1_settling_claim_and_the_table():
+    results = {("exp1_nominal", "vet"): metrics(), ("exp1_nominal", MAVLINK): metrics()}
+    assert judged(results)["exp1: velocities settle (paper: by 20 s)"] is False
+    text = table(results, {})
+    assert "| exp1_nominal | vet via MAVLink | 0.070 |" in text
+    assert directory_name("exp1_nominal", MAVLINK) == "exp1_nominal_vet_mavlink"
