@@ -4,6 +4,8 @@ family: tag36h11          # libapriltag family
 id_whitelist: []          # only these ids; [] = all (the robot launch files set the other's tag)
 decimate: 2.0             # full-frame quad_decimate, >= 1
 blur: 0.0                 # quad_sigma (px): Gaussian blur before quad detection; helps with noise
+min_white_black_diff: 25  # tiles with less grey-level contrast are not searched (libapriltag: 5):
+                          # 7x less CPU on textured frames; a tag needs > 25 levels of contrast
 refine_edges: true        # snap the quad edges to the full-resolution gradient
 decode_sharpening: 0.25   # sharpening of the decoded bits (blurry images)
 min_decision_margin: 15.0 # weaker detections are dropped (false positives sit well below)

@@ -9,11 +9,12 @@ def main(directory: str) -> None:
     root = Path(directory)
     core = json.loads((root / "detector_core.json").read_text())
     print("Detector core, ms per frame (bench_detector)\n")
-    print("| sequence | mode | decimate | threads | median ms | p99 ms | CPU ms | core share at 30 Hz | recall |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| sequence | mode | decimate | threads | min white-black | median ms | p99 ms | CPU ms | core share at 30 Hz | recall |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for r in core["results"]:
-        print("| %s | %s | %g | %d | %.2f | %.2f | %.2f | %.3f | %.2f |" % (
-            r["sequence"], r["mode"], r["decimate"], r["threads"], r["median_ms"], r["p99_ms"],
+        print("| %s | %s | %g | %d | %d | %.2f | %.2f | %.2f | %.3f | %.2f |" % (
+            r["sequence"], r["mode"], r["decimate"], r["threads"], r["min_white_black_diff"],
+            r["median_ms"], r["p99_ms"],
             r["cpu_ms_per_frame"], r["core_share_at_30hz"], r["recall"]))
     print("\nTagDetector nodelet from outside (../shared/bench/detector_bench.py, 900 frames at 30 Hz)\n")
     print("| config | recall | latency p50 ms | latency p99 ms | CPU ms/frame | peak RSS MB |")

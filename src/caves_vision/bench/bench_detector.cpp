@@ -64,17 +64,19 @@ double percentile(std::vector<double> v, double p) {
 struct Result {
   std::string sequence, mode;
   double decimate;
-  int threads;
+  int threads, min_white_black_diff;
   double median_ms, p99_ms, cpu_ms, recall;
 };
 
 // `expected[i]`: tags in frame i (the recall counts at most that many per frame).
 Result run(const std::string& sequence, const std::vector<cv::Mat>& frames,
-           const std::vector<int>& expected, bool roi, double decimate, int threads) {
+           const std::vector<int>& expected, bool roi, double decimate, int threads,
+           int min_white_black_diff) {
   DetectorParams p;
   p.roi_tracking = roi;
   p.decimate = decimate;
   p.threads = threads;
+  p.min_white_black_diff = min_white_black_diff;
   TagDetectorCore core(p);
   std::vector<double> ms;
   int found = 0, total = 0;
@@ -93,7 +95,7 @@ Result run(const std::string& sequence, const std::vector<cv::Mat>& frames,
     }
   }
   const double cpu_ms = (cpu_seconds() - cpu0) * 1e3 / (2.0 * frames.size());
-  return {sequence, roi ? "roi" : "full", decimate, threads, percentile(ms, 0.5),
+  return {sequence, roi ? "roi" : "full", decimate, threads, min_white_black_diff, percentile(ms, 0.5),
           percentile(ms, 0.99), cpu_ms,
           static_cast<double>(found) / total};
 }
@@ -127,16 +129,18 @@ int main(int argc, char** argv) {
     }
   }
   std::vector<Result> results;
-  for (bool roi : {false, true})
-    for (double decimate : {1.0, 2.0})
-      for (int threads : {1, 2}) {
-        results.push_back(run("rendered_640x480", rendered, one_tag, roi, decimate, threads));
-        results.push_back(run("photographs_799x533", photos, photo_tags, roi, decimate, threads));
-      }
+  // min_white_black_diff: libapriltag's default 5, and config/detector.yaml's 25
+  for (int wb : {5, 25})
+    for (bool roi : {false, true})
+      for (double decimate : {1.0, 2.0})
+        for (int threads : {1, 2}) {
+          results.push_back(run("rendered_640x480", rendered, one_tag, roi, decimate, threads, wb));
+          results.push_back(run("photographs_799x533", photos, photo_tags, roi, decimate, threads, wb));
+        }
   std::ofstream out(argv[1]);
   out << "{\"benchmark\": \"caves_vision core, ms per frame\", \"results\": [\n";
   std::cout << std::left << std::setw(22) << "sequence" << std::setw(6) << "mode" << std::setw(5)
-            << "dec" << std::setw(4) << "thr" << std::setw(10) << "median" << std::setw(10)
+            << "dec" << std::setw(4) << "thr" << std::setw(4) << "wb" << std::setw(10) << "median" << std::setw(10)
             << "p99" << std::setw(10) << "cpu_ms" << std::setw(10) << "core@30Hz"
             << "recall\n";
   for (size_t i = 0; i < results.size(); ++i) {
@@ -144,11 +148,13 @@ int main(int argc, char** argv) {
     const double share = r.cpu_ms * 30.0 / 1000.0;
     out << "  {\"sequence\": \"" << r.sequence << "\", \"mode\": \"" << r.mode
         << "\", \"decimate\": " << r.decimate << ", \"threads\": " << r.threads
+        << ", \"min_white_black_diff\": " << r.min_white_black_diff
         << ", \"median_ms\": " << r.median_ms << ", \"p99_ms\": " << r.p99_ms
         << ", \"cpu_ms_per_frame\": " << r.cpu_ms << ", \"core_share_at_30hz\": " << share
         << ", \"recall\": " << r.recall << "}" << (i + 1 < results.size() ? "," : "") << "\n";
     std::cout << std::fixed << std::setprecision(2) << std::setw(22) << r.sequence << std::setw(6)
-              << r.mode << std::setw(5) << r.decimate << std::setw(4) << r.threads << std::setw(10)
+              << r.mode << std::setw(5) << r.decimate << std::setw(4) << r.threads << std::setw(4)
+              << r.min_white_black_diff << std::setw(10)
               << r.median_ms << std::setw(10) << r.p99_ms << std::setw(10) << r.cpu_ms
               << std::setw(10) << share << r.recall << "\n";
   }

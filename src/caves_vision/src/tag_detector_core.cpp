@@ -71,6 +71,8 @@ std::string validate(const DetectorParams& p) {
     err << "decimate: must be in [1, 8], got " << p.decimate;
   } else if (!(p.blur >= 0.0) || p.blur > 10.0) {
     err << "blur: must be in [0, 10] px, got " << p.blur;
+  } else if (p.min_white_black_diff < 0 || p.min_white_black_diff > 255) {
+    err << "min_white_black_diff: must be in [0, 255], got " << p.min_white_black_diff;
   } else if (!(p.decode_sharpening >= 0.0) || p.decode_sharpening > 10.0) {
     err << "decode_sharpening: must be in [0, 10], got " << p.decode_sharpening;
   } else if (!std::isfinite(p.min_decision_margin) || p.min_decision_margin < 0.0) {
@@ -128,6 +130,7 @@ TagDetectorCore::TagDetectorCore(const DetectorParams& params)
   apriltag_detector_t* td = impl_->detector;
   td->quad_decimate = static_cast<float>(params.decimate);
   td->quad_sigma = static_cast<float>(params.blur);
+  td->qtp.min_white_black_diff = params.min_white_black_diff;
   td->refine_edges = params.refine_edges;
   td->decode_sharpening = params.decode_sharpening;
   td->nthreads = params.threads;

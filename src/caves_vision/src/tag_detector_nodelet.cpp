@@ -83,6 +83,7 @@ DetectorParams read_params(ros::NodeHandle& pnh) {
   p.id_whitelist = param(pnh, "id_whitelist", p.id_whitelist);
   p.decimate = param(pnh, "decimate", p.decimate);
   p.blur = param(pnh, "blur", p.blur);
+  p.min_white_black_diff = param(pnh, "min_white_black_diff", p.min_white_black_diff);
   p.refine_edges = param(pnh, "refine_edges", p.refine_edges);
   p.decode_sharpening = param(pnh, "decode_sharpening", p.decode_sharpening);
   p.min_decision_margin = param(pnh, "min_decision_margin", p.min_decision_margin);

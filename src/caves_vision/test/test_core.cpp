@@ -8,6 +8,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include <opencv2/imgcodecs.hpp>
@@ -112,6 +113,24 @@ INSTANTIATE_TEST_SUITE_P(Degradations, DegradedTag,
                                            Degradation{"all", 1.0, 4, 0.7}),
                          [](const auto& info) { return std::string(info.param.name); });
 
+// The contrast floor of the shipped configuration (25 grey levels) keeps a washed-out tag of 40
+// levels and drops one of 15, which the library's default (5) still finds.
+TEST(ContrastFloor, TagsBelowMinWhiteBlackDiffAreNotSearched) {
+  const Quad quad = caves_test::square(300.4, 260.2, 80, 0.3);
+  for (const auto& [levels, floor, found] : std::vector<std::tuple<double, int, bool>>{
+           {40.0, 25, true}, {15.0, 25, false}, {15.0, 5, true}}) {
+    cv::Mat image = caves_test::blank(170);
+    caves_test::draw_tag(image, 3, quad);
+    // black 0 / white 255 squeezed to `levels` grey levels around 128
+    image.convertTo(image, CV_8UC1, levels / 255.0, 128.0 - levels / 2.0);
+    DetectorParams p = untracked();
+    p.min_white_black_diff = floor;
+    TagDetectorCore core(p);
+    EXPECT_EQ(find_id(core.detect(caves_test::view(image)), 3) != nullptr, found)
+        << levels << " levels, floor " << floor;
+  }
+}
+
 TEST(NoTag, TexturedImageHasNoDetection) {
   cv::Mat image(480, 640, CV_8UC1);
   cv::RNG(7).fill(image, cv::RNG::UNIFORM, 0, 256);
@@ -147,6 +166,7 @@ TEST(Params, InvalidParametersAreRefusedNamingTheParameter) {
       {[](DetectorParams& p) { p.min_decision_margin = NAN; }, "min_decision_margin"},
       {[](DetectorParams& p) { p.id_whitelist = {-2}; }, "id_whitelist"},
       {[](DetectorParams& p) { p.decode_sharpening = -0.1; }, "decode_sharpening"},
+      {[](DetectorParams& p) { p.min_white_black_diff = 300; }, "min_white_black_diff"},
   };
   for (const auto& [edit, name] : cases) {
     DetectorParams p;

@@ -31,6 +31,7 @@ struct DetectorParams {
   std::vector<int> id_whitelist;      // empty: every id of the family
   double decimate = 2.0;              // full-frame quad_decimate (>= 1)
   double blur = 0.0;                  // quad_sigma: Gaussian blur (px) before quad detection, >= 0
+  int min_white_black_diff = 5;       // qtp: tiles with less grey-level contrast are skipped, 0..255
   bool refine_edges = true;
   double decode_sharpening = 0.25;    // >= 0
   double min_decision_margin = 15.0;  // detections below are dropped
