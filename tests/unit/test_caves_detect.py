@@ -76,6 +76,8 @@ def test_unreadable_image_is_an_error_but_the_others_are_read(tmp_path):
     (["--family", "tag99h1", "x.png"], "family"),
     (["--decimate", "0.2", "x.png"], "decimate"),
     (["--decimate", "two", "x.png"], "--decimate: not a number"),
+    (["--min-white-black-diff", "300", "x.png"], "min_white_black_diff: must be in [0, 255]"),
+    (["--min-white-black-diff", "2.5", "x.png"], "--min-white-black-diff: not an integer"),
     (["--bogus", "x.png"], "unknown option"),
     ([], "no image"),
 ])

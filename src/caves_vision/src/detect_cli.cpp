@@ -16,8 +16,9 @@
 namespace {
 
 const char* kUsage =
-    "usage: caves detect [--family F] [--decimate D] [--refine-edges | --no-refine-edges] "
-    "IMAGE...\n"
+    "usage: caves detect [--family F] [--decimate D] [--min-white-black-diff N]\n"
+    "                    [--refine-edges | --no-refine-edges] IMAGE...\n"
+    "(libapriltag's defaults: decimate 2, min-white-black-diff 5; the nodelet's config uses 25)\n"
     "Prints one JSON object per detection per line: image, id, corners (a, b, c, d as [x, y],\n"
     "pixel-centre coordinates), centre, side_px, diagonal_px, yaw_rad, decision_margin, hamming.\n";
 
@@ -37,6 +38,18 @@ std::string json_string(const std::string& s) {
   }
   out << '"';
   return out.str();
+}
+
+double number(const std::string& name, const std::string& v) {
+  size_t used = 0;
+  double out = 0.0;
+  try {
+    out = std::stod(v, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != v.size()) throw std::invalid_argument(name + ": not a number: " + v);
+  return out;
 }
 
 std::string point(const caves_vision::Point& p) {
@@ -66,14 +79,11 @@ int main(int argc, char** argv) {
       } else if (arg == "--family") {
         params.family = value("--family");
       } else if (arg == "--decimate") {
-        const std::string v = value("--decimate");
-        size_t used = 0;
-        try {
-          params.decimate = std::stod(v, &used);
-        } catch (const std::exception&) {
-          used = 0;
-        }
-        if (used == 0 || used != v.size()) throw std::invalid_argument("--decimate: not a number: " + v);
+        params.decimate = number(arg, value("--decimate"));
+      } else if (arg == "--min-white-black-diff") {
+        const double v = number(arg, value("--min-white-black-diff"));
+        if (v != static_cast<int>(v)) throw std::invalid_argument(arg + ": not an integer");
+        params.min_white_black_diff = static_cast<int>(v);
       } else if (arg == "--refine-edges") {
         params.refine_edges = true;
       } else if (arg == "--no-refine-edges") {
