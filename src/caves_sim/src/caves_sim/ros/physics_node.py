@@ -6,7 +6,8 @@ With ~fcu:=mavlink the robots are flown through MAVLink instead (caves_sim.fcu):
 bridge talks to a fake PX4 here, the run is in real time and starts once both are armed in
 OFFBOARD, and U's depth and IMU come from its bridge.
 
-Publishes  /clock; /sim/markers for rviz (only while subscribed); U: /bluerov/depth, /bluerov/imu/data; S: /mallard/pose; per camera either
+Publishes  /clock; /sim/markers for rviz (only while subscribed); S: /mallard/pose; U (~fcu:=ros):
+           /bluerov/depth, /bluerov/imu/data; per camera either
            <ns>/tag_detections (geometric) or <ns>/camera/image_raw + camera_info (render);
            ground truth for analysis only: /sim/<robot>/ground_truth (nav_msgs/Odometry),
            /sim/<robot>/disturbance (geometry_msgs/WrenchStamped, world frame).
