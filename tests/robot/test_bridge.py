@@ -3,13 +3,15 @@ MAVLink over loopback UDP, a real roscore."""
 import math
 import os
 import signal
+import subprocess
 import time
 
 from pymavlink.dialects.v20 import common as mavlink
 
 from caves_bridge import px4
 from caves_control.frames import rotation_from_quaternion, rpy_from_rotation
-from conftest import await_true
+from caves_sim.runner import _stop
+from conftest import ROOT, await_true, free_udp_port
 
 MASK, BODY_NED = 1479, 8   # velocity + yaw rate; MAV_FRAME_BODY_NED
 
@@ -101,9 +103,6 @@ def test_the_bridge_asks_px4_for_its_telemetry_rates(rig):
 
 def test_the_fake_refuses_offboard_without_a_setpoint_stream(ros, tmp_path):
     """A ground station asks the fake for OFFBOARD with no setpoints: DENIED, as PX4 does."""
-    import subprocess
-    from caves_sim.runner import _stop
-    from conftest import ROOT, free_udp_port
     port = free_udp_port()
     fake = subprocess.Popen([str(ROOT / "devel" / "lib" / "caves_bridge" / "fake_px4"), "--url",
                              "udpout:127.0.0.1:%d" % port], start_new_session=True)
@@ -163,7 +162,6 @@ def test_depth_and_attitude_follow_the_vehicle_with_rep103_signs(rig):
 
 def test_a_given_surface_pressure_is_used_without_calibration(rig_factory, tmp_path):
     config = (tmp_path / "bridge.yaml")
-    from conftest import ROOT
     text = (ROOT / "config" / "bridge.yaml").read_text().replace(
         "surface_pressure_hpa: 0.0", "surface_pressure_hpa: 1013.25")
     config.write_text(text)
@@ -174,9 +172,6 @@ def test_a_given_surface_pressure_is_used_without_calibration(rig_factory, tmp_p
 
 
 def test_a_bad_fcu_url_is_refused_at_start_naming_the_key(ros, tmp_path):
-    import subprocess
-    from caves_sim.runner import _stop
-    from conftest import ROOT
     log = tmp_path / "bridge.log"
     with open(log, "w") as out:
         launch = subprocess.Popen(["roslaunch", str(ROOT / "launch" / "bridge.launch"), "robot:=auv",

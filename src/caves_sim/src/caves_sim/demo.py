@@ -20,6 +20,9 @@ from caves_sim.scenario import load_scenario
 SCENARIOS = ("exp1_nominal", "exp2_perturbation", "exp3_lawnmower", "dropout")
 CONTROLLERS = ("vet", "baseline")
 MAVLINK = "vet via MAVLink"   # the label of exp1 flown through the bridges
+# label in the tables -> (controller, fcu, run directory suffix)
+RUNS = {"vet": ("vet", "ros", "vet"), "baseline": ("baseline", "ros", "baseline"),
+        MAVLINK: ("vet", "mavlink", "vet_mavlink")}
 
 
 def claims(results: Dict[Tuple[str, str], Optional[dict]]) -> List[Tuple[str, Optional[bool], str]]:
@@ -89,7 +92,7 @@ def table(results: Dict[Tuple[str, str], Optional[dict]], failures: Dict[Tuple[s
 
 
 def directory_name(scenario: str, label: str) -> str:
-    return "%s_%s" % (scenario, "vet_mavlink" if label == MAVLINK else label)
+    return "%s_%s" % (scenario, RUNS[label][2])
 
 
 def main(argv=None) -> int:
@@ -110,9 +113,10 @@ def main(argv=None) -> int:
         print("[%d/%d] %s with %s (%.0f s simulated)%s" % (i, len(cases), s, c, durations[s], eta),
               flush=True)
         directory = args.out / directory_name(s, c)
+        controller, fcu, _ = RUNS[c]
         try:
-            metrics = run(ROOT / "config" / "scenarios" / (s + ".yaml"), c.split()[0], directory,
-                          figures_title="%s, %s" % (s, c), fcu="mavlink" if c == MAVLINK else "ros")
+            metrics = run(ROOT / "config" / "scenarios" / (s + ".yaml"), controller, directory,
+                          figures_title="%s, %s" % (s, c), fcu=fcu)
             results[s, c] = metrics
         except RunError as error:
             results[s, c], failures[s, c] = None, str(error)
