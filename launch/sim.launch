@@ -10,7 +10,8 @@
   <arg name="camera_mode" default=""
        doc="override the scenario's: geometric | render ('' = the scenario's; the detector
             nodelets are started unless it is geometric)"/>
-  <arg name="bag" default="" doc="record the analysis topics to this bag ('' = no bag)"/>
+  <arg name="bag" default="" doc="record the run to this bag ('' = no bag): the physics node writes
+       it itself, so no frame can be dropped (caves_sim.ros.recorder)"/>
   <arg name="real_time" default="false" doc="keep pace with the wall clock"/>
   <arg name="rviz" default="false" doc="show the world, the tether and the cameras (config/caves.rviz)"/>
   <arg name="fcu" default="ros" doc="ros: cmd_vel straight to the physics (lockstep) | mavlink: through
@@ -30,7 +31,7 @@
     <param name="sim_config" value="$(arg sim_config)"/>
     <param name="camera_mode" value="$(arg camera_mode)"/>
     <param name="real_time" value="$(arg real_time)"/>
-    <param name="await_recorder" value="$(eval bag != '')"/>
+    <param name="bag" value="$(arg bag)"/>
     <param name="fcu" value="$(arg fcu)"/>
     <rosparam if="$(arg mavlink)" param="fcu_urls" subst_value="true">
       {auv: "udpout:127.0.0.1:$(arg auv_fcu_port)", asv: "udpout:127.0.0.1:$(arg asv_fcu_port)"}
@@ -94,10 +95,4 @@
   </group>
 
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(dirname)/../config/caves.rviz"/>
-
-  <node if="$(eval bag != '')" pkg="rosbag" type="record" name="record"
-        args="-O $(arg bag) /sim/auv/ground_truth /sim/asv/ground_truth /sim/auv/disturbance
-              /sim/asv/disturbance /bluerov/tether_state /mallard/tether_state /bluerov/cmd_vel
-              /mallard/cmd_vel /bluerov/tag_detections /mallard/tag_detections /bluerov/depth
-              /bluerov/imu/data /mallard/pose /mallard/path"/>
 </launch>

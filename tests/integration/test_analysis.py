@@ -98,3 +98,30 @@ def test_campaign_on_a_tiny_grid(tmp_path):
     assert float(rows[0]["time_s"]) == trial0["when"]["time"]
     assert (tmp_path / "c" / "survival.png").stat().st_size > 10000
     assert "ETA" in result.stdout
+
+
+def test_a_bag_with_an_injected_gap_is_refused_by_the_run_check_and_paired_by_analyze(exp2_bag,
+                                                                                      tmp_path):
+    import numpy as np
+    from bag_factory import copy_with_hole
+    from caves_analysis.run_data import RunData
+    from caves_sim.runner import RunError, verify_frames
+    gapped = copy_with_hole(exp2_bag, tmp_path / "gapped.bag", "/sim/asv/ground_truth", 19.99, 22.89)
+    intact, holed = RunData.load(exp2_bag), RunData.load(gapped)
+    verify_frames(intact, exp2_bag, 1800, 30.0)            # the recorded run is complete
+    with pytest.raises(RunError, match=r"/sim/asv/ground_truth: 87 of 1800 frames missing, the "
+                                       r"first gap at t = 20\.000 s \(87 frames\)"):
+        verify_frames(holed, gapped, 1800, 30.0)
+    # analysis pairs U and S by stamp: the distances are those of the intact run at the instants
+    # both robots still hold, never U now against S seconds later
+    kept = ~((intact.t >= 19.99) & (intact.t < 22.89))                 # frames 600-686
+    assert np.array_equal(holed.t, intact.t[kept])
+    assert np.array_equal(holed.projected_distance, intact.projected_distance[kept])
+    result = analyze(gapped, "--out", tmp_path / "a")
+    assert result.returncode == 0, result.stderr
+    assert "GAPS /sim/asv/ground_truth: 1 (87 of ~1800 samples missing)" in result.stdout
+    m = json.loads((tmp_path / "a" / "gapped" / "metrics.json").read_text())
+    assert m["gaps"] == 1 and m["samples"] == 1800 - 87
+    assert m["topics"]["/sim/asv/ground_truth"]["gap_list"][0]["length_s"] == pytest.approx(
+        2.9 + 1 / 30, abs=1e-6)
+    assert m["max_projected_distance_m"] <= float(np.max(intact.projected_distance))

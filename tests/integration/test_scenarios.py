@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from caves_analysis.bagio import read_topics
-from conftest import ROOT
+from conftest import ROOT, busy_processes, stop_busy
 
 SCENARIOS = ROOT / "config" / "scenarios"
 
@@ -103,17 +103,41 @@ def test_a_bad_scenario_is_refused_before_anything_starts(tmp_path):
     assert result.returncode == 1 and "parameters: expected one of sim | tank" in result.stderr
 
 
-def test_deterministic_for_a_seed_and_equal_to_the_in_process_loop(runs, tmp_path):
+def assert_equal_to_the_in_process_loop(bag: Path, scenario: str) -> None:
+    """The ROS run's ground truth is the in-process loop's (caves_sim.closed_loop), to 1e-9 m:
+    the residue is the nanosecond rounding of ROS stamps and the IMU's quaternion round trip."""
     from caves_control.config import load_config
     from caves_sim.closed_loop import run
     from caves_sim.scenario import load_scenario
     from caves_sim.sim_config import load_sim_config
+    auv, asv = final_positions(bag)
+    trace = run(load_config(str(ROOT / "config" / "vet.yaml")),
+                load_sim_config(str(ROOT / "config" / "sim.yaml")),
+                load_scenario(str(SCENARIOS / (scenario + ".yaml"))), "vet")
+    assert len(trace.auv) == len(auv) and len(trace.asv) == len(asv)
+    assert np.allclose(np.array(trace.auv)[:, :3], auv, rtol=0.0, atol=1e-9)
+    assert np.allclose(np.array(trace.asv)[:, :3], asv, rtol=0.0, atol=1e-9)
+
+
+def test_deterministic_for_a_seed_and_equal_to_the_in_process_loop(runs, tmp_path):
     first, _ = runs["exp2_perturbation", "vet"]
     caves_run(tmp_path, "exp2_perturbation", "vet")
     a_auv, a_asv = final_positions(first / "run.bag")
     b_auv, b_asv = final_positions(tmp_path / "run.bag")
     assert np.array_equal(a_auv, b_auv) and np.array_equal(a_asv, b_asv)
-    trace = run(load_config(str(ROOT / "config" / "vet.yaml")),
-                load_sim_config(str(ROOT / "config" / "sim.yaml")),
-                load_scenario(str(SCENARIOS / "exp2_perturbation.yaml")), "vet")
-    assert np.allclose(np.array(trace.auv)[:, :3], a_auv, atol=1e-9)
+    assert_equal_to_the_in_process_loop(first / "run.bag", "exp2_perturbation")
+
+
+def test_a_run_on_a_fully_loaded_machine_is_the_same_run(runs, tmp_path):
+    """Busy processes hold every core while the lockstep runs: the bag is complete (./caves run
+    checked it), the trace is the in-process loop's, the metrics those of the idle run."""
+    busy = busy_processes()
+    try:
+        loaded = caves_run(tmp_path, "exp2_perturbation", "vet")
+    finally:
+        stop_busy(busy)
+    assert_equal_to_the_in_process_loop(tmp_path / "run.bag", "exp2_perturbation")
+    _, idle = runs["exp2_perturbation", "vet"]
+    timing = {"wall_time_s", "real_time_factor", "run_wall_time_s"}
+    assert {k: v for k, v in loaded.items() if k not in timing} == \
+        {k: v for k, v in idle.items() if k not in timing}

@@ -60,4 +60,4 @@ def test_no_robot_reads_the_other_or_the_ground_truth(running_sim):
                     assert topic.startswith(own) or topic in SHARED, "%s reads %s" % (node, topic)
     assert checked >= len(EXPECTED)
     readers = {n for n, topics in by_node.items() if any(t.startswith("/sim/") for t in topics)}
-    assert readers <= {"/record"}
+    assert not readers, readers   # the physics node records its own ground truth

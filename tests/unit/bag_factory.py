@@ -1,6 +1,6 @@
 """Small bags written with rosbags, whose metrics are known by construction."""
 from pathlib import Path
-from typing import Optional, Sequence
+from typing import Dict, Optional, Sequence
 
 import numpy as np
 from rosbags.rosbag1 import Writer
@@ -66,7 +66,8 @@ def path(points):
 def write_run(bag: Path, t: Sequence[float], auv_xy: np.ndarray, asv_xy: np.ndarray,
               los_auv: Sequence[bool], los_asv: Sequence[bool], force_auv: Sequence[float],
               speed_auv: Sequence[float], goal: Optional[Sequence[float]] = None,
-              skip: Sequence[str] = ()) -> Path:
+              skip: Sequence[str] = (), holes: Optional[Dict[str, np.ndarray]] = None) -> Path:
+    """holes: topic -> boolean mask over t of the samples that topic loses."""
     topics = {
         "/sim/auv/ground_truth": "nav_msgs/msg/Odometry", "/sim/asv/ground_truth": "nav_msgs/msg/Odometry",
         "/sim/auv/disturbance": "geometry_msgs/msg/WrenchStamped",
@@ -78,7 +79,9 @@ def write_run(bag: Path, t: Sequence[float], auv_xy: np.ndarray, asv_xy: np.ndar
         conns = {topic: writer.add_connection(topic, kind, typestore=STORE)
                  for topic, kind in topics.items() if topic not in skip}
 
-        def put(topic, stamp, msg):
+        def put(topic, stamp, msg, i=None):
+            if i is not None and holes and topic in holes and holes[topic][i]:
+                return
             if topic in conns:
                 writer.write(conns[topic], int(stamp * 1e9),
                              STORE.serialize_ros1(msg, topics[topic]))
@@ -87,11 +90,25 @@ def write_run(bag: Path, t: Sequence[float], auv_xy: np.ndarray, asv_xy: np.ndar
             put("/mallard/path", 0.0, path([goal]))
         for i, ti in enumerate(t):
             put("/sim/auv/ground_truth", ti, odometry(ti, auv_xy[i, 0], auv_xy[i, 1], -1.0,
-                                                      speed_auv[i]))
-            put("/sim/asv/ground_truth", ti, odometry(ti, asv_xy[i, 0], asv_xy[i, 1], 0.0))
-            put("/sim/auv/disturbance", ti, wrench(ti, force_auv[i]))
-            put("/bluerov/tether_state", ti, tether_state(ti, bool(los_auv[i])))
-            put("/mallard/tether_state", ti, tether_state(ti, bool(los_asv[i])))
-            put("/bluerov/cmd_vel", ti, twist(speed_auv[i]))
-            put("/mallard/cmd_vel", ti, twist(0.0))
+                                                      speed_auv[i]), i)
+            put("/sim/asv/ground_truth", ti, odometry(ti, asv_xy[i, 0], asv_xy[i, 1], 0.0), i)
+            put("/sim/auv/disturbance", ti, wrench(ti, force_auv[i]), i)
+            put("/bluerov/tether_state", ti, tether_state(ti, bool(los_auv[i])), i)
+            put("/mallard/tether_state", ti, tether_state(ti, bool(los_asv[i])), i)
+            put("/bluerov/cmd_vel", ti, twist(speed_auv[i]), i)
+            put("/mallard/cmd_vel", ti, twist(0.0), i)
     return bag
+
+
+def copy_with_hole(src: Path, dst: Path, topic: str, start_s: float, end_s: float) -> Path:
+    """A copy of a bag without ``topic``'s messages recorded in [start_s, end_s): a recorder's
+    drop, injected."""
+    from rosbags.rosbag1 import Reader
+    with Reader(src) as reader, Writer(dst) as writer:
+        conns = {c.id: writer.add_connection(c.topic, c.msgtype, msgdef=c.msgdef.data,
+                                             md5sum=c.digest) for c in reader.connections}
+        for c, timestamp, raw in reader.messages():
+            if c.topic == topic and start_s * 1e9 <= timestamp < end_s * 1e9:
+                continue
+            writer.write(conns[c.id], timestamp, raw)
+    return dst

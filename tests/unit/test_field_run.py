@@ -16,7 +16,7 @@ def pose(x, y):
 
 def field_run(t, s_x, los, goal=(1.0, 0.0)):
     tether = Tether(t, np.zeros(len(t), dtype=int), np.array(los), np.zeros((len(t), 2)))
-    return FieldRun({"asv": tether}, (t, [pose(x, 0.0) for x in s_x]), (t, []), goal, None)
+    return FieldRun({"asv": tether}, (t, [pose(x, 0.0) for x in s_x]), (t, []), goal, None, {})
 
 
 def test_the_distance_is_u_reconstructed_against_s_slam_at_the_same_instants():
@@ -51,3 +51,20 @@ def test_no_reconstruction_leaves_the_distance_unknown():
                       Reconstruction(np.zeros(0), np.zeros((0, 3))))
     assert m["max_estimated_distance_m"] is None and m["reconstructed_images"] == 0
     assert not m["mission_completed"]
+
+
+def test_a_hole_in_s_pose_is_left_out_not_bridged():
+    # S moves on a curve; while its SLAM pose is missing (5-8 s) a straight-line bridge would put
+    # it up to 0.5 m off. U's reconstruction is 0.3 m beside S throughout.
+    t = np.arange(0.0, 10.0, 0.1)
+    hole = (t >= 5.0) & (t < 8.0)
+    x = np.sin(t)
+    tether = Tether(t, np.zeros(len(t), dtype=int), np.ones(len(t), dtype=bool), np.zeros((len(t), 2)))
+    run = FieldRun({"asv": tether}, (t[~hole], [pose(v, 0.0) for v in x[~hole]]), (t, []),
+                   None, None, {})
+    rec = Reconstruction(t, np.stack([x, np.full(len(t), 0.3), np.full(len(t), -1.0)], axis=1))
+    d = estimated_distance(run, rec)
+    assert np.all(np.isnan(d[hole])) and d[~hole] == pytest.approx(np.full(int((~hole).sum()), 0.3))
+    m = field_metrics(run, rec)
+    assert m["max_estimated_distance_m"] == pytest.approx(0.3)
+    assert m["paired_images"] == int((~hole).sum()) and m["reconstructed_images"] == len(t)

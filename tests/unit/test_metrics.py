@@ -3,15 +3,20 @@ import numpy as np
 import pytest
 
 from caves_analysis.bagio import BagError
-from caves_analysis.metrics import compute_metrics
+from caves_analysis.metrics import metrics_of
+from caves_analysis.run_data import RunData
 from bag_factory import write_run
 
 DT = 0.1
 T = np.arange(0.0, 30.0, DT)
 
 
+def compute_metrics(bag):
+    return metrics_of(RunData.load(bag))
+
+
 def run_bag(tmp_path, distance, los_auv=None, los_asv=None, force=None, cmd=None, goal=(0.0, 3.0),
-            asv_y=None, skip=(), name="run.bag"):
+            asv_y=None, skip=(), name="run.bag", holes=None):
     n = len(T)
     asv = np.zeros((n, 2))
     asv[:, 1] = np.linspace(0.0, 3.0, n) if asv_y is None else asv_y
@@ -21,7 +26,7 @@ def run_bag(tmp_path, distance, los_auv=None, los_asv=None, force=None, cmd=None
     return write_run(tmp_path / name, T, auv, asv,
                      ones if los_auv is None else los_auv, ones if los_asv is None else los_asv,
                      np.zeros(n) if force is None else force, np.zeros(n) if cmd is None else cmd,
-                     goal, skip)
+                     goal, skip, holes)
 
 
 def test_projected_distance_and_a_kept_formation(tmp_path):
@@ -89,3 +94,31 @@ def test_a_bag_missing_a_topic_gives_a_clear_error(tmp_path):
         compute_metrics(bag)
     with pytest.raises(BagError, match="no bag at"):
         compute_metrics(tmp_path / "none.bag")
+
+
+def test_holes_in_one_robots_topic_pair_by_stamp_and_are_reported(tmp_path):
+    # S moves along y and U trails it by a constant 0.1 m. Pairing U's i-th sample with S's i-th
+    # after S lost 2.9 s would compare positions seconds apart (the old bug: ~0.29 m here).
+    hole = (T >= 9.0) & (T < 11.9)
+    speed_y = np.linspace(0.0, 3.0, len(T))
+    bag = run_bag(tmp_path, np.full(len(T), 0.1), asv_y=speed_y,
+                  holes={"/sim/asv/ground_truth": hole, "/mallard/tether_state": hole})
+    m = compute_metrics(bag)
+    assert m["max_projected_distance_m"] == pytest.approx(0.1, abs=1e-9)
+    assert m["samples"] == len(T) - int(hole.sum())
+    truth = m["topics"]["/sim/asv/ground_truth"]
+    assert truth["gaps"] == 1 and truth["missing_samples"] == int(hole.sum())
+    assert truth["gap_list"][0]["after_s"] == pytest.approx(8.9)
+    assert truth["gap_list"][0]["before_s"] == pytest.approx(11.9)
+    assert m["topics"]["/sim/auv/ground_truth"]["gaps"] == 0
+    assert m["gaps"] == 2                            # S's truth and S's tether states
+    assert m["los_lost_s"]["asv"] == 0.0
+
+
+def test_line_of_sight_time_is_not_carried_across_a_hole(tmp_path):
+    los_auv = ~((T >= 5.0) & (T < 8.0))              # 3 s blind, of which 1 s is not recorded
+    hole = (T >= 6.0) & (T < 7.0)
+    m = compute_metrics(run_bag(tmp_path, np.full(len(T), 0.1), los_auv=los_auv,
+                                holes={"/bluerov/tether_state": hole}))
+    assert m["los_lost_s"]["auv"] == pytest.approx(2.0 - DT, abs=1e-6)
+    assert m["topics"]["/bluerov/tether_state"]["missing_samples"] == int(hole.sum())

@@ -62,3 +62,16 @@ def read_topics(bag: Path, topics: Sequence[str], required: Iterable[str] = ()) 
             stamps.append(stamp_s(header) if header is not None else float("nan"))
             messages.append(msg)
     return {t: Series(t, np.array(s, dtype=float), m) for t, (s, m) in out.items()}
+
+
+def record_times(bag: Path) -> Dict[str, np.ndarray]:
+    """Every topic of the bag with the times its messages were recorded (s, sorted): where a
+    recorder lost messages, whatever their type."""
+    bag = Path(bag)
+    if not bag.exists():
+        raise BagError("no bag at %s" % bag)
+    out: Dict[str, List[int]] = {}
+    with AnyReader([bag], default_typestore=typestore()) as reader:
+        for connection, timestamp, _ in reader.messages():
+            out.setdefault(connection.topic, []).append(timestamp)
+    return {t: np.sort(np.array(v, dtype=np.int64)) * 1e-9 for t, v in sorted(out.items())}

@@ -53,6 +53,21 @@ def analyze_field(bags, out: Path, config_path: Path, pose_topic: str, break_m: 
     return metrics
 
 
+def print_gaps(metrics: Dict) -> None:
+    """One line per topic with gaps (the instants in them are left out of the metrics)."""
+    if not metrics["gaps"]:
+        print("  every topic complete (no gaps)")
+        return
+    for topic, c in metrics["topics"].items():
+        if c["gaps"]:
+            first = c["gap_list"][0]
+            longest = max(c["gap_list"], key=lambda g: g["length_s"])
+            print("  GAPS %s: %d (%d of ~%d samples missing), first %.3f s long after t = %.3f s, "
+                  "longest listed %.3f s" % (topic, c["gaps"], c["missing_samples"],
+                                             c["samples"] + c["missing_samples"], first["length_s"],
+                                             first["after_s"], longest["length_s"]))
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="caves analyze", description=__doc__.splitlines()[0])
     parser.add_argument("bags", nargs="+", type=Path)
@@ -77,6 +92,7 @@ def main(argv=None) -> int:
                                 "%.3f m" % m["max_estimated_distance_m"],
                                 "BROKEN" if m["formation_broken"] else "kept", m["los_lost_s"]["asv"],
                                 args.out))
+        print_gaps(m)
         return 0
     status = 0
     for bag in args.bags:
@@ -94,6 +110,7 @@ def main(argv=None) -> int:
             bag, m["max_projected_distance_m"], "BROKEN" if m["formation_broken"] else "kept",
             "none" if err is None else "RMS %.3f m over %d images" % (err["horizontal_rms_m"],
                                                                       err["samples"]), out))
+        print_gaps(m)
     return status
 
 

@@ -3,7 +3,9 @@
 There is no ground truth in the water, so U's position is the PnP reconstruction from S's
 detections and SLAM pose (pnp.py), and the projected distance is |U_pnp - S_slam| in the plane,
 known only while S sees U. Both robots' clocks must agree (docs/robots.md): their tether states are
-compared by stamp.
+compared by stamp. Samples pair with the nearest sample of the other topic within
+pairing.tolerance, never across a hole; each topic's gaps are reported (`topics` in
+metrics.json, from the times the recorder wrote them) and the instants in them left out.
 
 estimated distance   projected distance of U's reconstruction to S's SLAM position
 formation_broken     both present cameras lost sight for good (metrics.lost_for_good), or the
@@ -16,8 +18,9 @@ from typing import Dict, Optional, Sequence, Tuple
 
 import numpy as np
 
-from caves_analysis.bagio import BagError, read_topics
+from caves_analysis.bagio import BagError, read_topics, record_times
 from caves_analysis.metrics import MetricParams, lost_for_good, lost_time
+from caves_analysis.pairing import Coverage, coverage, nearest, tolerance
 from caves_analysis.pnp import Reconstruction, Stamped
 from caves_analysis.run_data import ASV_DETECTIONS, PATH, ROBOTS, TETHER, Tether, goal_of, tether_of
 
@@ -31,12 +34,16 @@ class FieldRun:
     asv_detections: Stamped
     goal: Optional[Tuple[float, float]]
     auv_depth: Optional[Tuple[np.ndarray, np.ndarray]]   # stamps, world z
+    coverage: Dict[str, Coverage]        # every topic of every bag, by the recorder's times
 
     @classmethod
     def load(cls, bags: Sequence[Path], pose_topic: str = "/mallard/pose") -> "FieldRun":
         tether: Dict[str, Tether] = {}
         found: Dict[str, object] = {}
+        cover: Dict[str, Coverage] = {}
         for bag in bags:
+            for topic, times in record_times(bag).items():
+                cover[topic] = coverage(topic, times)
             s = read_topics(bag, list(TETHER.values()) + [ASV_DETECTIONS, PATH, pose_topic, AUV_DEPTH])
             held = [r for r in ROBOTS if s[TETHER[r]].messages]
             if not held:
@@ -56,24 +63,32 @@ class FieldRun:
         depth = found.get(AUV_DEPTH)
         return cls(tether, (pose.stamps, pose.messages), (detections.stamps, detections.messages),
                    goal_of(found[PATH]) if PATH in found else None,
-                   (depth.stamps, np.array([m.z for m in depth.messages])) if depth else None)
+                   (depth.stamps, np.array([m.z for m in depth.messages])) if depth else None,
+                   cover)
 
     def asv_xy(self) -> np.ndarray:
         return np.array([[m.pose.position.x, m.pose.position.y] for m in self.asv_pose[1]]).reshape(-1, 2)
 
 
 def estimated_distance(run: FieldRun, rec: Reconstruction) -> np.ndarray:
-    """|U_pnp - S_slam| at each reconstructed instant."""
+    """|U_pnp - S_slam| at each reconstructed instant, S's position the nearest SLAM pose within
+    pairing.tolerance (NaN where there is none: excluded from the metrics)."""
     s = run.asv_xy()
     if not len(rec.t):
         return np.zeros(0)
     t = run.asv_pose[0]
-    sx, sy = np.interp(rec.t, t, s[:, 0]), np.interp(rec.t, t, s[:, 1])
-    return np.hypot(rec.position[:, 0] - sx, rec.position[:, 1] - sy)
+    order = np.argsort(t, kind="stable")
+    j = nearest(rec.t, t[order], tolerance(t[order]))
+    d = np.full(len(rec.t), np.nan)
+    ok = j >= 0
+    sx, sy = s[order[j[ok]], 0], s[order[j[ok]], 1]
+    d[ok] = np.hypot(rec.position[ok, 0] - sx, rec.position[ok, 1] - sy)
+    return d
 
 
 def field_metrics(run: FieldRun, rec: Reconstruction, params: MetricParams = MetricParams()) -> Dict:
-    d = estimated_distance(run, rec)
+    paired = estimated_distance(run, rec)
+    d = paired[np.isfinite(paired)]
     dt = np.diff(rec.t) if len(rec.t) > 1 else np.zeros(0)
     frame = float(np.median(dt)) if len(dt) else 0.0
     for_good = [lost_for_good(tt.t, tt.los, params.lost_for_good_s) for tt in run.tether.values()]
@@ -85,6 +100,7 @@ def field_metrics(run: FieldRun, rec: Reconstruction, params: MetricParams = Met
     out = {
         "duration_s": float(stamps[-1] - stamps[0]) if len(stamps) else 0.0,
         "reconstructed_images": int(len(rec.t)),
+        "paired_images": int(len(d)),
         "max_estimated_distance_m": float(np.max(d)) if len(d) else None,
         "final_estimated_distance_m": float(d[-1]) if len(d) else None,
         "time_above_break_s": float(np.sum(d > params.break_distance_m) * frame),
@@ -92,6 +108,8 @@ def field_metrics(run: FieldRun, rec: Reconstruction, params: MetricParams = Met
         "mission_completed": reached and not broken,
         "los_lost_s": {r: lost_time(tt.t, tt.los) for r, tt in run.tether.items()},
         "break_distance_m": params.break_distance_m,
+        "gaps": sum(len(c.gaps) for c in run.coverage.values()),
+        "topics": {topic: c.as_dict() for topic, c in run.coverage.items()},
     }
     if run.auv_depth is not None and len(run.auv_depth[1]):
         z = run.auv_depth[1]

@@ -11,6 +11,10 @@ recovery_time_s      from the first perturbation's start until the distance is b
                      there is no perturbation.
 mission_completed    S came within `goal_radius_m` of its last waypoint and the formation held.
 los_lost_s           per camera: time with line_of_sight false in tether_state.
+topics               per analysed topic: samples, nominal period and gaps (caves_analysis.pairing);
+                     `gaps` counts them over all topics. Metrics use only instants that both
+                     robots' ground truth holds (paired by stamp), and time is never carried
+                     across a gap (lost_time).
 settling_time_s      last time a robot's ground-truth planar speed exceeded 10 % of u_max
                      (0.01 m/s) or its yaw rate 25 % (0.05 rad/s): the paper's "velocities
                      converge". U's yaw keeps a small oscillation (about 0.03 rad/s): Table A1
@@ -18,11 +22,11 @@ settling_time_s      last time a robot's ground-truth planar speed exceeded 10 %
 """
 import math
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Dict, Optional
 
 import numpy as np
 
+from caves_analysis.pairing import held_intervals, period
 from caves_analysis.run_data import RunData
 
 PRE_WINDOW_S = 2.0
@@ -39,10 +43,11 @@ class MetricParams:
 
 
 def lost_time(stamps: np.ndarray, los: np.ndarray) -> float:
-    """Seconds with line of sight false: each state holds until the next one."""
+    """Seconds with line of sight false: each state holds until the next one, but not across a
+    gap in the topic (unknown there, so not counted either way)."""
     if len(stamps) < 2:
         return 0.0
-    dt = np.diff(stamps)
+    dt = held_intervals(stamps, period(stamps))
     return float(np.sum(dt[~los[:-1]]))
 
 
@@ -68,10 +73,6 @@ def recovery_time(t: np.ndarray, d: np.ndarray, start: Optional[float]) -> Optio
     if above[-1] == len(d) - 1:
         return None
     return float(t[above[-1] + 1] - start)
-
-
-def compute_metrics(bag: Path, params: MetricParams = MetricParams()) -> Dict:
-    return metrics_of(RunData.load(bag), params)
 
 
 def metrics_of(run: RunData, params: MetricParams = MetricParams()) -> Dict:
@@ -106,4 +107,7 @@ def metrics_of(run: RunData, params: MetricParams = MetricParams()) -> Dict:
         "settling_time_s": settle,
         "sim_time_s": float(t[-1] - t[0] + frame),
         "break_distance_m": params.break_distance_m,
+        "samples": int(len(t)),
+        "gaps": run.gaps,
+        "topics": {topic: c.as_dict() for topic, c in run.coverage.items()},
     }

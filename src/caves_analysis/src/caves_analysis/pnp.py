@@ -13,6 +13,7 @@ import numpy as np
 
 from caves_control.config import VetConfig
 from caves_control.frames import Pose, rotation_from_quaternion, tag_corners_in_tag_frame
+from caves_analysis.pairing import exact, nearest, tolerance
 from caves_analysis.run_data import RunData
 
 
@@ -31,7 +32,9 @@ Stamped = Tuple[np.ndarray, List]   # stamps and messages of one topic
 
 
 def reconstruct_auv(asv_pose: Stamped, asv_detections: Stamped, config: VetConfig) -> Reconstruction:
-    """U's body origin in the world for each of S's images that saw U's tag."""
+    """U's body origin in the world for each of S's images that saw U's tag and has a SLAM pose
+    of its instant (the nearest within pairing.tolerance; images in a hole of the pose are
+    left out)."""
     cam = config.camera
     k = np.array([[cam.fx, 0.0, cam.cx], [0.0, cam.fy, cam.cy], [0.0, 0.0, 1.0]])
     corners_tag = tag_corners_in_tag_frame(config.tag_size_m)
@@ -40,11 +43,13 @@ def reconstruct_auv(asv_pose: Stamped, asv_detections: Stamped, config: VetConfi
     times, points = [], []
     if not len(pose_t):
         return Reconstruction(np.zeros(0), np.zeros((0, 3)))
-    for stamp, array in zip(*asv_detections):
+    order = np.argsort(pose_t, kind="stable")
+    pose_of = nearest(asv_detections[0], pose_t[order], tolerance(pose_t[order]))
+    for stamp, array, j in zip(asv_detections[0], asv_detections[1], pose_of):
         tags = [d for d in array.detections if d.id == config.auv.tag_id]
-        if not tags:
+        if not tags or j < 0:
             continue
-        i = int(np.argmin(np.abs(pose_t - stamp)))       # the SLAM pose of that instant
+        i = int(order[j])                                 # the SLAM pose of that instant
         image = np.array([[p.x, p.y] for p in tags[0].corners], dtype=np.float64)
         ok, rvec, tvec = cv2.solvePnP(corners_tag, image, k, None, flags=cv2.SOLVEPNP_IPPE)
         if not ok:
@@ -58,12 +63,13 @@ def reconstruct_auv(asv_pose: Stamped, asv_detections: Stamped, config: VetConfi
 
 
 def reconstruction_error(run: RunData, rec: Reconstruction) -> Optional[Dict[str, float]]:
-    """Against the simulator's ground truth at the same stamps (None for a real run)."""
-    if not len(rec.t) or not len(run.t):
+    """Against the simulator's ground truth at the same stamps, exactly (None for a real run)."""
+    ir, it = exact(rec.t, run.t)
+    if not len(ir):
         return None
-    truth = np.stack([np.interp(rec.t, run.t, run.position["auv"][:, i]) for i in range(3)], axis=1)
-    horizontal = np.hypot(*(rec.position[:, :2] - truth[:, :2]).T)
-    vertical = np.abs(rec.position[:, 2] - truth[:, 2])
-    return {"samples": int(len(rec.t)), "horizontal_rms_m": float(np.sqrt(np.mean(horizontal ** 2))),
+    truth = run.position["auv"][it]
+    horizontal = np.hypot(*(rec.position[ir, :2] - truth[:, :2]).T)
+    vertical = np.abs(rec.position[ir, 2] - truth[:, 2])
+    return {"samples": int(len(ir)), "horizontal_rms_m": float(np.sqrt(np.mean(horizontal ** 2))),
             "horizontal_max_m": float(np.max(horizontal)),
             "vertical_rms_m": float(np.sqrt(np.mean(vertical ** 2)))}

@@ -1,11 +1,17 @@
-"""A run's bag as arrays: ground truth, disturbances, tether states, S's detections and pose."""
-from dataclasses import dataclass
+"""A run's bag as arrays: ground truth, disturbances, tether states, S's detections and pose.
+
+U's and S's ground truth are paired by their stamps (caves_analysis.pairing.exact), never by
+position in the bag: an instant that either robot's topic lacks is left out of the metrics and
+reported as a gap in ``coverage``.
+"""
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 
 from caves_analysis.bagio import Series, read_topics
+from caves_analysis.pairing import Coverage, coverage, exact, period
 
 ROBOTS = ("auv", "asv")
 TRUTH = {"auv": "/sim/auv/ground_truth", "asv": "/sim/asv/ground_truth"}
@@ -14,6 +20,9 @@ TETHER = {"auv": "/bluerov/tether_state", "asv": "/mallard/tether_state"}
 PATH = "/mallard/path"
 ASV_POSE = "/mallard/pose"
 ASV_DETECTIONS = "/mallard/tag_detections"
+# the analysed topics a simulated run stamps once per camera frame
+PER_FRAME = list(TRUTH.values()) + list(DISTURBANCE.values()) + list(TETHER.values()) + \
+    [ASV_POSE, ASV_DETECTIONS]
 
 
 @dataclass
@@ -34,6 +43,13 @@ class RunData:
     goal: Optional[Tuple[float, float]]
     asv_pose: Tuple[np.ndarray, list]   # S's SLAM pose stamps and messages (for PnP)
     asv_detections: Tuple[np.ndarray, list]
+    coverage: Dict[str, Coverage] = field(default_factory=dict)   # per analysed topic
+    stamps: Dict[str, np.ndarray] = field(default_factory=dict)   # of each PER_FRAME topic
+
+    @property
+    def gaps(self) -> int:
+        """Gaps over all analysed topics: a complete run has none."""
+        return sum(len(c.gaps) for c in self.coverage.values())
 
     @property
     def projected_distance(self) -> np.ndarray:
@@ -44,8 +60,7 @@ class RunData:
         """First to last instant with a non-zero disturbance on either robot."""
         active = np.zeros(len(self.t), dtype=bool)
         for f in self.force.values():
-            if len(f) == len(self.t):
-                active |= np.abs(f).sum(axis=1) > 0.0
+            active |= np.nansum(np.abs(f), axis=1) > 0.0
         if not np.any(active):
             return None
         idx = np.nonzero(active)[0]
@@ -53,27 +68,39 @@ class RunData:
 
     @classmethod
     def load(cls, bag: Path) -> "RunData":
-        topics = list(TRUTH.values()) + list(DISTURBANCE.values()) + list(TETHER.values()) + \
-            [PATH, ASV_POSE, ASV_DETECTIONS]
-        s = read_topics(bag, topics, required=list(TRUTH.values()) + list(TETHER.values()))
-        n = min(len(s[TRUTH[r]].messages) for r in ROBOTS)
-        if n < 2:
-            raise ValueError("%s holds fewer than two ground-truth samples" % bag)
+        s = read_topics(bag, PER_FRAME + [PATH], required=list(TRUTH.values()) + list(TETHER.values()))
+        iu, is_ = exact(s[TRUTH["auv"]].stamps, s[TRUTH["asv"]].stamps)
+        if len(iu) < 2:
+            raise ValueError("%s holds fewer than two instants with both robots' ground truth" % bag)
+        t = s[TRUTH["auv"]].stamps[iu]
+        frame = period(t)
         position, velocity, force, tether = {}, {}, {}, {}
-        for r in ROBOTS:
-            msgs = s[TRUTH[r]].messages[:n]
+        for r, index in (("auv", iu), ("asv", is_)):
+            msgs = [s[TRUTH[r]].messages[i] for i in index]
             position[r] = np.array([[m.pose.pose.position.x, m.pose.pose.position.y,
                                      m.pose.pose.position.z] for m in msgs])
             velocity[r] = np.array([[m.twist.twist.linear.x, m.twist.twist.linear.y,
                                      m.twist.twist.linear.z, m.twist.twist.angular.x,
                                      m.twist.twist.angular.y, m.twist.twist.angular.z] for m in msgs])
-            fm = s[DISTURBANCE[r]].messages[:n]
-            force[r] = np.array([[m.wrench.force.x, m.wrench.force.y, m.wrench.force.z]
-                                 for m in fm]).reshape(-1, 3)
+            force[r] = disturbance_at(t, s[DISTURBANCE[r]])
             tether[r] = tether_of(s[TETHER[r]])
-        return cls(s[TRUTH["auv"]].stamps[:n], position, velocity, force, tether, goal_of(s[PATH]),
+        cover = {topic: coverage(topic, s[topic].stamps, frame) for topic in PER_FRAME
+                 if len(s[topic].stamps)}
+        return cls(t, position, velocity, force, tether, goal_of(s[PATH]),
                    (s[ASV_POSE].stamps, s[ASV_POSE].messages),
-                   (s[ASV_DETECTIONS].stamps, s[ASV_DETECTIONS].messages))
+                   (s[ASV_DETECTIONS].stamps, s[ASV_DETECTIONS].messages), cover,
+                   {topic: s[topic].stamps for topic in PER_FRAME})
+
+
+def disturbance_at(t: np.ndarray, series: Series) -> np.ndarray:
+    """(n, 3) world force at the instants t, by exact stamp; NaN where the topic has none (an
+    empty topic: no disturbance was recorded at all, i.e. none is known)."""
+    out = np.full((len(t), 3), np.nan)
+    it, iw = exact(t, series.stamps)
+    for i, j in zip(it, iw):
+        f = series.messages[j].wrench.force
+        out[i] = (f.x, f.y, f.z)
+    return out
 
 
 def tether_of(series: Series) -> Tether:

@@ -1,8 +1,10 @@
 """./caves run: one scenario on its own ROS master, headless, recorded and measured.
 
 Starts roscore on a free port, roslaunches launch/sim.launch on it (the physics node and both
-robots' stacks), records DIR/run.bag, writes DIR/metrics.json from the bag (caves_analysis) and
-stops every process it started, also on failure or Ctrl-C. Logs go to DIR/logs/.
+robots' stacks), records DIR/run.bag, checks that the bag holds every frame of every analysed
+topic (and otherwise exits non-zero naming the topic, the missing frames and the first gap, with
+no metrics.json), writes DIR/metrics.json from the bag (caves_analysis) and stops every process it
+started, also on failure or Ctrl-C. Logs go to DIR/logs/.
 """
 import argparse
 import json
@@ -20,7 +22,8 @@ import rosgraph
 
 from caves_analysis.cli import analysis_of
 from caves_analysis.metrics import MetricParams, metrics_of
-from caves_analysis.run_data import RunData
+from caves_analysis.pairing import check_frames
+from caves_analysis.run_data import PER_FRAME, RunData
 from caves_control.validation import ConfigError
 from caves_sim.scenario import load_scenario
 
@@ -102,6 +105,15 @@ def simulate(env: Dict[str, str], master: rosgraph.Master, logs: Path, args: Seq
         _stop(launch)
 
 
+def verify_frames(run_data: RunData, bag: Path, frames: int, rate_hz: float) -> None:
+    """Every analysed topic has exactly one message per camera frame, or RunError."""
+    bad = [c for c in (check_frames(topic, run_data.stamps.get(topic, []), frames, rate_hz)
+                       for topic in PER_FRAME) if not c.complete]
+    if bad:
+        raise RunError("%s is incomplete, no metrics written: %s"
+                       % (bag, "; ".join(c.describe() for c in bad)))
+
+
 def run(scenario_path: Path, controller: str, out: Path, camera_mode: str = "",
         real_time: bool = False, figures_title: Optional[str] = None, fcu: str = "ros") -> Dict:
     """One scenario run; metrics.json from its bag. With ``figures_title`` the bag's full analysis
@@ -129,6 +141,7 @@ def run(scenario_path: Path, controller: str, out: Path, camera_mode: str = "",
     if not bag.exists():
         raise RunError("no bag was recorded (log: %s)" % (logs / "launch.log"))
     run_data = RunData.load(bag)
+    verify_frames(run_data, bag, result["frames"], result["camera_rate_hz"])
     if figures_title is None:
         metrics = metrics_of(run_data, MetricParams(break_distance_m=scenario.break_distance_m))
     else:

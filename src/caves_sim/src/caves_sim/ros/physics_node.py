@@ -11,10 +11,13 @@ Publishes  /clock; /sim/markers for rviz (only while subscribed); S: /mallard/po
            <ns>/tag_detections (geometric) or <ns>/camera/image_raw + camera_info (render);
            ground truth for analysis only: /sim/<robot>/ground_truth (nav_msgs/Odometry),
            /sim/<robot>/disturbance (geometry_msgs/WrenchStamped, world frame).
-Subscribes <ns>/cmd_vel (~fcu:=ros) and <ns>/tether_state of both robots.
+Subscribes <ns>/cmd_vel (~fcu:=ros) and <ns>/tether_state of both robots, S's path.
+Records   with ~bag: the run's bag, written here (caves_sim.ros.recorder): every frame of what
+           it publishes (not the images) and what the robots publish (RECORDED_FROM_ROBOTS).
 Parameters ~scenario (file), ~sim_config (file), ~vet (config/vet.yaml via rosparam),
            ~camera_mode (override), ~real_time (false), ~answer_timeout_s (10, wall),
-           ~fcu (ros | mavlink), ~fcu_urls ({auv: udpout:HOST:PORT, asv: ...}, mavlink only).
+           ~fcu (ros | mavlink), ~fcu_urls ({auv: udpout:HOST:PORT, asv: ...}, mavlink only),
+           ~bag ('' = none).
 """
 import math
 import sys
@@ -35,6 +38,7 @@ from caves_control.frames import quaternion_from_rotation, rotation_from_rpy
 from caves_sim.cameras import Camera, Renderer
 from caves_sim.fcu import SimulatedFcus
 from caves_sim.ros.markers import world_markers
+from caves_sim.ros.recorder import RunRecorder
 from caves_sim.scenario import load_scenario
 from caves_sim.sim_config import load_sim_config
 from caves_sim.world import Sensors, World
@@ -98,6 +102,19 @@ class PhysicsNode:
             self.info_pub = {r: rospy.Publisher(ns[r] + "/camera/camera_info", CameraInfo,
                                                 queue_size=None) for r in ROBOTS}
         self.marker_pub = rospy.Publisher("/sim/markers", MarkerArray, queue_size=1)
+        self.frame_stamp = rospy.Time(0)
+        bag = rospy.get_param("~bag", "")
+        self.recorder: Optional[RunRecorder] = RunRecorder(bag, lambda: self.frame_stamp) \
+            if bag else None
+        if self.recorder is not None:
+            for r in ROBOTS:   # what the robots publish that the physics does not subscribe
+                if self.mode == "render":
+                    self.recorder.subscribe(ns[r] + "/tag_detections", TagDetectionArray)
+                if self.fcus is not None:
+                    self.recorder.subscribe(ns[r] + "/cmd_vel", Twist)
+            if self.fcus is not None:
+                self.recorder.subscribe(ns["auv"] + "/depth", Depth)
+                self.recorder.subscribe(ns["auv"] + "/imu/data", Imu)
         self.states: Dict[str, TetherState] = {}
         self.first_sensors: Optional[Sensors] = None
         self.cond = threading.Condition()
@@ -108,11 +125,21 @@ class PhysicsNode:
         for r in ROBOTS:
             if self.fcus is None:
                 self.subs.append(rospy.Subscriber(ns[r] + "/cmd_vel", Twist, self.on_cmd, r,
-                                                  queue_size=10, tcp_nodelay=True))
+                                                  queue_size=None, tcp_nodelay=True))
             self.subs.append(rospy.Subscriber(ns[r] + "/tether_state", TetherState, self.on_state, r,
-                                              queue_size=10, tcp_nodelay=True))
+                                              queue_size=None, tcp_nodelay=True))
+
+    def record(self, topic: str, msg, stamp: Optional[rospy.Time] = None) -> None:
+        if self.recorder is not None:
+            self.recorder.write(topic, msg, stamp)
+
+    def emit(self, pub: rospy.Publisher, msg, stamp: rospy.Time) -> None:
+        """Publish one of the frame's messages and record it."""
+        pub.publish(msg)
+        self.record(pub.name, msg, stamp)
 
     def on_cmd(self, msg: Twist, robot: str) -> None:
+        self.record(self.ns[robot] + "/cmd_vel", msg)
         u = (msg.linear.x, msg.linear.y, msg.linear.z, msg.angular.x, msg.angular.y, msg.angular.z)
         with self.cond:
             self.commands[robot] = tuple(v if math.isfinite(v) else 0.0 for v in u)
@@ -120,17 +147,17 @@ class PhysicsNode:
             self.cond.notify_all()
 
     def on_state(self, msg: TetherState, robot: str) -> None:
+        self.record(self.ns[robot] + "/tether_state", msg)
         with self.cond:
             self.states[robot] = msg
             self.answered[robot] = max(self.answered[robot], msg.header.stamp.to_sec())
             self.cond.notify_all()
 
     def wait_for_stacks(self) -> None:
-        """Until both controllers (and, in render mode, detectors) are connected, with
-        ~await_recorder the bag recorder too, so that the bag holds the run from its first frame,
-        and with ~fcu:=mavlink both fake PX4s armed in OFFBOARD."""
+        """Until both controllers (and, in render mode, detectors) are connected, the recorder's
+        own subscriptions too, so that the bag holds the run from its first frame, and with
+        ~fcu:=mavlink both fake PX4s armed in OFFBOARD."""
         deadline = time.monotonic() + 60.0
-        recorder = rospy.get_param("~await_recorder", False)
         while not rospy.is_shutdown():
             if self.fcus is not None:
                 self.fcus.poll(self.world)
@@ -138,8 +165,7 @@ class PhysicsNode:
                 all(s.get_num_connections() > 0 for s in self.subs) and \
                 (self.fcus.engaged() if self.fcus else self.depth_pub.get_num_connections() > 0) and \
                 self.pose_pub.get_num_connections() > 0 and \
-                (not recorder or all(p.get_num_connections() > 0 for p in
-                                     list(self.truth_pub.values()) + list(self.force_pub.values())))
+                (self.recorder is None or self.recorder.connected())
             if ready:
                 return
             if time.monotonic() > deadline:
@@ -147,14 +173,16 @@ class PhysicsNode:
                 sys.exit(1)
             time.sleep(0.02)
 
-    def publish_sensors(self, stamp: rospy.Time, s: Sensors) -> None:
-        """S's SLAM pose, and U's depth and IMU unless its bridge gives them."""
+    def publish_sensors(self, stamp: rospy.Time, s: Sensors, record: bool = True) -> None:
+        """S's SLAM pose, and U's depth and IMU unless its bridge gives them; recorded unless
+        ``record`` is false (before the run)."""
+        send = self.emit if record else (lambda pub, msg, _stamp: pub.publish(msg))
         pose = PoseStampedType()
         pose.header.stamp, pose.header.frame_id = stamp, "map"
         pose.pose.position.x, pose.pose.position.y = s.asv_pose[0], s.asv_pose[1]
         q = pose.pose.orientation
         q.x, q.y, q.z, q.w = _quaternion(0.0, 0.0, s.asv_pose[2])
-        self.pose_pub.publish(pose)
+        send(self.pose_pub, pose, stamp)
         if self.fcus is not None:
             return
         depth = Depth()
@@ -163,8 +191,8 @@ class PhysicsNode:
         imu.header.stamp, imu.header.frame_id = stamp, self.ns["auv"][1:] + "/base_link"
         q = imu.orientation
         q.x, q.y, q.z, q.w = _quaternion(*s.auv_attitude)
-        self.depth_pub.publish(depth)
-        self.imu_pub.publish(imu)
+        send(self.depth_pub, depth, stamp)
+        send(self.imu_pub, imu, stamp)
 
     def publish_frame(self, stamp: rospy.Time) -> None:
         w = self.world
@@ -183,11 +211,11 @@ class PhysicsNode:
             t = odom.twist.twist
             t.linear.x, t.linear.y, t.linear.z = v.nu[:3]
             t.angular.x, t.angular.y, t.angular.z = v.nu[3:]
-            self.truth_pub[r].publish(odom)
+            self.emit(self.truth_pub[r], odom, stamp)
             f = WrenchStamped()
             f.header.stamp, f.header.frame_id = stamp, "map"
             f.wrench.force.x, f.wrench.force.y, f.wrench.force.z = w.external_force(r)
-            self.force_pub[r].publish(f)
+            self.emit(self.force_pub[r], f, stamp)
         if self.marker_pub.get_num_connections() > 0:   # rviz is watching
             with self.cond:
                 states = dict(self.states)
@@ -208,7 +236,7 @@ class PhysicsNode:
                     d.id = tag_id
                     d.corners = [ImagePoint(x, y) for x, y in corners]
                     msg.detections.append(d)
-                self.camera_pub[r].publish(msg)
+                self.emit(self.camera_pub[r], msg, stamp)
             else:
                 pixels = self.renderers[r].render(view, dropped)
                 img = Image()
@@ -236,14 +264,22 @@ class PhysicsNode:
         run. They are the very samples the first frame publishes again (drawn once), so a
         controller answers the first frame alike whichever copy it holds."""
         got = threading.Event()
-        sub = rospy.Subscriber(self.ns["asv"] + "/path", Path, lambda _m: got.set(), queue_size=1)
+        topic = self.ns["asv"] + "/path"
+
+        def on_path(msg: Path) -> None:
+            if not got.is_set():
+                self.record(topic, msg)
+                got.set()
+
+        sub = rospy.Subscriber(topic, Path, on_path, queue_size=1)
         deadline = time.monotonic() + 30.0
         self.first_sensors = self.world.sensors()
         while not got.is_set() and not rospy.is_shutdown():
             if time.monotonic() > deadline:
                 rospy.logfatal("physics: S's mission planner published no path within 30 s")
                 sys.exit(1)
-            self.publish_sensors(rospy.Time.from_sec(self.world.time), self.first_sensors)
+            self.publish_sensors(rospy.Time.from_sec(self.world.time), self.first_sensors,
+                                 record=False)
             if self.fcus is not None:
                 self.fcus.poll(self.world)
             got.wait(0.1)
@@ -265,6 +301,20 @@ class PhysicsNode:
                                    "controllers within %.1f s" % (t, self.timeout))
         return commands, ok
 
+    def close_bag(self) -> None:
+        """Once the last frame's messages from the robots are in (bounded wait: what is still
+        missing then is found by ./caves run's check), close the bag."""
+        if self.recorder is None:
+            return
+        last = self.frame_stamp.to_sec()
+        topics = [self.ns[r] + "/tether_state" for r in ROBOTS]
+        if self.mode == "render":
+            topics += [self.ns[r] + "/tag_detections" for r in ROBOTS]
+        if not self.recorder.await_stamp(topics, last, self.timeout):
+            rospy.logwarn("physics: the robots' messages of the last frame did not all arrive "
+                          "within %.1f s" % self.timeout)
+        self.recorder.close()
+
     def run(self) -> None:
         self.wait_for_stacks()
         self.wait_for_mission()
@@ -276,6 +326,7 @@ class PhysicsNode:
             if rospy.is_shutdown():
                 return
             stamp = rospy.Time.from_sec(self.world.time)
+            self.frame_stamp = stamp
             if self.fcus is not None:   # real time: the latest setpoints, no lockstep
                 self.fcus.poll(self.world)
                 self.publish_frame(stamp)
@@ -290,7 +341,9 @@ class PhysicsNode:
                     time.sleep(ahead)
         self.clock_pub.publish(Clock(clock=rospy.Time.from_sec(self.world.time)))
         wall = time.monotonic() - start
-        result = {"sim_time_s": self.world.time, "wall_time_s": wall, "unanswered_frames": late}
+        self.close_bag()
+        result = {"sim_time_s": self.world.time, "wall_time_s": wall, "unanswered_frames": late,
+                  "frames": frames, "camera_rate_hz": self.sim.camera_rate_hz}
         if self.fcus is not None:
             result["fcu_inactive_frames"] = dict(self.fcus.inactive_frames)
             result["fcu_ignored_setpoints"] = {r: f.ignored_setpoints
