@@ -41,7 +41,10 @@
     <arg name="config" value="$(arg vet_config)"/>
     <arg name="respawn" value="$(arg respawn)"/>
   </include>
-  <node if="$(arg record)" pkg="rosbag" type="record" name="record" ns="mallard" respawn="$(arg respawn)"
-        args="-o $(arg bag_prefix) --lz4 /mallard/tether_state /mallard/cmd_vel /mallard/tag_detections
-              $(arg pose_topic) /mallard/path /mallard/imu/data /diagnostics"/>
+  <include if="$(arg record)" file="$(dirname)/record.launch">
+    <arg name="namespace" value="mallard"/>
+    <arg name="bag_prefix" value="$(arg bag_prefix)"/>
+    <arg name="respawn" value="$(arg respawn)"/>
+    <arg name="topics" value="/mallard/tether_state /mallard/cmd_vel /mallard/tag_detections $(arg pose_topic) /mallard/path /mallard/imu/data /diagnostics"/>
+  </include>
 </launch>

@@ -31,7 +31,10 @@
     <arg name="config" value="$(arg vet_config)"/>
     <arg name="respawn" value="$(arg respawn)"/>
   </include>
-  <node if="$(arg record)" pkg="rosbag" type="record" name="record" ns="bluerov" respawn="$(arg respawn)"
-        args="-o $(arg bag_prefix) --lz4 /bluerov/tether_state /bluerov/cmd_vel /bluerov/tag_detections
-              /bluerov/depth /bluerov/imu/data /diagnostics"/>
+  <include if="$(arg record)" file="$(dirname)/record.launch">
+    <arg name="namespace" value="bluerov"/>
+    <arg name="bag_prefix" value="$(arg bag_prefix)"/>
+    <arg name="respawn" value="$(arg respawn)"/>
+    <arg name="topics" value="/bluerov/tether_state /bluerov/cmd_vel /bluerov/tag_detections /bluerov/depth /bluerov/imu/data /diagnostics"/>
+  </include>
 </launch>

@@ -86,3 +86,28 @@ def test_the_robots_bags_analyse_like_the_ground_truth(mavlink_run, tmp_path):
     alone = subprocess.run([str(ROOT / "caves"), "analyze", "--robots", str(bags["bluerov"]),
                             "--out", str(tmp_path / "u_only")], capture_output=True, text=True)
     assert alone.returncode == 1 and "S's bag is needed" in alone.stderr
+
+
+def test_a_hole_in_the_robots_bag_is_reported_and_left_out(mavlink_run, tmp_path):
+    """Half a second of S's SLAM pose lost by its recorder: --robots names the topic and the hole,
+    and the images of those instants have no pose to pair with, so they are left out."""
+    import json
+    import subprocess
+    from bag_factory import copy_with_hole
+    from conftest import ROOT
+    out, truth = mavlink_run
+    bags = split_by_robot(out / "run.bag", tmp_path)
+    holed = copy_with_hole(bags["mallard"], tmp_path / "mallard_holed.bag", "/mallard/pose",
+                           19.99, 20.49)                       # frames 600-614
+    result = subprocess.run([str(ROOT / "caves"), "analyze", "--robots", str(holed),
+                             "--out", str(tmp_path / "field")], capture_output=True, text=True,
+                            timeout=300)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "GAPS /mallard/pose: 1 (15 of ~1200 samples missing)" in result.stdout
+    m = json.loads((tmp_path / "field" / "metrics.json").read_text())
+    pose = m["topics"]["/mallard/pose"]
+    assert pose["gaps"] == 1 and pose["gap_list"][0]["after_s"] == pytest.approx(19.9667, abs=1e-3)
+    seen = sum(1 for msg in read_topics(holed, ["/mallard/tag_detections"])[
+        "/mallard/tag_detections"].messages if msg.detections)
+    assert m["reconstructed_images"] == m["paired_images"] == seen - 15
+    assert m["max_estimated_distance_m"] == pytest.approx(truth["max_projected_distance_m"], abs=0.03)

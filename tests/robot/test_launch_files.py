@@ -73,8 +73,10 @@ def test_the_launch_configuration(robot):
     parse_bridge_config(params_under(params, ns + "fcu_bridge/bridge/"), params[ns + "fcu_bridge/fcu_url"])
     assert params[ns + "camera/camera_info_url"].startswith("file://")
     assert os.path.exists(params[ns + "camera/camera_info_url"][len("file://"):])
-    recorded = set(nodes["record"].args.split())
-    assert expected["recorded"] | {"/diagnostics"} <= recorded
+    record = nodes["record"].args.split()
+    assert expected["recorded"] | {"/diagnostics"} <= set(record)
+    # sized for the recorded topics (launch/record.launch): an explicit buffer and small chunks
+    assert record[record.index("-b") + 1] == "64" and "--chunksize=128" in record
     if robot == "asv":
         assert ["pose", "/slam/pose"] in nodes["vet_controller"].remap_args
         assert ["pose", "/slam/pose"] in nodes["mission_planner"].remap_args

@@ -31,3 +31,19 @@ def test_the_exp1_settling_claim_and_the_table():
     text = table(results, {})
     assert "| exp1_nominal | vet via MAVLink | 0.070 |" in text
     assert directory_name("exp1_nominal", MAVLINK) == "exp1_nominal_vet_mavlink"
+
+
+def test_a_run_with_gaps_is_flagged_in_the_table_and_the_report(tmp_path):
+    from caves_analysis.report import write_report
+    holed = metrics(gaps=2, topics={"/sim/asv/ground_truth": {"missing_samples": 87},
+                                    "/mallard/tether_state": {"missing_samples": 3}})
+    results = {("exp1_nominal", "vet"): metrics(gaps=0, topics={}),
+               ("exp1_nominal", "baseline"): holed}
+    text = table(results, {})
+    assert text.splitlines()[2].endswith("| complete |")
+    assert text.splitlines()[3].endswith("| 2 gaps, 90 samples missing |")
+    report = write_report(tmp_path / "r.html", {"exp1_nominal": "set-point"},
+                          {k: (tmp_path, v) for k, v in results.items()}, [], {})
+    page = report.read_text()
+    assert '<td class="no">2 gaps, 90 samples missing</td>' in page
+    assert '<td class="yes">complete</td>' in page

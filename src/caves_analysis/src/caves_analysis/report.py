@@ -20,18 +20,32 @@ def _img(path: Path) -> str:
     return '<img alt="%s" src="data:image/png;base64,%s">' % (html.escape(Path(path).stem), data)
 
 
+def gaps_text(m: dict) -> str:
+    """'complete', or how many gaps and missing samples the run's topics have."""
+    if not m.get("gaps"):
+        return "complete"
+    missing = sum(c["missing_samples"] for c in m["topics"].values())
+    return "%d gaps, %d samples missing" % (m["gaps"], missing)
+
+
+def _recorded(m: dict) -> str:
+    """The 'recorded' cell: a run with gaps is flagged (its metrics leave those instants out)."""
+    text = gaps_text(m)
+    return '<td class="%s">%s</td>' % ("yes" if text == "complete" else "no", html.escape(text))
+
+
 def _metrics_rows(rows: Sequence[Tuple[str, Optional[dict]]]) -> str:
     head = ("<tr><th>run</th><th>max distance (m)</th><th>final (m)</th><th>formation</th>"
             "<th>recovery (s)</th><th>mission</th><th>LoS lost U / S (s)</th><th>PnP RMS (m)</th>"
-            "<th>real-time factor</th></tr>")
+            "<th>real-time factor</th><th>recorded</th></tr>")
     body = []
     for name, m in rows:
         if m is None:
-            body.append('<tr><td>%s</td><td colspan="8" class="no">failed</td></tr>' % html.escape(name))
+            body.append('<tr><td>%s</td><td colspan="9" class="no">failed</td></tr>' % html.escape(name))
             continue
         pnp = (m.get("pnp_reconstruction") or {}).get("error")
         body.append("<tr><td>%s</td><td>%.3f</td><td>%.3f</td><td>%s</td><td>%s</td><td>%s</td>"
-                    "<td>%.1f / %.1f</td><td>%s</td><td>%.1fx</td></tr>" % (
+                    "<td>%.1f / %.1f</td><td>%s</td><td>%.1fx</td>%s</tr>" % (
                         html.escape(name), m["max_projected_distance_m"],
                         m["final_projected_distance_m"],
                         "broken" if m["formation_broken"] else "kept",
@@ -39,7 +53,7 @@ def _metrics_rows(rows: Sequence[Tuple[str, Optional[dict]]]) -> str:
                         "done" if m["mission_completed"] else "not done",
                         m["los_lost_s"]["auv"], m["los_lost_s"]["asv"],
                         "-" if pnp is None else "%.3f" % pnp["horizontal_rms_m"],
-                        m.get("real_time_factor", float("nan"))))
+                        m.get("real_time_factor", float("nan")), _recorded(m)))
     return "<table>%s%s</table>" % (head, "".join(body))
 
 

@@ -13,7 +13,7 @@ import time
 from pathlib import Path
 from typing import Dict, List, Optional, Tuple
 
-from caves_analysis.report import write_report
+from caves_analysis.report import gaps_text, write_report
 from caves_sim.runner import ROOT, RunError, run
 from caves_sim.scenario import load_scenario
 
@@ -73,18 +73,18 @@ def claims(results: Dict[Tuple[str, str], Optional[dict]]) -> List[Tuple[str, Op
 
 def table(results: Dict[Tuple[str, str], Optional[dict]], failures: Dict[Tuple[str, str], str]) -> str:
     lines = ["| scenario | controller | max distance m | final m | formation | recovery s | "
-             "mission | LoS lost U / S s | real-time factor |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "mission | LoS lost U / S s | real-time factor | recorded |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for (s, c), m in results.items():
         if m is None:
-            lines.append("| %s | %s | FAILED: %s |||||||" % (s, c, failures[s, c]))
+            lines.append("| %s | %s | FAILED: %s ||||||||" % (s, c, failures[s, c]))
             continue
-        lines.append("| %s | %s | %.3f | %.3f | %s | %s | %s | %.1f / %.1f | %.1fx |" % (
+        lines.append("| %s | %s | %.3f | %.3f | %s | %s | %s | %.1f / %.1f | %.1fx | %s |" % (
             s, c, m["max_projected_distance_m"], m["final_projected_distance_m"],
             "broken" if m["formation_broken"] else "kept",
             "-" if m["recovery_time_s"] is None else "%.1f" % m["recovery_time_s"],
             "done" if m["mission_completed"] else "not done", m["los_lost_s"]["auv"],
-            m["los_lost_s"]["asv"], m["real_time_factor"]))
+            m["los_lost_s"]["asv"], m["real_time_factor"], gaps_text(m)))
     lines += ["", "| the paper's claim | held | ours |", "|---|---|---|"]
     for claim, held, numbers in claims(results):
         lines.append("| %s | %s | %s |" % (claim, "yes" if held else "NO", numbers))
