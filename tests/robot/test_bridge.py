@@ -237,6 +237,7 @@ def test_the_bridge_speaks_mavlink_over_a_serial_line(rig_factory):
         assert (sp.coordinate_frame, sp.type_mask) == (BODY_NED, MASK)
         assert any(m.get_type() == "HEARTBEAT" and m.autopilot == mavlink.MAV_AUTOPILOT_INVALID
                    for m in fcu.received)
+        rig.close()   # before the pty goes: a bridge whose serial device vanished would not exit
     finally:
         fcu.close()
 
