@@ -33,6 +33,15 @@ tether:
   stale_timeout_s: 0.5    # no detection message at all for this long: safe command
   min_tag_area_px2: 16.0  # smaller tags are rejected as degenerate
 
+# Line-of-sight recovery, our addition beyond Algorithm I (docs/tether_law.md, "Recovery"): after
+# lost_grace_s each robot drives to where it predicts the other robot to be, then searches around
+# it, then holds station. enabled: false restores the paper's behaviour (hold, then release).
+recovery:
+  enabled: true
+  drift_decay_s: 1.5      # the other's velocity at loss decays with the vehicles' damping:
+                          # BlueROV2 surge (m + X_udot) / X_u = (13.5 + 6.36) / 13.7 = 1.45 s
+  give_up_s: 30.0         # then hold station with a warning (the search takes about 25 s)
+
 auv:                      # U: BlueROV2 Heavy, upward camera, tag on top
   namespace: bluerov
   tag_id: 1               # the tag U carries, seen by S

@@ -28,6 +28,7 @@
     <arg name="controller" value="$(arg controller)"/>
     <arg name="config" value="$(arg vet_config)"/>
     <arg name="pose_topic" value="$(arg pose_topic)"/>
+    <arg name="area_command" value="$(dirname)/../scripts/launch_value mission-area $(arg mission)"/>
   </include>
   <group ns="mallard">
     <node pkg="caves_control" type="mission_planner" name="mission_planner" required="true">

@@ -11,6 +11,8 @@
   <arg name="pose_topic" default="pose" doc="S's SLAM pose (geometry_msgs/PoseStamped) topic"/>
   <arg name="parameter_set_command" default=""
        doc="a command printing the parameter set (sim.launch reads it from the scenario)"/>
+  <arg name="area_command" default=""
+       doc="S: a command printing the planner's area, which the recovery's search keeps to"/>
 
   <group ns="$(arg namespace)">
     <!-- each robot has its own tf tree, as on its own master: no robot reads the other's -->
@@ -30,6 +32,7 @@
              unless="$(eval parameter_set_command == '')"/>
       <param name="controller" value="$(arg controller)"/>
       <param name="await_self_state_s" value="$(arg await_self_state_s)"/>
+      <param name="area" command="$(arg area_command)" unless="$(eval area_command == '')"/>
       <rosparam command="load" file="$(arg config)" ns="vet"/>
     </node>
   </group>

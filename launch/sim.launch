@@ -62,6 +62,7 @@
     <arg name="config" value="$(arg vet_config)"/>
     <arg name="await_self_state_s" value="$(eval 0.0 if mavlink else 5.0)"/>
     <arg name="parameter_set_command" value="$(arg value) scenario $(arg scenario) parameters"/>
+    <arg name="area_command" value="$(arg value) planner-area $(arg sim_config)"/>
   </include>
   <group ns="mallard" if="$(eval camera_mode != 'geometric')">
     <include file="$(dirname)/detector.launch">

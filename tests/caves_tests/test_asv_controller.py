@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""rostest node: S's vet_controller with SLAM pose, goal and path, and its wait-for-U behaviour."""
+"""rostest node: S's vet_controller with SLAM pose, goal and path, its wait-for-U behaviour and
+its line-of-sight recovery."""
 import math
 import unittest
 
@@ -85,15 +86,36 @@ class AsvControllerTest(unittest.TestCase):
         self.assertGreater(state.body_command.linear.x, 0.0)        # image right = body forward
 
     def test_4_s_waits_for_u_when_it_loses_it(self) -> None:
+        """Lost in the middle of the view: an occlusion, so the recovery waits (PREDICTING with no
+        motion) and S holds station where it lost U instead of heading for its waypoint."""
         self.send([(U_TAG, square(CX, CY, 40.0))])
         state = self.send([])
         self.assertEqual(state.mode, TetherState.HOLDING)
-        # holding station where it lost U instead of heading for the waypoint at 0.1 m/s
         self.await_cmd(lambda c: math.hypot(c.linear.x, c.linear.y) < 0.01, [], "station hold")
         state = self.send([])
-        self.assertEqual((state.mode, state.zone), (TetherState.RELEASED, TetherState.LOST))
+        self.assertEqual((state.mode, state.zone), (TetherState.PREDICTING, TetherState.LOST))
         self.assertTrue(all(finite_twist(c) for c in self.cmds.snapshot()))
 
+    def test_5_a_tag_walked_out_of_view_is_followed_and_reacquired(self) -> None:
+        """U's tag leaves S's image to the right (S's forward): S keeps driving forward at u_max
+        (PREDICTING), and takes up Algorithm I again when the tag is back."""
+        for k in range(30):
+            self.send([(U_TAG, square(300.0 + 10.0 * k, CY, 90.0))])
+            rospy.rostime.wallsleep(1.0 / 30)
+        deadline = rospy.get_time() + 10.0
+        state = self.send([])
+        while state.mode == TetherState.HOLDING and rospy.get_time() < deadline:   # grace period
+            rospy.rostime.wallsleep(1.0 / 30)
+            state = self.send([])
+        self.assertEqual(state.mode, TetherState.PREDICTING)
+        self.assertFalse(state.line_of_sight)
+        self.assertAlmostEqual(state.body_command.linear.x, 0.1, places=6)   # forward, u_max
+        cmd = self.await_cmd(lambda c: abs(c.linear.x - 0.1) < 1e-6, [], "forward at u_max")
+        self.assertAlmostEqual(cmd.linear.y, 0.0, places=6)
+        back = self.send([(U_TAG, square(580.0, CY, 90.0))])
+        self.assertEqual(back.mode, TetherState.TRACKING)
+        self.assertEqual((back.error_rate_x, back.error_rate_y), (0.0, 0.0))   # e_dot restarted
+        self.assertTrue(all(finite_twist(c) for c in self.cmds.snapshot()))
 
 if __name__ == "__main__":
     rostest.rosrun("caves_tests", "asv_controller", AsvControllerTest)

@@ -13,8 +13,10 @@ from conftest import ROOT, busy_processes, stop_busy
 SCENARIOS = ROOT / "config" / "scenarios"
 
 
-def caves_run(out: Path, scenario: str, controller: str, *extra: str) -> dict:
-    result = subprocess.run([str(ROOT / "caves"), "run", str(SCENARIOS / (scenario + ".yaml")),
+def caves_run(out: Path, scenario, controller: str, *extra: str) -> dict:
+    """scenario: a shipped scenario's name, or a file."""
+    path = scenario if isinstance(scenario, Path) else SCENARIOS / (scenario + ".yaml")
+    result = subprocess.run([str(ROOT / "caves"), "run", str(path),
                              "--controller", controller, "--out", str(out), *extra],
                             capture_output=True, text=True, timeout=900)
     assert result.returncode == 0, result.stdout + result.stderr
@@ -25,7 +27,8 @@ def caves_run(out: Path, scenario: str, controller: str, *extra: str) -> dict:
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
     cases = [("exp1_nominal", "vet"), ("exp2_perturbation", "vet"), ("exp2_perturbation", "baseline"),
-             ("exp3_lawnmower", "vet"), ("dropout", "vet"), ("dropout", "baseline")]
+             ("exp3_lawnmower", "vet"), ("dropout", "vet"), ("dropout", "baseline"),
+             ("exp2_sideways", "vet"), ("exp2_sideways", "baseline")]
     out = {}
     for scenario, controller in cases:
         d = tmp_path_factory.mktemp("%s_%s" % (scenario, controller))
@@ -43,7 +46,8 @@ def test_every_frame_was_answered_and_the_bag_is_complete(runs):
     for (scenario, controller), (d, m) in runs.items():
         assert m["unanswered_frames"] == 0, (scenario, controller)
         assert m["sim_time_s"] == pytest.approx({"exp1_nominal": 40, "exp2_perturbation": 60,
-                                                 "exp3_lawnmower": 240, "dropout": 60}[scenario],
+                                                 "exp3_lawnmower": 240, "dropout": 60,
+                                                 "exp2_sideways": 60}[scenario],
                                                 abs=0.1)
         assert m["real_time_factor"] > 1.0
 
@@ -66,7 +70,27 @@ def test_exp2_vet_recovers_the_baseline_breaks(runs):
     assert vet["perturbation_start_s"] is not None
     assert not vet["formation_broken"] and vet["max_projected_distance_m"] < 0.6
     assert vet["recovery_time_s"] is not None and vet["mission_completed"]
+    assert vet["recovery_time_s"] <= 5.0        # the paper's abstract: within 5 seconds
     assert base["formation_broken"] and not base["mission_completed"]
+
+
+def test_exp2_sideways_both_views_lost_vet_recovers_the_baseline_breaks(runs):
+    """Both lines of sight lost at once: the recovery (docs/tether_law.md) brings them back."""
+    _, vet = runs["exp2_sideways", "vet"]
+    _, base = runs["exp2_sideways", "baseline"]
+    assert vet["los_lost_s"]["auv"] > 1.0 and vet["los_lost_s"]["asv"] > 1.0
+    assert not vet["formation_broken"]     # (S is still on its way at 60 s: it waited for U)
+    assert vet["recovery_time_s"] is not None and vet["recovery_time_s"] <= 8.0
+    assert base["formation_broken"]
+
+
+def test_exp2_mirrored_push_recovers_within_5_s(tmp_path):
+    mirrored = tmp_path / "exp2_mirrored.yaml"
+    mirrored.write_text((SCENARIOS / "exp2_perturbation.yaml").read_text().replace(
+        "force: [-15.0, 0.0, 0.0]", "force: [15.0, 0.0, 0.0]"))
+    m = caves_run(tmp_path / "run", mirrored, "vet")
+    assert m["perturbation_start_s"] is not None and not m["formation_broken"]
+    assert m["recovery_time_s"] is not None and m["recovery_time_s"] <= 5.0
 
 
 def test_exp3_vet_completes_the_lawnmower_within_0_2_m(runs):

@@ -45,6 +45,15 @@ def config(config_tree):
     return parse_config(config_tree)
 
 
+@pytest.fixture(scope="session")
+def paper_config(config_tree):
+    """config/vet.yaml with recovery.enabled: false (the paper's Algorithm I only)."""
+    from caves_control.config import parse_config
+    tree = copy.deepcopy(config_tree)
+    tree["recovery"]["enabled"] = False
+    return parse_config(tree)
+
+
 def edit_tree(tree, dotted: str, value) -> None:
     """Set (or, with value KeyError, delete) the key at a dotted path; numbers index lists."""
     node = tree

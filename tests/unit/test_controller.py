@@ -85,7 +85,9 @@ def test_asv_follows_its_goal_while_it_sees_u(asv):
     assert out.command[1] == pytest.approx(0.1) and out.command[0] == pytest.approx(0.0, abs=1e-9)
 
 
-def test_asv_waits_for_u_when_it_loses_it(asv, config):
+def test_asv_waits_for_u_when_it_loses_it(paper_config):
+    """recovery.enabled: false, the paper's Algorithm I (with recovery: test_recovery.py)."""
+    asv = AsvController(paper_config, "sim", paper_config.asv.camera_mount.rotation)
     asv.on_pose(0.0, 0.0, 0.0, 0.0, 0.0)
     asv.set_path([(0.0, 3.0, 0.0)])
     tag(0.0, asv)

@@ -47,3 +47,21 @@ def test_a_run_with_gaps_is_flagged_in_the_table_and_the_report(tmp_path):
     page = report.read_text()
     assert '<td class="no">2 gaps, 90 samples missing</td>' in page
     assert '<td class="yes">complete</td>' in page
+
+
+def test_the_claims_are_checked_literally():
+    fast = metrics(recovery_time_s=4.9, perturbation_start_s=15.0, max_projected_distance_m=0.43,
+                   break_distance_m=0.6)
+    slow = dict(fast, recovery_time_s=8.8)
+    base = metrics(formation_broken=True, final_projected_distance_m=1.8)
+    within = "exp2: VET keeps the formation and recovers to the pre-perturbation distance within 5 s (abstract)"
+    below = "exp2: VET is back below 0.6 m within 5 s"
+    assert judged({("exp2_perturbation", "vet"): fast, ("exp2_perturbation", "baseline"): base})[within]
+    slow_claims = judged({("exp2_perturbation", "vet"): slow, ("exp2_perturbation", "baseline"): base})
+    assert slow_claims[within] is False               # recovered, but not within the 5 s claimed
+    assert slow_claims[below] is None                 # never above 0.6 m: not tested, not "yes"
+    text = table({("exp2_perturbation", "vet"): slow, ("exp2_perturbation", "baseline"): base}, {})
+    assert "| %s | n/a | never above 0.6 m" % below in text
+    above = dict(fast, max_projected_distance_m=0.7, time_above_break_s=3.0)
+    assert judged({("exp2_perturbation", "vet"): above,
+                   ("exp2_perturbation", "baseline"): base})[below] is True

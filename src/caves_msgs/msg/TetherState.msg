@@ -31,12 +31,17 @@ geometry_msgs/Vector3 camera_command
 geometry_msgs/Twist body_command
 
 # What this robot's controller is doing with the tether: TRACKING (detection in use), HOLDING
-# (tag lost, last command held during the grace period), RELEASED (tag lost for longer: tether
-# term zero), STALE (no detection message at all for too long: safe command).
+# (tag lost, last command held during the grace period), RELEASED (tag lost for longer, or the
+# recovery gave up: tether term zero, the robot holds station), STALE (no detection message at
+# all for too long: safe command). With recovery on (config recovery.enabled, our addition beyond
+# Algorithm I): PREDICTING (driving to where the other robot is predicted to be) and SEARCHING
+# (a bounded search pattern around that prediction) come between HOLDING and RELEASED.
 uint8 TRACKING = 0
 uint8 HOLDING = 1
 uint8 RELEASED = 2
 uint8 STALE = 3
+uint8 PREDICTING = 4
+uint8 SEARCHING = 5
 uint8 mode
 
 # Inputs rejected since start-up (NaN corners, corners outside the image, unknown tag id,

@@ -1,7 +1,8 @@
 """The paper's kind of figures, as PNG files (matplotlib, no display needed):
 trajectories  xy paths of U and S (fig:dis_sim), the perturbation stretch shaded;
 distance      projected distance over time with the 0.2 m and break thresholds;
-tether        each robot's zone over time with its line-of-sight losses shaded;
+tether        each robot's zone over time with its line-of-sight losses shaded, and the phases
+              of its recovery (predicting, searching) marked;
 velocities    the body-frame velocities of both robots (fig:convergence).
 """
 from pathlib import Path
@@ -17,6 +18,8 @@ from caves_analysis.run_data import RunData, intervals  # noqa: E402
 COLOURS = {"auv": "tab:blue", "asv": "tab:orange"}
 NAMES = {"auv": "U (BlueROV2)", "asv": "S (MallARD)"}
 ZONES = ("safe", "elastic", "danger", "lost")
+# caves_msgs/TetherState modes of the recovery, and how the tether figure marks them
+RECOVERY_PHASES = {4: ("predicting", "tab:cyan"), 5: ("searching", "tab:purple")}
 
 
 def _shade(ax, span: Optional[Sequence[float]], label: str = "perturbation") -> None:
@@ -69,13 +72,19 @@ def tether(run, path: Path, title: str = "") -> Path:
         s = run.tether[r]
         for i, (a, b) in enumerate(intervals(s.t, ~s.los)):
             ax.axvspan(a, b, color="tab:red", alpha=0.2, label="line of sight lost" if i == 0 else None)
+        for mode, (name, colour) in RECOVERY_PHASES.items():
+            if s.mode is None:
+                break
+            for i, (a, b) in enumerate(intervals(s.t, s.mode == mode)):
+                ax.axvspan(a, b, ymin=0.0, ymax=0.12, color=colour, alpha=0.8,
+                           label="recovery: %s" % name if i == 0 else None)
         ax.step(s.t, s.zone, where="post", color=COLOURS[r])
         ax.set_yticks(range(len(ZONES)))
         ax.set_yticklabels(ZONES, fontsize=8)
         ax.set_ylim(-0.5, 3.5)
         ax.set_ylabel(NAMES[r].split()[0])
         ax.grid(True, alpha=0.3)
-        if len(intervals(s.t, ~s.los)):
+        if ax.get_legend_handles_labels()[0]:
             ax.legend(loc="upper right", fontsize=8)
     axes[-1].set_xlabel("time (s)")
     axes[0].set_title(title or "tether zone and line of sight")

@@ -9,7 +9,7 @@ Key = Tuple[str, str]   # (scenario, controller)
 
 STYLE = """body{font-family:sans-serif;max-width:1200px;margin:2em auto;color:#222}
 table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:4px 8px;text-align:right}
-th{background:#eef}td:first-child,th:first-child{text-align:left}.yes{color:#070}.no{color:#b00;font-weight:bold}
+th{background:#eef}td:first-child,th:first-child{text-align:left}.yes{color:#070}.no{color:#b00;font-weight:bold}.na{color:#777}
 .pair{display:grid;grid-template-columns:1fr 1fr;gap:12px}.pair img{width:100%}h2{border-bottom:2px solid #ccd}"""
 
 FIGURES = ("trajectories", "distance", "tether")
@@ -66,7 +66,8 @@ def write_report(path: Path, scenarios: Dict[str, str], runs: Dict[Key, Tuple[Pa
              "<h2>The paper's claims</h2><table><tr><th>claim</th><th>held</th><th>ours</th></tr>"]
     for claim, held, numbers in claims:
         parts.append('<tr><td>%s</td><td class="%s">%s</td><td>%s</td></tr>' % (
-            html.escape(claim), "yes" if held else "no", "yes" if held else "NO", html.escape(numbers)))
+            html.escape(claim), "na" if held is None else ("yes" if held else "no"),
+            "n/a" if held is None else ("yes" if held else "NO"), html.escape(numbers)))
     parts.append("</table>")
     for scenario, description in scenarios.items():
         parts.append("<h2>%s</h2><p>%s</p>" % (html.escape(scenario), html.escape(description)))

@@ -31,6 +31,7 @@ class Tether:
     zone: np.ndarray        # caves_msgs/TetherState zone constants
     los: np.ndarray         # bool
     error: np.ndarray       # (n, 2) normalised image error
+    mode: Optional[np.ndarray] = None   # caves_msgs/TetherState mode constants
 
 
 @dataclass
@@ -107,7 +108,8 @@ def tether_of(series: Series) -> Tether:
     m = series.messages
     return Tether(series.stamps, np.array([x.zone for x in m], dtype=int),
                   np.array([x.line_of_sight for x in m], dtype=bool),
-                  np.array([[x.error_x, x.error_y] for x in m]).reshape(-1, 2))
+                  np.array([[x.error_x, x.error_y] for x in m]).reshape(-1, 2),
+                  np.array([x.mode for x in m], dtype=int))
 
 
 def goal_of(path: Series) -> Optional[Tuple[float, float]]:

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from typing import Any, Dict, Mapping, Sequence, Tuple
 
 from caves_control.frames import PinholeCamera, Pose
+from caves_control.recovery import RecoveryConfig
 from caves_control.tether_law import TetherGains
 from caves_control.validation import (ConfigError, boolean, integer, load_yaml, mapping, number,
                                       vector)
@@ -72,6 +73,7 @@ class VetConfig:
     tag_size_m: float
     parameter_sets: Dict[str, Gains]
     tether: TetherTiming
+    recovery: RecoveryConfig
     auv: AuvConfig
     asv: AsvConfig
 
@@ -126,6 +128,13 @@ def _timing(node: Any) -> TetherTiming:
                                   positive=k != "rate_filter_tau_s") for k in keys))
 
 
+def _recovery(node: Any) -> RecoveryConfig:
+    node = mapping(node, "recovery", ("enabled", "drift_decay_s", "give_up_s"))
+    return RecoveryConfig(boolean(node, "enabled", "recovery"),
+                          number(node, "drift_decay_s", "recovery", positive=True),
+                          number(node, "give_up_s", "recovery", positive=True))
+
+
 _ROBOT_KEYS = ("namespace", "tag_id", "camera_mount", "tag_mount", "u_max", "self_state_timeout_s",
                "self_state_rate_filter_tau_s")
 
@@ -163,7 +172,8 @@ def _asv(node: Any) -> AsvConfig:
 
 def parse_config(node: Any) -> VetConfig:
     """Validate a configuration tree (as loaded from YAML or from rosparam)."""
-    node = mapping(node, "", ("camera", "tag_size_m", "parameter_sets", "tether", "auv", "asv"))
+    node = mapping(node, "", ("camera", "tag_size_m", "parameter_sets", "tether", "recovery", "auv",
+                              "asv"))
     sets = node["parameter_sets"]
     if not isinstance(sets, Mapping) or not sets:
         raise ConfigError("parameter_sets: expected a non-empty mapping of named gain sets")
@@ -172,6 +182,7 @@ def parse_config(node: Any) -> VetConfig:
         tag_size_m=number(node, "tag_size_m", "", positive=True),
         parameter_sets={name: _gains(g, "parameter_sets." + str(name)) for name, g in sets.items()},
         tether=_timing(node["tether"]),
+        recovery=_recovery(node["recovery"]),
         auv=_auv(node["auv"]),
         asv=_asv(node["asv"]),
     )

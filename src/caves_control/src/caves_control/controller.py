@@ -13,9 +13,10 @@ from typing import Dict, Optional, Sequence, Tuple
 import numpy as np
 
 from caves_control.config import AsvConfig, AuvConfig, VetConfig
+from caves_control.recovery import Recovery
 from caves_control.subtask import DepthAttitudeHold, PathFollower, PathTracker, Pose2D
 from caves_control.tether import Detection, Mode, TetherEnd, TetherOutput
-from caves_control.tether_law import IbvsLaw, TetherLaw
+from caves_control.tether_law import IbvsLaw, TetherLaw, Zone
 
 CONTROLLERS = ("vet", "baseline")
 
@@ -59,8 +60,12 @@ class _RobotController:
         law_class = IbvsLaw if baseline else TetherLaw
         law = law_class(config.tether_gains(robot, parameter_set), config.camera.width,
                         config.camera.height)
+        # the baseline has no recovery (the paper's comparison); VET's may be disabled in config
+        recovery = None if baseline or not config.recovery.enabled else Recovery(
+            config.recovery, config.camera, config.tag_size_m, rotation_body_camera,
+            (self.robot.u_max["x"], self.robot.u_max["y"]))
         self.tether = TetherEnd(law, rotation_body_camera, config.other(robot).tag_id,
-                                config.tether)
+                                config.tether, recovery)
         self._missing: Dict[str, bool] = {}
 
     def _fresh(self, name: str, sample: Optional[_Stamped], now: float) -> Optional[_Stamped]:
@@ -95,8 +100,13 @@ class _RobotController:
         u = tuple(a + b for a, b in zip(e, self._tether_term(tether)))
         return ControlOutput(saturate(u, self.robot.u_max), e, tether)
 
+    def _own_motion(self, stamp: float, now: float) -> None:
+        """Tell the recovery where the robot is (in its own world-aligned frame)."""
+
     def on_detections(self, stamp: float, received: float, width: int, height: int,
                       detections: Sequence[Detection]) -> ControlOutput:
+        if self.tether.recovery is not None and math.isfinite(stamp):
+            self._own_motion(stamp, received)
         return self._combine(self.tether.update(stamp, received, width, height, detections),
                              received)
 
@@ -107,7 +117,9 @@ class _RobotController:
 
 
 class AuvController(_RobotController):
-    """F^U: E^U (depth, roll, pitch hold) plus U's tether term (x, y, yaw)."""
+    """F^U: E^U (depth, roll, pitch hold) plus U's tether term (x, y, yaw). U has no position:
+    for the recovery it dead-reckons its own planar motion from its commands, rotated by its
+    IMU yaw (the velocity set-points PX4 tracks)."""
 
     def __init__(self, config: VetConfig, parameter_set: str, rotation_body_camera: np.ndarray,
                  baseline: bool = False) -> None:
@@ -117,25 +129,53 @@ class AuvController(_RobotController):
                                       auv.self_state_rate_filter_tau_s, auv.self_state_timeout_s)
         self._depth: Optional[_Stamped] = None
         self._attitude: Optional[_Stamped] = None
+        self._reckoned = (0.0, 0.0)
+        self._reckoned_stamp: Optional[float] = None
+        self._last_command: Vector6 = (0.0,) * 6
+
+    def _own_motion(self, stamp: float, now: float) -> None:
+        attitude = self._fresh("attitude", self._attitude, now)
+        yaw = attitude.value[2] if attitude is not None and len(attitude.value) > 2 else None
+        if yaw is None or not math.isfinite(yaw):
+            return
+        last = self._reckoned_stamp
+        if last is not None and 0.0 < stamp - last <= self.robot.self_state_timeout_s:
+            c, s = math.cos(yaw), math.sin(yaw)
+            ux, uy = self._last_command[0], self._last_command[1]
+            dt = stamp - last
+            self._reckoned = (self._reckoned[0] + (c * ux - s * uy) * dt,
+                              self._reckoned[1] + (s * ux + c * uy) * dt)
+        self._reckoned_stamp = stamp
+        assert self.tether.recovery is not None
+        self.tether.recovery.ego(stamp, self._reckoned, yaw)
+
+    def _combine(self, tether: TetherOutput, now: float) -> ControlOutput:
+        out = super()._combine(tether, now)
+        self._last_command = out.command
+        return out
 
     def on_depth(self, stamp: float, received: float, z: float) -> None:
         if self._reject_unless_finite("depth", (stamp, z)):
             self._depth = _Stamped(stamp, received, (z,))
 
-    def on_attitude(self, stamp: float, received: float, roll: float, pitch: float) -> None:
+    def on_attitude(self, stamp: float, received: float, roll: float, pitch: float,
+                    yaw: float = float("nan")) -> None:
+        """yaw (the IMU's heading) is used only by the recovery's dead reckoning."""
         if self._reject_unless_finite("attitude", (stamp, roll, pitch)):
-            self._attitude = _Stamped(stamp, received, (roll, pitch))
+            self._attitude = _Stamped(stamp, received, (roll, pitch, yaw))
 
     def _subtask(self, tether: TetherOutput, now: float) -> Vector6:
         depth = self._fresh("depth", self._depth, now)
         attitude = self._fresh("attitude", self._attitude, now)
         return self.hold.update(None if depth is None else (depth.stamp,) + depth.value,
-                                None if attitude is None else (attitude.stamp,) + attitude.value)
+                                None if attitude is None else (attitude.stamp,) + attitude.value[:2])
 
 
 class AsvController(_RobotController):
     """F^S: E^S (path follower) plus S's tether term. While S cannot see U (RELEASED or STALE)
-    and ``wait_when_lost`` is set, S holds station where it lost U instead of following its path."""
+    and ``wait_when_lost`` is set, S holds station where it lost U instead of following its path;
+    while it recovers (PREDICTING, SEARCHING) the recovery alone moves it in x, y and E^S only
+    holds its heading."""
 
     def __init__(self, config: VetConfig, parameter_set: str, rotation_body_camera: np.ndarray,
                  baseline: bool = False) -> None:
@@ -152,6 +192,17 @@ class AsvController(_RobotController):
         if self._reject_unless_finite("pose", (stamp, x, y, yaw)):
             self._pose = _Stamped(stamp, received, (x, y, yaw))
 
+    def _own_motion(self, stamp: float, now: float) -> None:
+        pose = self._fresh("pose", self._pose, now)
+        if pose is not None:
+            assert self.tether.recovery is not None
+            self.tether.recovery.ego(pose.stamp, pose.value[:2], pose.value[2])
+
+    def set_area(self, area: Sequence[float]) -> None:
+        """The planner's area [x0, x1, y0, y1]: the recovery's search stays inside it."""
+        if len(area) == 4 and self._reject_unless_finite("area", area) and self.tether.recovery:
+            self.tether.recovery.area = tuple(float(v) for v in area)
+
     def set_path(self, waypoints: Sequence[Pose2D]) -> None:
         if all(self._reject_unless_finite("waypoint", w) for w in waypoints):
             self.tracker.set_path(waypoints)
@@ -161,7 +212,13 @@ class AsvController(_RobotController):
         if pose is None:
             return (0.0,) * 6
         self.waiting = (not self.baseline and self.robot.wait_when_lost
-                        and tether.mode in (Mode.RELEASED, Mode.STALE))
+                        and tether.mode in (Mode.RELEASED, Mode.STALE, Mode.PREDICTING,
+                                            Mode.SEARCHING))
+        # with recovery on, S also yields to a taut tether: in the danger zone its path is
+        # suspended in x, y as while it recovers (docs/tether_law.md, "Recovery")
+        recovering = tether.mode in (Mode.PREDICTING, Mode.SEARCHING) or (
+            self.tether.recovery is not None and tether.mode == Mode.TRACKING
+            and tether.camera is not None and tether.camera.zone >= Zone.ELASTIC)
         if self.waiting:
             if self._station is None:
                 self._station = pose.value
@@ -171,7 +228,8 @@ class AsvController(_RobotController):
             target = self.tracker.target(pose.value)
         if target is None:
             return (0.0,) * 6
-        return self.follower.update(pose.stamp, pose.value, target)
+        e = self.follower.update(pose.stamp, pose.value, target)
+        return (0.0, 0.0) + tuple(e[2:]) if recovering else e
 
     def _tether_term(self, tether: TetherOutput) -> Vector6:
         return (0.0,) * 6 if self.baseline else tether.body

@@ -7,6 +7,9 @@ and maps the command to the body frame with T_CB (eq:Xi). What it does without a
   HOLDING   the tag was lost less than ``lost_grace_s`` ago: the last command is held;
   RELEASED  lost for longer (or never seen): the tether term is zero and c_tag_dot restarts;
   STALE     no detection message at all for ``stale_timeout_s``: the tether term is zero.
+With recovery enabled (caves_control.recovery, our addition) RELEASED comes only after
+  PREDICTING  driving to where the other robot is predicted to be, and
+  SEARCHING   a bounded search pattern around that prediction.
 Bad input never raises: it is rejected, counted by reason, and treated as "no detection".
 """
 import math
@@ -19,6 +22,7 @@ import numpy as np
 
 from caves_control.config import TetherTiming
 from caves_control.rate import StampedRate
+from caves_control.recovery import Recovery
 from caves_control.tag_geometry import Point, TagGeometry, tag_geometry
 from caves_control.tether_law import CameraCommand, TetherLaw, Zone
 
@@ -33,6 +37,12 @@ class Mode(IntEnum):
     HOLDING = 1
     RELEASED = 2
     STALE = 3
+    PREDICTING = 4
+    SEARCHING = 5
+
+
+_PHASE_MODE = {Recovery.PREDICTING: Mode.PREDICTING, Recovery.SEARCHING: Mode.SEARCHING,
+               Recovery.RELEASED: Mode.RELEASED}
 
 
 @dataclass(frozen=True)
@@ -66,8 +76,9 @@ def body_tether_term(rotation_body_camera: np.ndarray, command: Sequence[float])
 
 class TetherEnd:
     def __init__(self, law: TetherLaw, rotation_body_camera: np.ndarray, tag_id: int,
-                 timing: TetherTiming) -> None:
+                 timing: TetherTiming, recovery: Optional[Recovery] = None) -> None:
         self.law = law
+        self.recovery = recovery
         self.rotation_body_camera = np.asarray(rotation_body_camera, dtype=float)
         self.tag_id = tag_id
         self.timing = timing
@@ -137,6 +148,8 @@ class TetherEnd:
         if geometry is not None:
             rate = self._rate.update(stamp, self.law.error(geometry))
             camera = self.law.command(geometry, rate)
+            if self.recovery is not None:
+                self.recovery.seen(stamp, camera.error, rate, geometry.side_px)
             self._last_seen = stamp
             self._held = self._output(stamp, Mode.TRACKING, camera,
                                       body_tether_term(self.rotation_body_camera, camera.command))
@@ -149,6 +162,9 @@ class TetherEnd:
             return self._output(stamp, Mode.HOLDING, self._held.camera, self._held.body)
         self._rate.reset()
         self._held = None
+        if self.recovery is not None:
+            phase, (ux, uy) = self.recovery.command(stamp)
+            return self._output(stamp, _PHASE_MODE[phase], None, (ux, uy, 0.0, 0.0, 0.0, 0.0))
         return self._output(stamp, Mode.RELEASED, None, ZERO6)
 
     def stale(self, now: float) -> Optional[TetherOutput]:
@@ -157,6 +173,8 @@ class TetherEnd:
             return None
         self._rate.reset()
         self._held = None
+        if self.recovery is not None:
+            self.recovery.reset()
         return self._output(now, Mode.STALE, None, ZERO6)
 
 

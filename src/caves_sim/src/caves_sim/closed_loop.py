@@ -46,6 +46,7 @@ def run(vet: VetConfig, sim: SimConfig, scenario: Scenario, controller: str) -> 
     m = scenario.mission
     robots["asv"].set_path(mission_waypoints(m.type, m.points, m.spacing, m.margin,
                                              planner_area(sim), scenario.asv_initial[:2]))
+    robots["asv"].set_area(planner_area(sim))
     trace = Trace()
     frames = int(round(scenario.duration * sim.camera_rate_hz))
     w, h = vet.camera.width, vet.camera.height
@@ -53,7 +54,7 @@ def run(vet: VetConfig, sim: SimConfig, scenario: Scenario, controller: str) -> 
         t = world.time
         sensors = world.sensors()
         robots["auv"].on_depth(t, t, sensors.auv_depth)
-        robots["auv"].on_attitude(t, t, *sensors.auv_attitude[:2])
+        robots["auv"].on_attitude(t, t, *sensors.auv_attitude)
         robots["asv"].on_pose(t, t, *sensors.asv_pose)
         commands = {}
         for r, other in (("auv", "asv"), ("asv", "auv")):

@@ -17,7 +17,7 @@ from caves_analysis.report import gaps_text, write_report
 from caves_sim.runner import ROOT, RunError, run
 from caves_sim.scenario import load_scenario
 
-SCENARIOS = ("exp1_nominal", "exp2_perturbation", "exp3_lawnmower", "dropout")
+SCENARIOS = ("exp1_nominal", "exp2_perturbation", "exp2_sideways", "exp3_lawnmower", "dropout")
 CONTROLLERS = ("vet", "baseline")
 MAVLINK = "vet via MAVLink"   # the label of exp1 flown through the bridges
 # label in the tables -> (controller, fcu, run directory suffix)
@@ -25,24 +25,45 @@ RUNS = {"vet": ("vet", "ros", "vet"), "baseline": ("baseline", "ros", "baseline"
         MAVLINK: ("vet", "mavlink", "vet_mavlink")}
 
 
+def held_text(held: Optional[bool]) -> str:
+    """yes, NO, or n/a for a claim the run cannot test."""
+    return "n/a" if held is None else ("yes" if held else "NO")
+
+
 def claims(results: Dict[Tuple[str, str], Optional[dict]]) -> List[Tuple[str, Optional[bool], str]]:
-    """The paper's claims, checked against our runs: (claim, held, the numbers)."""
+    """The paper's claims, checked literally against our runs: (claim, held, the numbers); held
+    is None where the run cannot test the claim."""
     def get(s, c):
         return results.get((s, c))
 
     out = []
     vet, base = get("exp2_perturbation", "vet"), get("exp2_perturbation", "baseline")
     if vet and base:
-        out.append(("exp2: VET keeps the formation through the perturbation and recovers",
-                    not vet["formation_broken"] and vet["recovery_time_s"] is not None,
-                    "max %.2f m, back to the pre-perturbation distance %s s after the push"
-                    % (vet["max_projected_distance_m"], "never" if vet["recovery_time_s"] is None
-                       else "%.1f" % vet["recovery_time_s"])))
-        out.append(("exp2: VET is back below 0.6 m within 5 s", vet["time_above_break_s"] <= 5.0,
+        recovered = vet["recovery_time_s"]
+        out.append(("exp2: VET keeps the formation and recovers to the pre-perturbation distance "
+                    "within 5 s (abstract)",
+                    not vet["formation_broken"] and recovered is not None and recovered <= 5.0,
+                    "max %.2f m, back to the pre-perturbation distance %s after the push"
+                    % (vet["max_projected_distance_m"], "never" if recovered is None
+                       else "%.1f s" % recovered)))
+        above = vet["max_projected_distance_m"] > vet["break_distance_m"]
+        out.append(("exp2: VET is back below 0.6 m within 5 s",
+                    vet["time_above_break_s"] <= 5.0 if above else None,
                     "%.1f s above 0.6 m (max %.2f m)" % (vet["time_above_break_s"],
-                                                         vet["max_projected_distance_m"])))
+                                                         vet["max_projected_distance_m"])
+                    if above else "never above 0.6 m (max %.2f m): this run cannot test it"
+                    % vet["max_projected_distance_m"]))
         out.append(("exp2: the baseline breaks beyond 0.6 m", base["formation_broken"],
                     "final %.2f m" % base["final_projected_distance_m"]))
+    side, base = get("exp2_sideways", "vet"), get("exp2_sideways", "baseline")
+    if side and base:
+        out.append(("ours: the exp2 push turned sideways (both views lost) is recovered within 8 s",
+                    not side["formation_broken"] and side["recovery_time_s"] is not None
+                    and side["recovery_time_s"] <= 8.0,
+                    "max %.2f m, recovered %s; the baseline %s" % (
+                        side["max_projected_distance_m"], "never" if side["recovery_time_s"] is None
+                        else "in %.1f s" % side["recovery_time_s"],
+                        "breaks" if base["formation_broken"] else "holds")))
     lawn = get("exp3_lawnmower", "vet")
     if lawn:
         out.append(("exp3: VET completes the lawnmower below 0.2 m",
@@ -87,7 +108,7 @@ def table(results: Dict[Tuple[str, str], Optional[dict]], failures: Dict[Tuple[s
             m["los_lost_s"]["asv"], m["real_time_factor"], gaps_text(m)))
     lines += ["", "| the paper's claim | held | ours |", "|---|---|---|"]
     for claim, held, numbers in claims(results):
-        lines.append("| %s | %s | %s |" % (claim, "yes" if held else "NO", numbers))
+        lines.append("| %s | %s | %s |" % (claim, held_text(held), numbers))
     return "\n".join(lines) + "\n"
 
 

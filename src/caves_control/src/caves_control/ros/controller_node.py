@@ -9,6 +9,8 @@ Publishes   cmd_vel (geometry_msgs/Twist, body frame) and tether_state (caves_ms
             are stale.
 Parameters  ~robot (auv | asv), ~parameter_set (sim | tank), ~vet (config/vet.yaml),
             ~controller (vet | baseline), ~watchdog_rate_hz (10), ~tf_timeout_s (10),
+            S: ~area ([x0, x1, y0, y1] or its YAML text: the planner's area, which the
+            recovery's search keeps to; none: unbounded),
             ~await_self_state_s (0: off). In the lockstep simulation the self-state of an image's
             instant is published just before the image: with this > 0 the node waits up to that
             long (wall) for it before answering, so that arrival order never changes a run.
@@ -20,6 +22,7 @@ from typing import Optional
 
 import numpy as np
 import rospy
+import yaml
 import tf2_ros
 from caves_msgs.msg import Depth, TagDetectionArray, TetherState
 from geometry_msgs.msg import PoseStamped, Twist
@@ -30,7 +33,7 @@ from caves_control.controller import (CONTROLLERS, AsvController, AuvController,
                                       make_controller)
 from caves_control.frames import rotation_from_quaternion, rpy_from_rotation
 from caves_control.ros.startup import BASE_LINK, CAMERA_FRAME, frame, load_validated_config
-from caves_control.tether import Detection, zone_of
+from caves_control.tether import Detection, Mode, zone_of
 
 ROTATION_TOLERANCE = 1e-3
 
@@ -95,6 +98,16 @@ class ControllerNode:
         self.self_state_stamps = {name: -1.0 for name in inputs}
         self.await_self_state = float(rospy.get_param("~await_self_state_s", 0.0))
         self._reported = 0
+        self._mode = Mode.TRACKING
+        area = rospy.get_param("~area", None)
+        if area is not None and isinstance(self.controller, AsvController):
+            area = yaml.safe_load(area) if isinstance(area, str) else area
+            if not (isinstance(area, list) and len(area) == 4
+                    and all(isinstance(v, (int, float)) for v in area)):
+                rospy.logfatal("configuration refused: ~area: expected [x0, x1, y0, y1], got %r",
+                               area)
+                sys.exit(1)
+            self.controller.set_area(area)
         self.cmd_pub = rospy.Publisher("cmd_vel", Twist, queue_size=10)
         self.state_pub = rospy.Publisher("tether_state", TetherState, queue_size=10)
         self.frame_id = frame(robot.namespace, BASE_LINK)
@@ -146,11 +159,12 @@ class ControllerNode:
     def on_imu(self, msg: Imu) -> None:
         q = msg.orientation
         try:
-            roll, pitch, _ = rpy_from_rotation(rotation_from_quaternion(q.x, q.y, q.z, q.w))
+            roll, pitch, yaw = rpy_from_rotation(rotation_from_quaternion(q.x, q.y, q.z, q.w))
         except ValueError:
-            roll = pitch = float("nan")   # rejected and counted by the controller
+            roll = pitch = yaw = float("nan")   # rejected and counted by the controller
         with self.lock:
-            self.controller.on_attitude(msg.header.stamp.to_sec(), rospy.get_time(), roll, pitch)
+            self.controller.on_attitude(msg.header.stamp.to_sec(), rospy.get_time(), roll, pitch,
+                                        yaw)
             self._self_state_arrived("imu", msg.header.stamp.to_sec())
 
     def on_pose(self, msg: PoseStamped) -> None:
@@ -179,6 +193,20 @@ class ControllerNode:
         with self.lock:
             self.controller.set_path(waypoints)
 
+    def _announce(self, mode: Mode) -> None:
+        """Log the recovery's phases as they change (a warning when it gives up)."""
+        if mode == self._mode:
+            return
+        if mode == Mode.PREDICTING:
+            rospy.loginfo("tag lost: driving to where the other robot is predicted to be")
+        elif mode == Mode.SEARCHING:
+            rospy.logwarn("tag not found where predicted: searching around the prediction")
+        elif mode == Mode.RELEASED and self._mode in (Mode.PREDICTING, Mode.SEARCHING):
+            rospy.logwarn("tag not found: recovery gave up, holding station")
+        elif mode == Mode.TRACKING and self._mode in (Mode.PREDICTING, Mode.SEARCHING):
+            rospy.loginfo("tag re-acquired: back to Algorithm I")
+        self._mode = mode
+
     def publish(self, out: ControlOutput, stamp: rospy.Time) -> None:
         t = out.tether
         state = TetherState()
@@ -199,6 +227,7 @@ class ControllerNode:
         state.last_rejection = t.last_rejection
         self.cmd_pub.publish(_twist(out.command))
         self.state_pub.publish(state)
+        self._announce(t.mode)
         if t.rejected_inputs > self._reported:
             self._reported = t.rejected_inputs
             rospy.logwarn_throttle(2.0, "rejected input (%d so far): %s"
