@@ -78,7 +78,10 @@ def test_report_is_self_contained(exp2_bag, tmp_path):
     assert "a claim" in text and "exp2_perturbation" in text
 
 
-def test_campaign_on_a_tiny_grid(tmp_path):
+def test_campaign_on_a_tiny_grid_through_both_engines(tmp_path):
+    """The same two trials (three controllers each) through the in-process engine and through
+    full ROS runs: the same rows, the same verdicts, the same metrics (to 1e-6: the ROS runs
+    equal the in-process loop to 1e-9)."""
     from caves_sim.campaign import variants
     base = yaml.safe_load((SCENARIOS / "exp2_perturbation.yaml").read_text())
     base["duration"] = 20.0
@@ -86,18 +89,31 @@ def test_campaign_on_a_tiny_grid(tmp_path):
     assert variants(base, 3, 5) != variants(base, 3, 6)
     scenario = tmp_path / "short.yaml"
     scenario.write_text(yaml.safe_dump(base))
-    result = subprocess.run([str(ROOT / "caves"), "campaign", str(scenario), "--trials", "2",
-                             "--jobs", "2", "--out", str(tmp_path / "c"), "--seed", "5"],
-                            capture_output=True, text=True, timeout=600)
-    assert result.returncode == 0, result.stdout + result.stderr
-    rows = list(csv.DictReader(open(tmp_path / "c" / "campaign.csv")))
-    assert [(r["trial"], r["controller"]) for r in rows] == [
-        ("0", "vet"), ("0", "baseline"), ("1", "vet"), ("1", "baseline")]
-    assert all(r["status"] == "ok" for r in rows)
+    rows = {}
+    for engine in ("inprocess", "ros"):
+        result = subprocess.run([str(ROOT / "caves"), "campaign", str(scenario), "--trials", "2",
+                                 "--jobs", "2", "--out", str(tmp_path / engine), "--seed", "5",
+                                 "--engine", engine], capture_output=True, text=True, timeout=900)
+        assert result.returncode == 0, result.stdout + result.stderr
+        assert "ETA" in result.stdout and "formation kept in" in result.stdout
+        rows[engine] = list(csv.DictReader(open(tmp_path / engine / "campaign.csv")))
+        assert (tmp_path / engine / "survival.png").stat().st_size > 10000
+    inprocess, ros = rows["inprocess"], rows["ros"]
+    assert [(r["trial"], r["controller"]) for r in inprocess] == [
+        ("0", "vet"), ("0", "vet_paper"), ("0", "baseline"),
+        ("1", "vet"), ("1", "vet_paper"), ("1", "baseline")]
+    assert all(r["status"] == "ok" for r in inprocess + ros)
+    for a, b in zip(inprocess, ros):
+        assert (a["trial"], a["controller"], a["formation_broken"]) == \
+            (b["trial"], b["controller"], b["formation_broken"])
+        assert float(a["max_projected_distance_m"]) == pytest.approx(
+            float(b["max_projected_distance_m"]), abs=1e-6)
+        assert (a["recovery_time_s"] == "") == (b["recovery_time_s"] == "")
+        if a["recovery_time_s"]:
+            assert float(a["recovery_time_s"]) == pytest.approx(float(b["recovery_time_s"]),
+                                                                abs=1e-6)
     trial0 = variants(base, 2, 5)[0]["perturbations"][0]
-    assert float(rows[0]["time_s"]) == trial0["when"]["time"]
-    assert (tmp_path / "c" / "survival.png").stat().st_size > 10000
-    assert "ETA" in result.stdout
+    assert float(inprocess[0]["time_s"]) == trial0["when"]["time"]
 
 
 def test_a_bag_with_an_injected_gap_is_refused_by_the_run_check_and_paired_by_analyze(exp2_bag,

@@ -1,28 +1,41 @@
-"""./caves campaign SCENARIO.yaml --trials N --jobs J --out DIR [--seed S]
+"""./caves campaign SCENARIO.yaml --trials N --jobs J --out DIR [--seed S] [--engine E]
 
 The evidence the paper's single runs lack: N randomised variants of a scenario (perturbation
 magnitude, direction and timing; a camera-dropout burst on U in half of them; the world's seed),
-each run with VET and with the baseline, J at a time, each on its own roscore. Writes
-DIR/campaign.csv (one row per run, failed runs with their log path) and DIR/survival.png
-(formation-survival rate against perturbation size). Reproducible from --seed.
+each run with VET (with its recovery), the paper's VET (recovery off) and the baseline, J at a
+time. Engines: inprocess (default: the same pure classes in one process, caves_sim.closed_loop,
+judged by the same metrics code) or ros (full runs, each on its own roscore). Writes
+DIR/campaign.csv (one row per run, failed runs with their log path), DIR/survival.png
+(formation-survival rate against perturbation size) and a summary (survival with its Wilson 95 %
+interval, recovery time median and p90). Reproducible from --seed.
 """
 import argparse
 import csv
+import json
 import math
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
-from typing import Dict, List
+from typing import Dict, List, Tuple
 
 import numpy as np
 import yaml
 
+from caves_analysis.metrics import MetricParams, metrics_of
+from caves_control.config import parse_config
 from caves_control.validation import ConfigError, load_yaml
-from caves_sim.runner import RunError, run
-from caves_sim.scenario import parse_scenario
+from caves_sim import closed_loop
+from caves_sim.runner import ROOT, RunError, run
+from caves_sim.scenario import load_scenario, parse_scenario
+from caves_sim.sim_config import load_sim_config
 
-CONTROLLERS = ("vet", "baseline")
+# label -> (controller, recovery on): VET as shipped, the paper's VET, the paper's baseline
+CONTROLLERS = {"vet": ("vet", True), "vet_paper": ("vet", False), "baseline": ("baseline", False)}
+COLOURS = {"vet": "tab:blue", "vet_paper": "tab:green", "baseline": "tab:red"}
+ENGINES = ("inprocess", "ros")
+VET_CONFIG = ROOT / "config" / "vet.yaml"
+SIM_CONFIG = ROOT / "config" / "sim.yaml"
 FORCE_RANGE_N = (5.0, 25.0)
 FIELDS = ("trial", "controller", "force_n", "direction_rad", "time_s", "dropout_s", "seed",
           "formation_broken", "max_projected_distance_m", "recovery_time_s", "status")
@@ -50,13 +63,36 @@ def variants(base: Dict, trials: int, seed: int) -> List[Dict]:
     return out
 
 
-def _run_one(path: Path, controller: str, out: Path) -> Dict:
+def vet_config_for(label: str, out: Path) -> Path:
+    """config/vet.yaml with the label's recovery switch, written into ``out``."""
+    tree = load_yaml(str(VET_CONFIG), "VET configuration")
+    tree["recovery"]["enabled"] = CONTROLLERS[label][1]
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "vet.yaml"
+    path.write_text(yaml.safe_dump(tree, sort_keys=False))
+    return path
+
+
+def inprocess_metrics(path: Path, label: str) -> Dict:
+    """One run in this process (caves_sim.closed_loop), judged by the bag's metrics code."""
+    tree = load_yaml(str(VET_CONFIG), "VET configuration")
+    tree["recovery"]["enabled"] = CONTROLLERS[label][1]
+    scenario = load_scenario(str(path))
+    trace = closed_loop.run(parse_config(tree), load_sim_config(str(SIM_CONFIG)), scenario,
+                            CONTROLLERS[label][0])
+    return metrics_of(trace.run_data(), MetricParams(break_distance_m=scenario.break_distance_m))
+
+
+def _run_one(path: Path, label: str, out: Path, engine: str = "inprocess") -> Dict:
     try:
-        m = run(path, controller, out)
+        if engine == "inprocess":
+            m = inprocess_metrics(path, label)
+        else:
+            m = run(path, CONTROLLERS[label][0], out, vet_config=vet_config_for(label, out))
         return {"formation_broken": m["formation_broken"],
                 "max_projected_distance_m": round(m["max_projected_distance_m"], 4),
                 "recovery_time_s": m["recovery_time_s"], "status": "ok"}
-    except (RunError, ConfigError) as error:
+    except (RunError, ConfigError, ValueError) as error:
         return {"formation_broken": "", "max_projected_distance_m": "", "recovery_time_s": "",
                 "status": "failed: %s" % error}
 
@@ -67,7 +103,8 @@ def survival_plot(rows: List[Dict], path: Path, bins: int = 4) -> Path:
     import matplotlib.pyplot as plt
     edges = np.linspace(*FORCE_RANGE_N, bins + 1)
     fig, ax = plt.subplots(figsize=(6, 3.5))
-    for controller, colour in (("vet", "tab:blue"), ("baseline", "tab:red")):
+    for controller in CONTROLLERS:
+        colour = COLOURS[controller]
         rates, centres, counts = [], [], []
         for lo, hi in zip(edges[:-1], edges[1:]):
             done = [r for r in rows if r["controller"] == controller and r["status"] == "ok"
@@ -76,7 +113,9 @@ def survival_plot(rows: List[Dict], path: Path, bins: int = 4) -> Path:
                 rates.append(np.mean([not r["formation_broken"] for r in done]))
                 centres.append((lo + hi) / 2)
                 counts.append(len(done))
-        ax.plot(centres, rates, "o-", color=colour, label=controller)
+        ax.plot(centres, rates, "o-", color=colour, label={
+            "vet": "VET with recovery", "vet_paper": "VET, the paper's (recovery off)",
+            "baseline": "baseline (Yao et al.)"}[controller])
         for x, y, n in zip(centres, rates, counts):
             ax.annotate("n=%d" % n, (x, y), textcoords="offset points", xytext=(0, 6), fontsize=7,
                         ha="center", color=colour)
@@ -91,6 +130,46 @@ def survival_plot(rows: List[Dict], path: Path, bins: int = 4) -> Path:
     return path
 
 
+def wilson(kept: int, n: int, z: float = 1.96) -> Tuple[float, float]:
+    """Wilson score interval of a proportion kept / n (95 % for z = 1.96)."""
+    if n == 0:
+        return (0.0, 1.0)
+    p = kept / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+def summary(rows: List[Dict]) -> Dict[str, Dict]:
+    """Per controller: runs, kept, survival with its Wilson interval, recovery median and p90
+    (over the kept runs that had a perturbation to recover from)."""
+    out = {}
+    for controller in CONTROLLERS:
+        done = [r for r in rows if r["controller"] == controller and r["status"] == "ok"]
+        kept = [r for r in done if not r["formation_broken"]]
+        rec = [float(r["recovery_time_s"]) for r in kept if r["recovery_time_s"] not in (None, "")]
+        low, high = wilson(len(kept), len(done))
+        out[controller] = {
+            "runs": len(done), "kept": len(kept),
+            "survival": len(kept) / len(done) if done else None, "survival_ci95": [low, high],
+            "recovery_median_s": float(np.median(rec)) if rec else None,
+            "recovery_p90_s": float(np.percentile(rec, 90)) if rec else None}
+    return out
+
+
+def summary_lines(s: Dict[str, Dict]) -> List[str]:
+    lines = []
+    for controller, v in s.items():
+        lines.append("%-9s formation kept in %d of %d runs (%s, 95 %% CI %.0f-%.0f %%), recovery "
+                     "median %s, p90 %s" % (
+                         controller, v["kept"], v["runs"],
+                         "-" if v["survival"] is None else "%.0f %%" % (100 * v["survival"]),
+                         100 * v["survival_ci95"][0], 100 * v["survival_ci95"][1],
+                         "-" if v["recovery_median_s"] is None else "%.1f s" % v["recovery_median_s"],
+                         "-" if v["recovery_p90_s"] is None else "%.1f s" % v["recovery_p90_s"]))
+    return lines
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="caves campaign", description=__doc__.splitlines()[2])
     parser.add_argument("scenario", type=Path)
@@ -98,6 +177,8 @@ def main(argv=None) -> int:
     parser.add_argument("--jobs", type=int, default=1)
     parser.add_argument("--out", type=Path, required=True)
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--engine", choices=ENGINES, default="inprocess",
+                        help="inprocess: the pure loop (fast); ros: full ROS runs with bags")
     args = parser.parse_args(argv)
     if args.trials < 1 or args.jobs < 1:
         print("caves campaign: --trials and --jobs must be >= 1", file=sys.stderr)
@@ -125,7 +206,8 @@ def main(argv=None) -> int:
                     "dropout_s": tree["dropouts"][0]["duration"] if tree["dropouts"] else 0.0,
                     "seed": tree["seed"]}
             for controller in CONTROLLERS:
-                future = pool.submit(_run_one, path, controller, trial_dir / controller)
+                future = pool.submit(_run_one, path, controller, trial_dir / controller,
+                                     args.engine)
                 jobs[future] = dict(meta, controller=controller)
         for n, future in enumerate(as_completed(jobs), start=1):
             row = dict(jobs[future], **future.result())
@@ -136,7 +218,7 @@ def main(argv=None) -> int:
                 row["status"] if row["status"] != "ok" else
                 ("broken" if row["formation_broken"] else "kept"),
                 elapsed / n * (len(jobs) - n)), flush=True)
-    rows.sort(key=lambda r: (r["trial"], CONTROLLERS.index(r["controller"])))
+    rows.sort(key=lambda r: (r["trial"], list(CONTROLLERS).index(r["controller"])))
     args.out.mkdir(parents=True, exist_ok=True)
     with open(args.out / "campaign.csv", "w", newline="") as stream:
         writer = csv.DictWriter(stream, fieldnames=FIELDS)
@@ -144,10 +226,9 @@ def main(argv=None) -> int:
         writer.writerows(rows)
     survival_plot(rows, args.out / "survival.png")
     failed = [r for r in rows if r["status"] != "ok"]
-    for controller in CONTROLLERS:
-        done = [r for r in rows if r["controller"] == controller and r["status"] == "ok"]
-        kept = sum(not r["formation_broken"] for r in done)
-        print("%s: formation kept in %d of %d runs" % (controller, kept, len(done)))
+    result = summary(rows)
+    (args.out / "summary.json").write_text(json.dumps(result, indent=2) + "\n")
+    print("\n".join(summary_lines(result)))
     for r in failed:
         print("FAILED trial %d %s: %s" % (r["trial"], r["controller"], r["status"]))
     print("%s, %s" % (args.out / "campaign.csv", args.out / "survival.png"))

@@ -1,21 +1,35 @@
 """The closed loop without ROS: world, cameras and both robots' pure controllers, frame by frame.
 
 The ROS simulation (caves_sim.ros.physics_node with the controller nodes) runs the same world and
-cameras; this in-process loop runs the same controller classes, and serves fast tests and tuning.
+cameras; this in-process loop runs the same controller classes, and serves fast tests, tuning and
+campaigns (`./caves campaign --engine inprocess`): its trace becomes the same RunData a bag gives,
+so the same metrics code judges both.
 """
 from dataclasses import dataclass, field
-from typing import Dict, List
+from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 
 from caves_control.config import VetConfig
 from caves_control.controller import make_controller
 from caves_control.planner import mission_waypoints
-from caves_control.tether import Detection
+from caves_control.tether import Detection, zone_of
+from caves_analysis.run_data import RunData, Tether
 from caves_sim.cameras import Camera
 from caves_sim.scenario import Scenario
 from caves_sim.sim_config import SimConfig
 from caves_sim.world import World
+
+
+ROBOTS = ("auv", "asv")
+
+
+def ros_stamp(t: float) -> float:
+    """t as a controller node sees it: through rospy.Time.from_sec (truncated to whole
+    nanoseconds) and back with to_sec. The same stamps in both engines keep time boundaries such
+    as the grace period's on the same frame."""
+    secs = int(t)
+    return float(secs) + float(int((t - secs) * 1000000000)) / 1e9
 
 
 def planner_area(sim: SimConfig) -> List[float]:
@@ -32,6 +46,25 @@ class Trace:
     asv: List[List[float]] = field(default_factory=list)
     los: Dict[str, List[bool]] = field(default_factory=lambda: {"auv": [], "asv": []})
     commands: Dict[str, List[tuple]] = field(default_factory=lambda: {"auv": [], "asv": []})
+    velocity: Dict[str, List[list]] = field(default_factory=lambda: {"auv": [], "asv": []})
+    force: Dict[str, List[tuple]] = field(default_factory=lambda: {"auv": [], "asv": []})
+    # per robot: (zone, mode, error_x, error_y) of each frame's tether state
+    tether: Dict[str, List[tuple]] = field(default_factory=lambda: {"auv": [], "asv": []})
+    goal: Optional[Tuple[float, float]] = None
+
+    def run_data(self) -> RunData:
+        """The RunData a complete bag of this run would give (ground truth and tether states)."""
+        t = np.array(self.time)
+        eta = {"auv": np.array(self.auv), "asv": np.array(self.asv)}
+        tether = {}
+        for r in ROBOTS:
+            s = np.array(self.tether[r], dtype=float).reshape(-1, 4)
+            tether[r] = Tether(t, s[:, 0].astype(int), np.array(self.los[r], dtype=bool),
+                               s[:, 2:4], s[:, 1].astype(int))
+        return RunData(t, {r: eta[r][:, :3] for r in ROBOTS},
+                       {r: np.array(self.velocity[r]) for r in ROBOTS},
+                       {r: np.array(self.force[r], dtype=float).reshape(-1, 3) for r in ROBOTS},
+                       tether, self.goal, (np.zeros(0), []), (np.zeros(0), []))
 
     def projected_distance(self) -> np.ndarray:
         u, s = np.array(self.auv), np.array(self.asv)
@@ -40,18 +73,19 @@ class Trace:
 
 def run(vet: VetConfig, sim: SimConfig, scenario: Scenario, controller: str) -> Trace:
     world = World(sim, scenario)
-    cameras = {r: Camera(vet, sim.cameras, r, scenario.dropouts) for r in ("auv", "asv")}
+    cameras = {r: Camera(vet, sim.cameras, r, scenario.dropouts) for r in ROBOTS}
     robots = {r: make_controller(vet, r, scenario.parameters, vet.robot(r).camera_mount.rotation,
-                                 controller) for r in ("auv", "asv")}
+                                 controller) for r in ROBOTS}
     m = scenario.mission
-    robots["asv"].set_path(mission_waypoints(m.type, m.points, m.spacing, m.margin,
-                                             planner_area(sim), scenario.asv_initial[:2]))
+    path = mission_waypoints(m.type, m.points, m.spacing, m.margin, planner_area(sim),
+                             scenario.asv_initial[:2])
+    robots["asv"].set_path(path)
     robots["asv"].set_area(planner_area(sim))
-    trace = Trace()
+    trace = Trace(goal=(path[-1][0], path[-1][1]) if path else None)
     frames = int(round(scenario.duration * sim.camera_rate_hz))
     w, h = vet.camera.width, vet.camera.height
     for _ in range(frames):
-        t = world.time
+        t = ros_stamp(world.time)
         sensors = world.sensors()
         robots["auv"].on_depth(t, t, sensors.auv_depth)
         robots["auv"].on_attitude(t, t, *sensors.auv_attitude)
@@ -60,11 +94,16 @@ def run(vet: VetConfig, sim: SimConfig, scenario: Scenario, controller: str) -> 
         for r, other in (("auv", "asv"), ("asv", "auv")):
             cam = cameras[r]
             view = cam.view(world.vehicle(r).eta, world.vehicle(other).eta)
-            dets = cam.detections(view, cam.dropped(t, world.rng), world.rng)
+            dets = cam.detections(view, cam.dropped(world.time, world.rng), world.rng)
             out = robots[r].on_detections(t, t, w, h, [Detection(i, c) for i, c in dets])
             commands[r] = out.command
             trace.los[r].append(out.tether.line_of_sight)
             trace.commands[r].append(out.command)
+            camera = out.tether.camera
+            trace.tether[r].append((int(zone_of(out.tether)[2]), int(out.tether.mode),
+                                    *(camera.error if camera is not None else (0.0, 0.0))))
+            trace.velocity[r].append(list(world.vehicle(r).nu))
+            trace.force[r].append(tuple(world.external_force(r)))
         trace.time.append(t)
         trace.auv.append(list(world.auv.eta))
         trace.asv.append(list(world.asv.eta))

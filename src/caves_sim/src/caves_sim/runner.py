@@ -24,6 +24,7 @@ from caves_analysis.cli import analysis_of
 from caves_analysis.metrics import MetricParams, metrics_of
 from caves_analysis.pairing import check_frames
 from caves_analysis.run_data import PER_FRAME, RunData
+from caves_control.config import load_config
 from caves_control.validation import ConfigError
 from caves_sim.scenario import load_scenario
 
@@ -115,11 +116,13 @@ def verify_frames(run_data: RunData, bag: Path, frames: int, rate_hz: float) -> 
 
 
 def run(scenario_path: Path, controller: str, out: Path, camera_mode: str = "",
-        real_time: bool = False, figures_title: Optional[str] = None, fcu: str = "ros") -> Dict:
+        real_time: bool = False, figures_title: Optional[str] = None, fcu: str = "ros",
+        vet_config: Path = ROOT / "config" / "vet.yaml") -> Dict:
     """One scenario run; metrics.json from its bag. With ``figures_title`` the bag's full analysis
     (figures and PnP reconstruction, caves_analysis.cli) comes with it, from the same reading.
     With fcu="mavlink" the robots fly through their PX4 bridges and fake PX4s, in real time."""
     scenario = load_scenario(str(scenario_path))   # refuses a bad file before anything starts
+    load_config(str(vet_config))
     out.mkdir(parents=True, exist_ok=True)
     logs = out / "logs"
     logs.mkdir(exist_ok=True)
@@ -130,7 +133,8 @@ def run(scenario_path: Path, controller: str, out: Path, camera_mode: str = "",
     started = time.monotonic()
     args = ["scenario:=%s" % scenario_path.resolve(), "controller:=%s" % controller,
             "camera_mode:=%s" % mode, "bag:=%s" % bag.resolve(),
-            "real_time:=%s" % ("true" if real_time else "false"), "fcu:=%s" % fcu]
+            "real_time:=%s" % ("true" if real_time else "false"), "fcu:=%s" % fcu,
+            "vet_config:=%s" % Path(vet_config).resolve()]
     if fcu == "mavlink":
         real_time = True
         args += ["auv_fcu_port:=%d" % free_port(socket.SOCK_DGRAM),
@@ -145,7 +149,7 @@ def run(scenario_path: Path, controller: str, out: Path, camera_mode: str = "",
     if figures_title is None:
         metrics = metrics_of(run_data, MetricParams(break_distance_m=scenario.break_distance_m))
     else:
-        metrics = analysis_of(run_data, out, ROOT / "config" / "vet.yaml",
+        metrics = analysis_of(run_data, out, Path(vet_config),
                               scenario.break_distance_m, figures_title)
     metrics.update({
         "scenario": scenario.name, "controller": controller, "camera_mode": mode,
@@ -171,10 +175,12 @@ def main(argv=None) -> int:
     parser.add_argument("--real-time", action="store_true", help="keep pace with the wall clock")
     parser.add_argument("--fcu", choices=("ros", "mavlink"), default="ros",
                         help="mavlink: through each robot's PX4 bridge and a fake PX4 (real time)")
+    parser.add_argument("--config", type=Path, default=ROOT / "config" / "vet.yaml",
+                        help="the VET configuration (e.g. with recovery.enabled: false)")
     args = parser.parse_args(argv)
     try:
         m = run(args.scenario, args.controller, args.out, args.camera_mode, args.real_time,
-                fcu=args.fcu)
+                fcu=args.fcu, vet_config=args.config)
     except (ConfigError, RunError) as error:
         print("caves run: %s" % error, file=sys.stderr)
         return 1
