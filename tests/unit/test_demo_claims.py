@@ -1,4 +1,6 @@
 """make demo's claims table: each claim judged from the runs' metrics."""
+import pytest
+
 from caves_sim.demo import MAVLINK, claims, directory_name, table
 
 
@@ -65,3 +67,23 @@ def test_the_claims_are_checked_literally():
     above = dict(fast, max_projected_distance_m=0.7, time_above_break_s=3.0)
     assert judged({("exp2_perturbation", "vet"): above,
                    ("exp2_perturbation", "baseline"): base})[below] is True
+
+
+def test_campaign_summary_wilson_interval_and_its_claims():
+    from caves_sim.campaign import summary, wilson
+    low, high = wilson(40, 40)
+    assert low == pytest.approx(0.9124, abs=1e-4) and high == 1.0
+    low, high = wilson(20, 40)
+    assert (low, high) == pytest.approx((0.3520, 0.6480), abs=1e-4)
+    rows = [{"controller": "vet", "status": "ok", "formation_broken": False, "recovery_time_s": r}
+            for r in (4.0, 5.0, 6.0, 9.0, "")] + \
+        [{"controller": "vet_paper", "status": "ok", "formation_broken": True, "recovery_time_s": ""},
+         {"controller": "baseline", "status": "failed: x", "formation_broken": "",
+          "recovery_time_s": ""}]
+    s = summary(rows)
+    assert (s["vet"]["runs"], s["vet"]["kept"], s["vet"]["survival"]) == (5, 5, 1.0)
+    assert s["vet"]["recovery_median_s"] == 5.5 and s["vet"]["recovery_p90_s"] == pytest.approx(8.1)
+    assert s["vet_paper"]["survival"] == 0.0 and s["baseline"]["runs"] == 0
+    held = {c: h for c, h, _ in claims({}, s)}
+    assert held["ours: with the recovery VET keeps the formation in >= 95 % of 5 randomised pushes"]
+    assert held["ours: recovery time p90 <= 6 s over those pushes"] is False

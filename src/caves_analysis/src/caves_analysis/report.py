@@ -58,8 +58,10 @@ def _metrics_rows(rows: Sequence[Tuple[str, Optional[dict]]]) -> str:
 
 
 def write_report(path: Path, scenarios: Dict[str, str], runs: Dict[Key, Tuple[Path, Optional[dict]]],
-                 claims: List[Tuple[str, Optional[bool], str]], failures: Dict[Key, str]) -> Path:
-    """scenarios: name -> description; runs: (scenario, controller) -> (run directory, metrics)."""
+                 claims: List[Tuple[str, Optional[bool], str]], failures: Dict[Key, str],
+                 campaign: Optional[Tuple[Path, List[str], Dict]] = None) -> Path:
+    """scenarios: name -> description; runs: (scenario, controller) -> (run directory, metrics);
+    campaign: (its survival figure, its summary lines, its settings)."""
     parts = ["<!doctype html><html><head><meta charset='utf-8'><title>CAVES: the paper's "
              "experiments in simulation</title><style>%s</style></head><body>" % STYLE,
              "<h1>CAVES: the paper's experiments in simulation, VET against the baseline</h1>",
@@ -84,6 +86,15 @@ def write_report(path: Path, scenarios: Dict[str, str], runs: Dict[Key, Tuple[Pa
                 cells.append("<div><b>%s</b><br>%s</div>" % (c, _img(png) if metrics and png.exists()
                                                              else "no figure"))
             parts.append('<div class="pair">%s</div>' % "".join(cells))
+    if campaign is not None:
+        png, lines, settings = campaign
+        parts.append("<h2>Campaign: survival against push size</h2><p>%d randomised variants of "
+                     "%s (seed %d): a 2 s push on U of 5-25 N in any horizontal direction, in half "
+                     "of them a 1-5 s blackout of U's camera; each run with VET and its recovery, "
+                     "the paper's VET (recovery off) and the baseline.</p>"
+                     % (settings["trials"], html.escape(settings["scenario"]), settings["seed"]))
+        parts.append("<pre>%s</pre>%s" % (html.escape("\n".join(lines)),
+                                          _img(png) if Path(png).exists() else "no figure"))
     parts.append("</body></html>")
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -170,6 +170,52 @@ def summary_lines(s: Dict[str, Dict]) -> List[str]:
     return lines
 
 
+def run_campaign(scenario: Path, trials: int, jobs: int, out: Path, seed: int = 1,
+                 engine: str = "inprocess") -> Tuple[List[Dict], Dict[str, Dict]]:
+    """The campaign's rows and summary; writes campaign.csv, summary.json and survival.png to
+    ``out`` and prints progress. A bad scenario is a ConfigError."""
+    base = load_yaml(str(scenario), "scenario")
+    parse_scenario(base)
+    trees = variants(base, trials, seed)
+    rows: List[Dict] = []
+    jobs_of = {}
+    started = time.monotonic()
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
+        for i, tree in enumerate(trees):
+            trial_dir = out / "trials" / ("trial_%03d" % i)
+            trial_dir.mkdir(parents=True, exist_ok=True)
+            path = trial_dir / "scenario.yaml"
+            path.write_text(yaml.safe_dump(tree, sort_keys=False))
+            p = tree["perturbations"][0]
+            meta = {"trial": i, "force_n": round(math.hypot(*p["force"][:2]), 3),
+                    "direction_rad": round(math.atan2(p["force"][1], p["force"][0]), 3),
+                    "time_s": p["when"]["time"],
+                    "dropout_s": tree["dropouts"][0]["duration"] if tree["dropouts"] else 0.0,
+                    "seed": tree["seed"]}
+            for controller in CONTROLLERS:
+                future = pool.submit(_run_one, path, controller, trial_dir / controller, engine)
+                jobs_of[future] = dict(meta, controller=controller)
+        for n, future in enumerate(as_completed(jobs_of), start=1):
+            row = dict(jobs_of[future], **future.result())
+            rows.append(row)
+            elapsed = time.monotonic() - started
+            print("[%d/%d] trial %d %s: %s (ETA %.0f s)" % (
+                n, len(jobs_of), row["trial"], row["controller"],
+                row["status"] if row["status"] != "ok" else
+                ("broken" if row["formation_broken"] else "kept"),
+                elapsed / n * (len(jobs_of) - n)), flush=True)
+    rows.sort(key=lambda r: (r["trial"], list(CONTROLLERS).index(r["controller"])))
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out / "campaign.csv", "w", newline="") as stream:
+        writer = csv.DictWriter(stream, fieldnames=FIELDS)
+        writer.writeheader()
+        writer.writerows(rows)
+    survival_plot(rows, out / "survival.png")
+    result = summary(rows)
+    (out / "summary.json").write_text(json.dumps(result, indent=2) + "\n")
+    return rows, result
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="caves campaign", description=__doc__.splitlines()[2])
     parser.add_argument("scenario", type=Path)
@@ -184,51 +230,13 @@ def main(argv=None) -> int:
         print("caves campaign: --trials and --jobs must be >= 1", file=sys.stderr)
         return 2
     try:
-        base = load_yaml(str(args.scenario), "scenario")
-        parse_scenario(base)
-        trees = variants(base, args.trials, args.seed)
+        rows, result = run_campaign(args.scenario, args.trials, args.jobs, args.out, args.seed,
+                                    args.engine)
     except ConfigError as error:
         print("caves campaign: %s" % error, file=sys.stderr)
         return 1
-    rows: List[Dict] = []
-    jobs = {}
-    started = time.monotonic()
-    with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        for i, tree in enumerate(trees):
-            trial_dir = args.out / "trials" / ("trial_%03d" % i)
-            trial_dir.mkdir(parents=True, exist_ok=True)
-            path = trial_dir / "scenario.yaml"
-            path.write_text(yaml.safe_dump(tree, sort_keys=False))
-            p = tree["perturbations"][0]
-            meta = {"trial": i, "force_n": round(math.hypot(*p["force"][:2]), 3),
-                    "direction_rad": round(math.atan2(p["force"][1], p["force"][0]), 3),
-                    "time_s": p["when"]["time"],
-                    "dropout_s": tree["dropouts"][0]["duration"] if tree["dropouts"] else 0.0,
-                    "seed": tree["seed"]}
-            for controller in CONTROLLERS:
-                future = pool.submit(_run_one, path, controller, trial_dir / controller,
-                                     args.engine)
-                jobs[future] = dict(meta, controller=controller)
-        for n, future in enumerate(as_completed(jobs), start=1):
-            row = dict(jobs[future], **future.result())
-            rows.append(row)
-            elapsed = time.monotonic() - started
-            print("[%d/%d] trial %d %s: %s (ETA %.0f s)" % (
-                n, len(jobs), row["trial"], row["controller"],
-                row["status"] if row["status"] != "ok" else
-                ("broken" if row["formation_broken"] else "kept"),
-                elapsed / n * (len(jobs) - n)), flush=True)
-    rows.sort(key=lambda r: (r["trial"], list(CONTROLLERS).index(r["controller"])))
-    args.out.mkdir(parents=True, exist_ok=True)
-    with open(args.out / "campaign.csv", "w", newline="") as stream:
-        writer = csv.DictWriter(stream, fieldnames=FIELDS)
-        writer.writeheader()
-        writer.writerows(rows)
-    survival_plot(rows, args.out / "survival.png")
-    failed = [r for r in rows if r["status"] != "ok"]
-    result = summary(rows)
-    (args.out / "summary.json").write_text(json.dumps(result, indent=2) + "\n")
     print("\n".join(summary_lines(result)))
+    failed = [r for r in rows if r["status"] != "ok"]
     for r in failed:
         print("FAILED trial %d %s: %s" % (r["trial"], r["controller"], r["status"]))
     print("%s, %s" % (args.out / "campaign.csv", args.out / "survival.png"))

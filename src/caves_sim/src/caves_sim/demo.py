@@ -14,12 +14,17 @@ from pathlib import Path
 from typing import Dict, List, Optional, Tuple
 
 from caves_analysis.report import gaps_text, write_report
+from caves_control.validation import ConfigError
+from caves_sim.campaign import run_campaign, summary_lines
 from caves_sim.runner import ROOT, RunError, run
 from caves_sim.scenario import load_scenario
 
 SCENARIOS = ("exp1_nominal", "exp2_perturbation", "exp2_sideways", "exp3_lawnmower", "dropout")
 CONTROLLERS = ("vet", "baseline")
 MAVLINK = "vet via MAVLink"   # the label of exp1 flown through the bridges
+# the campaign of the report: randomised exp2 pushes, in process (docs/analysis.md)
+CAMPAIGN = {"scenario": "exp2_perturbation", "trials": 40, "seed": 11}
+SURVIVAL_AIM, RECOVERY_P90_AIM_S = 0.95, 6.0
 # label in the tables -> (controller, fcu, run directory suffix)
 RUNS = {"vet": ("vet", "ros", "vet"), "baseline": ("baseline", "ros", "baseline"),
         MAVLINK: ("vet", "mavlink", "vet_mavlink")}
@@ -30,7 +35,8 @@ def held_text(held: Optional[bool]) -> str:
     return "n/a" if held is None else ("yes" if held else "NO")
 
 
-def claims(results: Dict[Tuple[str, str], Optional[dict]]) -> List[Tuple[str, Optional[bool], str]]:
+def claims(results: Dict[Tuple[str, str], Optional[dict]], campaign: Optional[Dict] = None
+           ) -> List[Tuple[str, Optional[bool], str]]:
     """The paper's claims, checked literally against our runs: (claim, held, the numbers); held
     is None where the run cannot test the claim."""
     def get(s, c):
@@ -81,6 +87,19 @@ def claims(results: Dict[Tuple[str, str], Optional[dict]]) -> List[Tuple[str, Op
     if exp1:
         out.append(("exp1: velocities settle (paper: by 20 s)", exp1["settling_time_s"] <= 20.0,
                     "settled at %.1f s" % exp1["settling_time_s"]))
+    if campaign:
+        v, p = campaign["vet"], campaign["vet_paper"]
+        out.append(("ours: with the recovery VET keeps the formation in >= %.0f %% of %d randomised "
+                    "pushes" % (100 * SURVIVAL_AIM, v["runs"]),
+                    v["survival"] is not None and v["survival"] >= SURVIVAL_AIM,
+                    "%d of %d (95 %% CI %.0f-%.0f %%); the paper's VET %d of %d, the baseline %d of %d"
+                    % (v["kept"], v["runs"], 100 * v["survival_ci95"][0], 100 * v["survival_ci95"][1],
+                       p["kept"], p["runs"], campaign["baseline"]["kept"],
+                       campaign["baseline"]["runs"])))
+        out.append(("ours: recovery time p90 <= %.0f s over those pushes" % RECOVERY_P90_AIM_S,
+                    v["recovery_p90_s"] is not None and v["recovery_p90_s"] <= RECOVERY_P90_AIM_S,
+                    "median %s, p90 %s" % tuple("-" if x is None else "%.1f s" % x for x in
+                                                (v["recovery_median_s"], v["recovery_p90_s"]))))
     mav = get("exp1_nominal", MAVLINK)
     if mav:
         out.append(("ours: exp1 flown through MAVLink (PX4 bridges, fake PX4s) completes too",
@@ -92,7 +111,8 @@ def claims(results: Dict[Tuple[str, str], Optional[dict]]) -> List[Tuple[str, Op
     return out
 
 
-def table(results: Dict[Tuple[str, str], Optional[dict]], failures: Dict[Tuple[str, str], str]) -> str:
+def table(results: Dict[Tuple[str, str], Optional[dict]], failures: Dict[Tuple[str, str], str],
+          campaign: Optional[Dict] = None) -> str:
     lines = ["| scenario | controller | max distance m | final m | formation | recovery s | "
              "mission | LoS lost U / S s | real-time factor | recorded |",
              "|---|---|---|---|---|---|---|---|---|---|"]
@@ -107,7 +127,7 @@ def table(results: Dict[Tuple[str, str], Optional[dict]], failures: Dict[Tuple[s
             "done" if m["mission_completed"] else "not done", m["los_lost_s"]["auv"],
             m["los_lost_s"]["asv"], m["real_time_factor"], gaps_text(m)))
     lines += ["", "| the paper's claim | held | ours |", "|---|---|---|"]
-    for claim, held, numbers in claims(results):
+    for claim, held, numbers in claims(results, campaign):
         lines.append("| %s | %s | %s |" % (claim, held_text(held), numbers))
     return "\n".join(lines) + "\n"
 
@@ -143,7 +163,18 @@ def main(argv=None) -> int:
             results[s, c], failures[s, c] = None, str(error)
             print("    FAILED: %s" % error, flush=True)
         done_sim += durations[s]
-    text = table(results, failures)
+    print("campaign: %(trials)d randomised variants of %(scenario)s, in process" % CAMPAIGN,
+          flush=True)
+    campaign_dir = args.out / "campaign"
+    try:
+        _, campaign = run_campaign(ROOT / "config" / "scenarios" / (CAMPAIGN["scenario"] + ".yaml"),
+                                   CAMPAIGN["trials"], 2, campaign_dir, CAMPAIGN["seed"])
+        print("\n".join(summary_lines(campaign)))
+    except ConfigError as error:
+        campaign = None
+        failures["campaign", "all"] = str(error)
+        print("    campaign FAILED: %s" % error, flush=True)
+    text = table(results, failures, campaign)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "summary.md").write_text(text)
     (args.out / "summary.json").write_text(json.dumps(
@@ -152,7 +183,9 @@ def main(argv=None) -> int:
                  for s in SCENARIOS}
     report = write_report(args.report, scenarios,
                           {k: (args.out / directory_name(*k), v) for k, v in results.items()},
-                          claims(results), failures)
+                          claims(results, campaign), failures,
+                          None if campaign is None else (campaign_dir / "survival.png",
+                                                         summary_lines(campaign), CAMPAIGN))
     print("\n" + text)
     print("runs, bags and metrics in %s; report %s (%.0f s)" % (args.out, report,
                                                              time.monotonic() - started))
