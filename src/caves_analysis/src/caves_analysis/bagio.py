@@ -1,9 +1,10 @@
 """Reading and writing CAVES bags with rosbags: the workspace's own message types are loaded
 from their .msg files (src/caves_msgs/msg) into a ROS 1 typestore, so no ROS install is needed.
 """
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Dict, Iterable, List, Sequence, Tuple
+from typing import Dict, Iterable, Iterator, List, Sequence, Tuple
 
 import numpy as np
 from rosbags.highlevel import AnyReader
@@ -41,14 +42,26 @@ class Series:
     messages: List
 
 
-def read_topics(bag: Path, topics: Sequence[str], required: Iterable[str] = ()) -> Dict[str, Series]:
-    """Every message of ``topics``; a topic in ``required`` that the bag lacks is a BagError."""
+@contextmanager
+def _reader(bag: Path) -> Iterator[AnyReader]:
+    """An open AnyReader; a missing, empty, truncated or foreign file is one BagError naming it."""
     bag = Path(bag)
     if not bag.exists():
         raise BagError("no bag at %s" % bag)
-    store = typestore()
+    try:
+        with AnyReader([bag], default_typestore=typestore()) as reader:
+            yield reader
+    except BagError:
+        raise
+    except Exception as error:   # rosbags raises many kinds on damaged files: all are one answer
+        raise BagError("cannot read %s as a ROS 1 bag: %s" % (bag, str(error).strip() or
+                                                               type(error).__name__)) from error
+
+
+def read_topics(bag: Path, topics: Sequence[str], required: Iterable[str] = ()) -> Dict[str, Series]:
+    """Every message of ``topics``; a topic in ``required`` that the bag lacks is a BagError."""
     out: Dict[str, Tuple[list, list]] = {t: ([], []) for t in topics}
-    with AnyReader([bag], default_typestore=store) as reader:
+    with _reader(bag) as reader:
         present = {c.topic for c in reader.connections}
         missing = sorted(set(required) - present)
         if missing:
@@ -67,11 +80,8 @@ def read_topics(bag: Path, topics: Sequence[str], required: Iterable[str] = ()) 
 def record_times(bag: Path) -> Dict[str, np.ndarray]:
     """Every topic of the bag with the times its messages were recorded (s, sorted): where a
     recorder lost messages, whatever their type."""
-    bag = Path(bag)
-    if not bag.exists():
-        raise BagError("no bag at %s" % bag)
     out: Dict[str, List[int]] = {}
-    with AnyReader([bag], default_typestore=typestore()) as reader:
+    with _reader(bag) as reader:
         for connection, timestamp, _ in reader.messages():
             out.setdefault(connection.topic, []).append(timestamp)
     return {t: np.sort(np.array(v, dtype=np.int64)) * 1e-9 for t, v in sorted(out.items())}
