@@ -67,3 +67,28 @@ def test_sensor_noise_has_the_configured_spread(sim_config):
     depths = np.array([w.sensors().auv_depth for _ in range(2000)])
     assert np.mean(depths) == pytest.approx(-1.0, abs=0.001)
     assert np.std(depths) == pytest.approx(sim_config.sensors.depth_noise_m, rel=0.1)
+
+
+@pytest.mark.parametrize("robot, initial, axis", [
+    ("auv", (10.0, 0.0, -1.0, 0.0, 0.0, 0.0), "x"), ("asv", (0.1, -5.0, 0.0), "y"),
+    ("auv", (0.1, 0.0, -5.0, 0.0, 0.0, 0.0), "z")])
+def test_a_robot_starting_outside_the_tank_is_refused_naming_the_key(sim_config, robot, initial,
+                                                                      axis):
+    from caves_control.validation import ConfigError
+    bad = scenario("exp1_nominal", **{robot + "_initial": initial})
+    with pytest.raises(ConfigError, match=r"%s\.initial: %s = .* is outside the tank, whose %s "
+                                          r"range is \[" % (robot, axis, axis)):
+        World(sim_config, bad)
+
+
+def test_caves_run_refuses_a_scenario_outside_the_tank_before_starting(tmp_path, capsys):
+    import yaml
+    from conftest import ROOT
+    from caves_sim.runner import main
+    tree = yaml.safe_load((ROOT / "config" / "scenarios" / "exp1_nominal.yaml").read_text())
+    tree["auv"]["initial"][0] = 10.0
+    path = tmp_path / "outside.yaml"
+    path.write_text(yaml.safe_dump(tree))
+    assert main([str(path), "--out", str(tmp_path / "o")]) == 1
+    assert "auv.initial: x = 10 is outside the tank" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()

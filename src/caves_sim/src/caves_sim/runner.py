@@ -27,6 +27,8 @@ from caves_analysis.run_data import PER_FRAME, RunData
 from caves_control.config import load_config
 from caves_control.validation import ConfigError
 from caves_sim.scenario import load_scenario
+from caves_sim.sim_config import load_sim_config
+from caves_sim.world import check_in_tank
 
 ROOT = Path(__file__).resolve().parents[4]
 
@@ -122,6 +124,7 @@ def run(scenario_path: Path, controller: str, out: Path, camera_mode: str = "",
     (figures and PnP reconstruction, caves_analysis.cli) comes with it, from the same reading.
     With fcu="mavlink" the robots fly through their PX4 bridges and fake PX4s, in real time."""
     scenario = load_scenario(str(scenario_path))   # refuses a bad file before anything starts
+    check_in_tank(scenario, load_sim_config(str(ROOT / "config" / "sim.yaml")))
     load_config(str(vet_config))
     out.mkdir(parents=True, exist_ok=True)
     logs = out / "logs"

@@ -8,6 +8,7 @@ from typing import Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from caves_control.angles import wrap_angle
+from caves_control.validation import ConfigError
 from caves_sim.scenario import Perturbation, Scenario, triggered
 from caves_sim.sim_config import SimConfig
 from caves_sim.vehicles import Vehicle
@@ -24,6 +25,22 @@ class ActivePerturbation:
         if self.start is not None and time < self.start + self.spec.duration:
             return self.spec.force
         return ZERO3
+
+
+def check_in_tank(scenario: Scenario, config: SimConfig) -> None:
+    """Both robots start inside the tank (within its wall margin; U below the surface and above
+    the floor), or a ConfigError naming the key and the bounds."""
+    tank, m = config.tank, config.tank.wall_margin
+    bounds = {"x": (tank.x[0] + m, tank.x[1] - m), "y": (tank.y[0] + m, tank.y[1] - m),
+              "z": (-tank.depth + m, 0.0)}
+    for robot, initial, axes in (("auv", scenario.auv_initial, "xyz"),
+                                 ("asv", scenario.asv_initial, "xy")):
+        for axis, value in zip(axes, initial):
+            lo, hi = bounds[axis]
+            if not lo <= value <= hi:
+                raise ConfigError("%s.initial: %s = %g is outside the tank, whose %s range is "
+                                  "[%g, %g] inside its %g m wall margin (sim.yaml tank)"
+                                  % (robot, axis, value, axis, lo, hi, m))
 
 
 @dataclass(frozen=True)
@@ -46,6 +63,7 @@ class World:
     thrust: Dict[str, Tuple[float, ...]] = field(init=False)
 
     def __post_init__(self) -> None:
+        check_in_tank(self.scenario, self.config)
         s = self.scenario
         self.auv = Vehicle(self.config.auv, s.auv_initial)
         x, y, yaw = s.asv_initial

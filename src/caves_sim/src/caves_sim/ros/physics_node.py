@@ -56,6 +56,7 @@ class PhysicsNode:
             self.vet = parse_config(rospy.get_param("~vet"))
             self.sim = load_sim_config(rospy.get_param("~sim_config"))
             self.scenario = load_scenario(rospy.get_param("~scenario"))
+            self.world = World(self.sim, self.scenario)
         except (ConfigError, KeyError, OSError) as error:
             rospy.logfatal("physics: configuration refused: %s", error)
             sys.exit(1)
@@ -76,7 +77,6 @@ class PhysicsNode:
             self.fcus = SimulatedFcus(urls)
         self.real_time = rospy.get_param("~real_time", False) or self.fcus is not None
         self.timeout = rospy.get_param("~answer_timeout_s", 10.0)
-        self.world = World(self.sim, self.scenario)
         self.cameras = {r: Camera(self.vet, self.sim.cameras, r, self.scenario.dropouts) for r in ROBOTS}
         self.renderers = ({r: Renderer(self.cameras[r], self.scenario.seed + i)
                            for i, r in enumerate(ROBOTS)} if self.mode == "render" else {})
