@@ -128,5 +128,20 @@ class AuvControllerTest(unittest.TestCase):
         self.self_state.set()
 
 
+    def test_6_a_future_stamped_array_is_refused_and_does_not_latch(self) -> None:
+        """One array stamped 5 s ahead (or at 4e9 s): refused itself; the arrays after it are used."""
+        for future_of in (lambda now: now + rospy.Duration(5.0), lambda _now: rospy.Time(4000000000)):
+            self.reply(self.send([(S_TAG, square(CX, CY - 200.0, 40.0))]))   # full speed right
+            n = len(self.states.snapshot())
+            future = future_of(rospy.Time.now())
+            self.det_pub.publish(detection_array(future, [(S_TAG, square(CX, CY, 40.0))]))
+            self.assertTrue(self.states.wait_for(
+                lambda m: len(m) > n and "stamp in the future" in m[-1].last_rejection))
+            state = self.reply(self.send([(S_TAG, square(CX, CY, 40.0))]))   # centred
+            self.assertEqual(state.mode, TetherState.TRACKING)
+            self.assertAlmostEqual(state.body_command.linear.y, 0.0, places=6)
+        self.assertTrue(all(finite_twist(c) for c in self.cmds.snapshot()))
+
+
 if __name__ == "__main__":
     rostest.rosrun("caves_tests", "auv_controller", AuvControllerTest)

@@ -40,11 +40,11 @@ def test_tracking_gives_the_body_command(auv_end):
 def test_lost_tag_is_held_for_the_grace_period_then_released(auv_end, config):
     grace = config.tether.lost_grace_s
     tracked = seen(auv_end, 1.0, dx=100.0)
-    held = auv_end.update(1.0 + grace / 2, 0.0, W, H, [])
+    held = auv_end.update(1.0 + grace / 2, 1.0 + grace / 2, W, H, [])
     assert held.mode == Mode.HOLDING and held.body == tracked.body
     assert held.time_since_seen_s == pytest.approx(grace / 2)
     assert zone_of(held)[2] == Zone.LOST
-    released = auv_end.update(1.0 + grace + 0.01, 0.0, W, H, [])
+    released = auv_end.update(1.0 + grace + 0.01, 1.0 + grace + 0.01, W, H, [])
     assert released.mode == Mode.RELEASED and released.body == (0.0,) * 6
     # when the tag returns, the rate restarts: no derivative spike from the old position
     back = seen(auv_end, 2.0, dx=-100.0)
@@ -109,3 +109,31 @@ def test_rate_uses_image_stamps(auv_end):
     out = seen(auv_end, 10.1, dx=32.0)      # +0.1 normalised in 0.1 s = 1/s raw, filtered
     alpha = 0.1 / (0.1 + 0.1)
     assert out.camera.error_rate[0] == pytest.approx(alpha * 1.0)
+
+
+def test_a_future_stamped_array_is_refused_and_latches_nothing(auv_end):
+    """One array stamped 5 s (or 4e9 s) ahead used to make every later one 'go backwards' and
+    keep the held full-speed command until then."""
+    for future in (5.0, 4e9):
+        end = TetherEnd(auv_end.law, auv_end.rotation_body_camera, auv_end.tag_id, auv_end.timing)
+        seen(end, 1.0, dx=300.0)                                   # danger zone: full speed
+        bad = end.update(1.0 + future, 1.03, W, H, [Detection(0, square(619.5, 239.5, 40.0))])
+        assert "stamp in the future" in bad.last_rejection and bad.rejected_inputs == 1
+        after = seen(end, 1.07, dx=0.0)                            # the stream goes on
+        assert after.mode == Mode.TRACKING and after.rejected_inputs == 1
+        assert abs(after.body[0]) < 0.01                           # tag centred: no pull
+
+
+def test_a_stream_that_keeps_going_backwards_is_followed_after_the_grace_period(auv_end):
+    """A camera restarted with its clock reset: refused for lost_grace_s, then resynchronised."""
+    grace = auv_end.timing.lost_grace_s
+    seen(auv_end, 100.0, dx=300.0)
+    t = 100.0
+    outs = []
+    for k in range(1, 40):                     # stamps from 5 s on, received on the node's clock
+        t = 100.0 + k / 30.0
+        outs.append(auv_end.update(5.0 + k / 30.0, t, W, H, [Detection(0, square(329.5, 239.5, 40.0))]))
+    refused = [o for o in outs if o.mode != Mode.TRACKING]
+    assert 0 < len(refused) <= int(grace * 30) + 2
+    assert all(o.body[0] == 0.0 or o.mode == Mode.HOLDING for o in refused)
+    assert outs[-1].mode == Mode.TRACKING and "resynchronised" in outs[-1].last_rejection

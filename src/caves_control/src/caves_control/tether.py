@@ -28,6 +28,9 @@ from caves_control.tether_law import CameraCommand, TetherLaw, Zone
 
 # Tolerance for corners on the image border (sub-pixel refinement may land just outside).
 BORDER_TOLERANCE_PX = 1.0
+# An image stamped this far after the node's clock is refused: camera and node share one clock
+# (the robot's), so a later stamp is a broken or hostile publisher, never skew.
+MAX_FUTURE_S = 1.0
 ZERO6 = (0.0,) * 6
 
 
@@ -87,6 +90,8 @@ class TetherEnd:
         self._last_seen: Optional[float] = None
         self._last_received: Optional[float] = None   # receipt time of the last array
         self._held: Optional[TetherOutput] = None
+        self._held_received = -math.inf              # receipt time of the held output
+        self._backwards_since: Optional[float] = None  # receipt time stamps began going back
         self.rejections: Counter = Counter()
         self.last_rejection = ""
 
@@ -135,12 +140,23 @@ class TetherEnd:
             self.reject("image size: %dx%d, configured %dx%d"
                         % (width, height, self.law.width, self.law.height))
             detections = ()
-        if not math.isfinite(stamp) or (self._last_stamp is not None and stamp < self._last_stamp):
-            self.reject("stamp went backwards: %.6f after %.6f" % (stamp, self._last_stamp or 0.0))
-            if self._held is not None:
-                return self._output(self._held.stamp, self._held.mode, self._held.camera,
-                                    self._held.body)
-            return self._output(stamp if math.isfinite(stamp) else 0.0, Mode.RELEASED, None, ZERO6)
+        if not math.isfinite(stamp) or stamp > received + MAX_FUTURE_S:
+            self.reject("stamp in the future: %.6f, the node's clock %.6f" % (stamp, received))
+            return self._refused(received)
+        if self._last_stamp is not None and stamp < self._last_stamp:
+            if self._backwards_since is None:
+                self._backwards_since = received
+            if received - self._backwards_since <= self.timing.lost_grace_s:
+                self.reject("stamp went backwards: %.6f after %.6f" % (stamp, self._last_stamp))
+                return self._refused(received)
+            # still going backwards after the grace period: the clock was reset (a restarted
+            # camera, a bag replayed): follow the new timeline from scratch
+            self.reject("stamps went backwards for %.2f s: resynchronised at %.6f"
+                        % (received - self._backwards_since, stamp))
+            self._rate.reset()
+            self._last_seen = None
+            self._held = None
+        self._backwards_since = None
         self._last_stamp = stamp
         geometry = None
         for detection in detections:
@@ -153,8 +169,17 @@ class TetherEnd:
             self._last_seen = stamp
             self._held = self._output(stamp, Mode.TRACKING, camera,
                                       body_tether_term(self.rotation_body_camera, camera.command))
+            self._held_received = received
             return self._held
         return self._lost(stamp)
+
+    def _refused(self, received: float) -> TetherOutput:
+        """The output for a refused array: the held command within the grace period (by the
+        node's clock), then nothing: a bad stamp never keeps a command alive."""
+        if self._held is not None and received - self._held_received < self.timing.lost_grace_s:
+            return self._output(self._held.stamp, Mode.HOLDING, self._held.camera, self._held.body)
+        stamp = self._last_stamp if self._last_stamp is not None else 0.0
+        return self._output(stamp, Mode.RELEASED, None, ZERO6)
 
     def _lost(self, stamp: float) -> TetherOutput:
         if (self._held is not None and self._last_seen is not None
