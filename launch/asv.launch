@@ -31,7 +31,8 @@
     <arg name="area_command" value="$(dirname)/../scripts/launch_value mission-area $(arg mission)"/>
   </include>
   <group ns="mallard">
-    <node pkg="caves_control" type="mission_planner" name="mission_planner" required="true">
+    <node pkg="caves_control" type="mission_planner" name="mission_planner" required="true"
+          clear_params="true">
       <rosparam command="load" file="$(arg mission)"/>
       <remap from="pose" to="$(arg pose_topic)"/>
     </node>

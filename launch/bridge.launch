@@ -11,7 +11,7 @@
   <arg name="surface_pressure_hpa" default="" doc="'' = the configuration's (0: calibrate at start)"/>
 
   <group ns="$(arg namespace)">
-    <node pkg="caves_bridge" type="fcu_bridge" name="fcu_bridge" output="screen"
+    <node pkg="caves_bridge" type="fcu_bridge" name="fcu_bridge" output="screen" clear_params="true"
           respawn="$(arg respawn)" respawn_delay="2">
       <param name="robot" value="$(arg robot)"/>
       <param name="fcu_url" value="$(arg fcu_url)"/>

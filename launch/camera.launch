@@ -14,7 +14,8 @@
   <group ns="$(arg namespace)">
     <node pkg="nodelet" type="nodelet" name="vision_manager" args="manager" output="screen"
           respawn="$(arg respawn)" respawn_delay="2"/>
-    <node pkg="nodelet" type="nodelet" name="camera" args="load caves_vision/CameraDriver vision_manager"
+    <node pkg="nodelet" type="nodelet" name="camera" clear_params="true"
+          args="load caves_vision/CameraDriver vision_manager"
           output="screen" respawn="$(arg respawn)" respawn_delay="2">
       <param name="device" value="$(arg device)"/>
       <param name="rate_hz" value="$(arg rate_hz)"/>

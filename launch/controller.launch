@@ -19,12 +19,14 @@
     <remap from="/tf" to="tf"/>
     <remap from="/tf_static" to="tf_static"/>
     <remap from="pose" to="$(arg pose_topic)"/>
-    <node pkg="caves_control" type="mounting_tf" name="mounting_tf" required="true">
+    <node pkg="caves_control" type="mounting_tf" name="mounting_tf" required="true"
+          clear_params="true">
       <param name="robot" value="$(arg robot)"/>
       <param name="parameter_set" value="$(arg parameter_set)"/>
       <rosparam command="load" file="$(arg config)" ns="vet"/>
     </node>
     <node pkg="caves_control" type="vet_controller" name="vet_controller" required="true"
+          clear_params="true"
           output="screen">
       <param name="robot" value="$(arg robot)"/>
       <param name="parameter_set" value="$(arg parameter_set)" if="$(eval parameter_set_command == '')"/>

@@ -17,7 +17,7 @@
   <node if="$(eval start_manager and not standalone)" pkg="nodelet" type="nodelet"
         name="$(arg manager)" args="manager" output="screen" respawn="$(arg respawn)"/>
 
-  <node pkg="nodelet" type="nodelet" name="tag_detector" unless="$(arg standalone)"
+  <node pkg="nodelet" type="nodelet" name="tag_detector" unless="$(arg standalone)" clear_params="true"
         args="load caves_vision/TagDetector $(arg manager)" output="screen"
         respawn="$(arg respawn)" respawn_delay="2">
     <rosparam command="load" file="$(arg config)"/>
@@ -31,6 +31,7 @@
   </node>
 
   <node pkg="caves_vision" type="tag_detector_node" name="tag_detector" if="$(arg standalone)"
+        clear_params="true"
         output="screen" respawn="$(arg respawn)" respawn_delay="2">
     <rosparam command="load" file="$(arg config)"/>
     <rosparam param="id_whitelist" subst_value="true">$(arg id_whitelist)</rosparam>

@@ -26,7 +26,8 @@
 
   <param name="/use_sim_time" value="true"/>
 
-  <node pkg="caves_sim" type="physics" name="physics" required="true" output="screen">
+  <node pkg="caves_sim" type="physics" name="physics" required="true" output="screen"
+        clear_params="true">
     <param name="scenario" value="$(arg scenario)"/>
     <param name="sim_config" value="$(arg sim_config)"/>
     <param name="camera_mode" value="$(arg camera_mode)"/>
@@ -72,7 +73,8 @@
     </include>
   </group>
   <group ns="mallard">
-    <node pkg="caves_control" type="mission_planner" name="mission_planner" required="true">
+    <node pkg="caves_control" type="mission_planner" name="mission_planner" required="true"
+          clear_params="true">
       <param name="mission" command="$(arg value) scenario $(arg scenario) mission"/>
       <param name="area" command="$(arg value) planner-area $(arg sim_config)"/>
     </node>

@@ -2,6 +2,7 @@
 """rostest node: vet_controller refuses a bad configuration at start-up, saying why, exit 1."""
 import copy
 import os
+import signal
 import subprocess
 import unittest
 
@@ -11,7 +12,9 @@ import rospy
 import rostest
 import yaml
 
-CONFIG = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "config", "vet.yaml")
+ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..")
+CONFIG = os.path.join(ROOT, "config", "vet.yaml")
+LAUNCH = os.path.join(ROOT, "launch", "controller.launch")
 
 
 class ConfigRefusalTest(unittest.TestCase):
@@ -55,6 +58,41 @@ class ConfigRefusalTest(unittest.TestCase):
 
     def test_unknown_robot_is_refused(self) -> None:
         self.assert_refused(self.start(copy.deepcopy(self.tree), robot="rov"), "robot")
+
+
+    def launch(self, config_tree, what: str) -> str:
+        """roslaunch launch/controller.launch for U with this configuration on the test's master,
+        until it is refused (the launch ends) or comes up (then it is stopped): its output."""
+        path = "/tmp/caves_config_%d_%s.yaml" % (os.getpid(), what)
+        with open(path, "w", encoding="utf-8") as stream:
+            yaml.safe_dump(config_tree, stream)
+        env = dict(os.environ, ROS_MASTER_URI=rosgraph.get_master_uri())
+        launch = subprocess.Popen(["roslaunch", LAUNCH, "robot:=auv", "config:=" + path],
+                                  stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                                  env=env, start_new_session=True)
+        output = []
+        try:
+            for line in launch.stdout:            # ends when the launch does
+                output.append(line)
+                if "ready" in line and "vet_controller for auv" in line:
+                    break
+        finally:
+            if launch.poll() is None:
+                os.killpg(launch.pid, signal.SIGINT)
+            launch.wait(30)
+            os.unlink(path)
+        return "".join(output)
+
+    def test_each_launch_validates_exactly_the_file_it_was_given(self) -> None:
+        """No leftover parameters: a refused launch does not poison the next one, and a key
+        missing from a file is not filled in from an earlier launch."""
+        unknown = copy.deepcopy(self.tree)
+        unknown["tether"]["surprise"] = 1.0
+        self.assertIn("tether.surprise: unknown key", self.launch(unknown, "unknown"))
+        self.assertIn("vet_controller for auv", self.launch(copy.deepcopy(self.tree), "shipped"))
+        missing = copy.deepcopy(self.tree)
+        del missing["tether"]["lost_grace_s"]
+        self.assertIn("tether.lost_grace_s: missing", self.launch(missing, "missing"))
 
 
 if __name__ == "__main__":
