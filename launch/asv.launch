@@ -19,7 +19,7 @@
   <include file="$(dirname)/camera.launch">
     <arg name="robot" value="asv"/>
     <arg name="device" value="$(arg camera_device)"/>
-    <arg name="id_whitelist" value="[1]"/>   <!-- U's tag -->
+    <arg name="vet_config" value="$(arg vet_config)"/>   <!-- the detector reports U's tag -->
     <arg name="respawn" value="$(arg respawn)"/>
   </include>
   <include file="$(dirname)/controller.launch">

@@ -16,7 +16,7 @@
   <include file="$(dirname)/camera.launch">
     <arg name="robot" value="auv"/>
     <arg name="device" value="$(arg camera_device)"/>
-    <arg name="id_whitelist" value="[0]"/>   <!-- S's tag -->
+    <arg name="vet_config" value="$(arg vet_config)"/>   <!-- the detector reports S's tag -->
     <arg name="respawn" value="$(arg respawn)"/>
   </include>
   <include file="$(dirname)/controller.launch">

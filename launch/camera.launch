@@ -7,7 +7,8 @@
   <arg name="camera_info_url" default="file://$(dirname)/../config/cameras/$(arg namespace).yaml"/>
   <arg name="rate_hz" default="30.0"/>
   <arg name="loop" default="false" doc="video files: start again at the end"/>
-  <arg name="id_whitelist" doc="the other robot's tag, e.g. [0]"/>
+  <arg name="vet_config" default="$(dirname)/../config/vet.yaml"
+       doc="the detector reports the other robot's tag, as this file says"/>
   <arg name="detector_config" default="$(dirname)/../config/detector.yaml"/>
   <arg name="respawn" default="false" doc="restart the manager if it dies (true on the robots)"/>
 
@@ -29,7 +30,8 @@
     <include file="$(dirname)/detector.launch">
       <arg name="start_manager" value="false"/>
       <arg name="image" value="camera/image_raw"/>
-      <arg name="id_whitelist" value="$(arg id_whitelist)"/>
+      <arg name="id_whitelist_command"
+           value="$(dirname)/../scripts/launch_value tag-whitelist $(arg vet_config) $(arg robot)"/>
       <arg name="config" value="$(arg detector_config)"/>
       <arg name="respawn" value="$(arg respawn)"/>
     </include>

@@ -14,6 +14,10 @@
   <arg name="area_command" default=""
        doc="S: a command printing the planner's area, which the recovery's search keeps to"/>
 
+  <!-- refused here, a configuration makes roslaunch exit non-zero before any node starts (the
+       nodes check it again themselves) -->
+  <param name="$(arg namespace)/checked_config"
+         command="$(dirname)/../scripts/launch_value check-vet $(arg config) $(arg robot) $(arg namespace)"/>
   <group ns="$(arg namespace)">
     <!-- each robot has its own tf tree, as on its own master: no robot reads the other's -->
     <remap from="/tf" to="tf"/>

@@ -7,6 +7,9 @@
   <arg name="image" default="camera/image_raw" doc="image topic (sensor_msgs/Image)"/>
   <arg name="camera_info" default="camera/camera_info" doc="used with estimate_pose"/>
   <arg name="id_whitelist" default="[]" doc="tag ids to report, e.g. [1]; [] = all"/>
+  <arg name="id_whitelist_command" default=""
+       doc="instead: a command printing them (the robot launch files: launch_value tag-whitelist)"/>
+  <arg name="whitelist_given" default="$(eval id_whitelist_command == '')"/>
   <arg name="config" default="$(dirname)/../config/detector.yaml"/>
   <arg name="threads" default="1"/>
   <arg name="decimate" default="2.0"/>
@@ -21,7 +24,9 @@
         args="load caves_vision/TagDetector $(arg manager)" output="screen"
         respawn="$(arg respawn)" respawn_delay="2">
     <rosparam command="load" file="$(arg config)"/>
-    <rosparam param="id_whitelist" subst_value="true">$(arg id_whitelist)</rosparam>
+    <rosparam if="$(arg whitelist_given)" param="id_whitelist" subst_value="true">$(arg id_whitelist)</rosparam>
+    <param unless="$(arg whitelist_given)" name="id_whitelist" type="yaml"
+           command="$(arg id_whitelist_command)"/>
     <param name="threads" value="$(arg threads)"/>
     <param name="decimate" value="$(arg decimate)"/>
     <param name="roi_tracking" value="$(arg roi_tracking)"/>
@@ -34,7 +39,9 @@
         clear_params="true"
         output="screen" respawn="$(arg respawn)" respawn_delay="2">
     <rosparam command="load" file="$(arg config)"/>
-    <rosparam param="id_whitelist" subst_value="true">$(arg id_whitelist)</rosparam>
+    <rosparam if="$(arg whitelist_given)" param="id_whitelist" subst_value="true">$(arg id_whitelist)</rosparam>
+    <param unless="$(arg whitelist_given)" name="id_whitelist" type="yaml"
+           command="$(arg id_whitelist_command)"/>
     <param name="threads" value="$(arg threads)"/>
     <param name="decimate" value="$(arg decimate)"/>
     <param name="roi_tracking" value="$(arg roi_tracking)"/>

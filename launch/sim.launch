@@ -51,7 +51,7 @@
   <group ns="bluerov" if="$(eval camera_mode != 'geometric')">
     <include file="$(dirname)/detector.launch">
       <arg name="image" value="camera/image_raw"/>
-      <arg name="id_whitelist" value="[0]"/>
+      <arg name="id_whitelist_command" value="$(arg value) tag-whitelist $(arg vet_config) auv"/>
       <arg name="config" value="$(arg detector_config)"/>
     </include>
   </group>
@@ -68,7 +68,7 @@
   <group ns="mallard" if="$(eval camera_mode != 'geometric')">
     <include file="$(dirname)/detector.launch">
       <arg name="image" value="camera/image_raw"/>
-      <arg name="id_whitelist" value="[1]"/>
+      <arg name="id_whitelist_command" value="$(arg value) tag-whitelist $(arg vet_config) asv"/>
       <arg name="config" value="$(arg detector_config)"/>
     </include>
   </group>

@@ -94,3 +94,45 @@ def params_under(params, prefix):
                 node = node.setdefault(part, {})
             node[leaf] = value
     return tree
+
+
+def swapped_config(tmp_path):
+    import yaml
+    tree = yaml.safe_load((ROOT / "config" / "vet.yaml").read_text())
+    tree["auv"]["tag_id"], tree["asv"]["tag_id"] = tree["asv"]["tag_id"], tree["auv"]["tag_id"]
+    path = tmp_path / "swapped.yaml"
+    path.write_text(yaml.safe_dump(tree))
+    return path, tree
+
+
+@pytest.mark.parametrize("robot", sorted(ROBOTS))
+def test_the_detector_reports_the_tag_the_configuration_gives_the_other_robot(robot, tmp_path):
+    """One source for the tag ids: swapped in vet.yaml, the detector's whitelist follows."""
+    import roslaunch.config
+    path = str(ROOT / "launch" / ("%s.launch" % robot))
+    other = "asv" if robot == "auv" else "auv"
+    swapped, tree = swapped_config(tmp_path)
+    for config_file, expected in ((ROOT / "config" / "vet.yaml", None), (swapped, tree)):
+        config = roslaunch.config.load_config_default(
+            [(path, launch_args(robot) + ["vet_config:=%s" % config_file])], None)
+        whitelist = config.params[ROBOTS[robot]["ns"] + "tag_detector/id_whitelist"].value
+        if expected is None:
+            expected = parse_config(params_under({k: p.value for k, p in config.params.items()},
+                                                 ROBOTS[robot]["ns"] + "vet_controller/vet/"))
+            assert whitelist == [expected.robot(other).tag_id]
+        else:
+            assert whitelist == [tree[other]["tag_id"]]
+
+
+@pytest.mark.parametrize("robot", sorted(ROBOTS))
+def test_a_refused_configuration_makes_roslaunch_exit_non_zero_naming_the_key(ros, robot, tmp_path):
+    import yaml
+    tree = yaml.safe_load((ROOT / "config" / "vet.yaml").read_text())
+    tree["tether"]["surprise"] = 1.0
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(yaml.safe_dump(tree))
+    result = subprocess.run(["roslaunch", str(ROOT / "launch" / ("%s.launch" % robot))]
+                            + launch_args(robot) + ["vet_config:=%s" % bad],
+                            capture_output=True, text=True, timeout=120, env=ros)
+    assert result.returncode != 0
+    assert "tether.surprise: unknown key" in result.stdout + result.stderr
