@@ -117,3 +117,32 @@ def test_asv_nan_pose_and_waypoints_are_rejected(asv):
     out = tag(0.0, asv)
     assert all(math.isfinite(v) for v in out.command)
     assert out.tether.rejected_inputs >= 2
+
+
+def test_impossible_finite_self_state_is_rejected_and_the_last_good_sample_kept(auv):
+    auv.on_depth(0.0, 0.0, -0.9)
+    auv.on_attitude(0.0, 0.0, 0.0, 0.0)
+    held = tag(0.05, auv)
+    auv.on_depth(0.1, 0.1, -1e308)                 # one broken reading
+    auv.on_attitude(0.1, 0.1, 1e300, 0.0)
+    out = tag(0.15, auv)
+    assert out.command[2] == pytest.approx(held.command[2])   # depth hold goes on, not 0
+    assert out.tether.rejected_inputs == 2 and "out of range" in out.tether.last_rejection
+
+
+def test_impossible_waypoints_and_poses_are_rejected(asv):
+    asv.on_pose(0.0, 0.0, 0.0, 0.0, 0.0)
+    asv.set_path([(0.0, 3.0, 0.0)])
+    asv.set_path([(1e308, -1e308, 0.0)])
+    out = tag(0.0, asv)
+    assert out.tether.rejected_inputs == 1 and "waypoint out of range" in out.tether.last_rejection
+    assert out.command[1] == pytest.approx(0.1)    # still heading for the good waypoint
+    asv.on_pose(0.1, 0.1, 5e300, 0.0, 0.0)
+    assert "pose out of range" in tag(0.1, asv).tether.last_rejection
+
+
+def test_self_state_stamped_long_ago_is_stale_even_if_just_received(auv):
+    auv.on_depth(-30.0, 30.0, -0.5)                # stamped 30 s before it arrived
+    auv.on_attitude(30.0, 30.0, 0.0, 0.0)
+    out = tag(30.0, auv)
+    assert out.command[2] == 0.0 and "missing self-state: no depth" in out.tether.last_rejection

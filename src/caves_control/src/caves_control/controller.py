@@ -19,6 +19,11 @@ from caves_control.tether import Detection, Mode, TetherEnd, TetherOutput
 from caves_control.tether_law import IbvsLaw, TetherLaw, Zone
 
 CONTROLLERS = ("vet", "baseline")
+# Physically possible self-state (docs/tether_law.md, "Safe reactions"): a finite value beyond
+# these (a 1e308 from a broken driver) is rejected like a NaN.
+MAX_DEPTH_M = 300.0        # deeper than any BlueROV2 goes (rated 100 m, 300 m upgraded)
+MAX_ABOVE_SURFACE_M = 1.0  # a depth sensor reads at most this far above the water
+MAX_POSITION_M = 1000.0    # |x|, |y| of a pose or waypoint in the SLAM map: far beyond any pond
 
 AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 Vector6 = Tuple[float, ...]
@@ -69,8 +74,12 @@ class _RobotController:
         self._missing: Dict[str, bool] = {}
 
     def _fresh(self, name: str, sample: Optional[_Stamped], now: float) -> Optional[_Stamped]:
-        """The sample if it is recent, else None; each change to missing is counted once."""
-        fresh = sample is not None and now - sample.received <= self.robot.self_state_timeout_s
+        """The sample if it is recent, by its receipt and by its own stamp (a sample stamped long
+        ago is as stale as one received long ago), else None; each change to missing is counted
+        once."""
+        timeout = self.robot.self_state_timeout_s
+        fresh = sample is not None and now - sample.received <= timeout \
+            and now - sample.stamp <= timeout
         if not fresh and not self._missing.get(name, False):
             self.tether.reject("missing self-state: no %s for %.2f s"
                                % (name, self.robot.self_state_timeout_s))
@@ -81,6 +90,16 @@ class _RobotController:
         if all(math.isfinite(v) for v in values):
             return True
         self.tether.reject("non-finite %s: %r" % (name, tuple(values)))
+        return False
+
+    def _reject_unless_within(self, name: str, values: Sequence[float], low: float,
+                              high: float) -> bool:
+        """Finite and within [low, high] (physically possible), else rejected and counted."""
+        if not self._reject_unless_finite(name, values):
+            return False
+        if all(low <= v <= high for v in values):
+            return True
+        self.tether.reject("%s out of range [%g, %g]: %r" % (name, low, high, tuple(values)))
         return False
 
     def _subtask(self, tether: TetherOutput, now: float) -> Vector6:
@@ -155,13 +174,15 @@ class AuvController(_RobotController):
         return out
 
     def on_depth(self, stamp: float, received: float, z: float) -> None:
-        if self._reject_unless_finite("depth", (stamp, z)):
+        if self._reject_unless_finite("depth", (stamp,)) and \
+                self._reject_unless_within("depth", (z,), -MAX_DEPTH_M, MAX_ABOVE_SURFACE_M):
             self._depth = _Stamped(stamp, received, (z,))
 
     def on_attitude(self, stamp: float, received: float, roll: float, pitch: float,
                     yaw: float = float("nan")) -> None:
         """yaw (the IMU's heading) is used only by the recovery's dead reckoning."""
-        if self._reject_unless_finite("attitude", (stamp, roll, pitch)):
+        if self._reject_unless_finite("attitude", (stamp,)) and \
+                self._reject_unless_within("attitude", (roll, pitch), -math.pi, math.pi):
             self._attitude = _Stamped(stamp, received, (roll, pitch, yaw))
 
     def _subtask(self, tether: TetherOutput, now: float) -> Vector6:
@@ -189,7 +210,8 @@ class AsvController(_RobotController):
         self.waiting = False
 
     def on_pose(self, stamp: float, received: float, x: float, y: float, yaw: float) -> None:
-        if self._reject_unless_finite("pose", (stamp, x, y, yaw)):
+        if self._reject_unless_finite("pose", (stamp, yaw)) and \
+                self._reject_unless_within("pose", (x, y), -MAX_POSITION_M, MAX_POSITION_M):
             self._pose = _Stamped(stamp, received, (x, y, yaw))
 
     def _own_motion(self, stamp: float, now: float) -> None:
@@ -200,11 +222,14 @@ class AsvController(_RobotController):
 
     def set_area(self, area: Sequence[float]) -> None:
         """The planner's area [x0, x1, y0, y1]: the recovery's search stays inside it."""
-        if len(area) == 4 and self._reject_unless_finite("area", area) and self.tether.recovery:
+        if len(area) == 4 and self.tether.recovery and \
+                self._reject_unless_within("area", area, -MAX_POSITION_M, MAX_POSITION_M):
             self.tether.recovery.area = tuple(float(v) for v in area)
 
     def set_path(self, waypoints: Sequence[Pose2D]) -> None:
-        if all(self._reject_unless_finite("waypoint", w) for w in waypoints):
+        if all(self._reject_unless_finite("waypoint", w[2:]) and
+               self._reject_unless_within("waypoint", w[:2], -MAX_POSITION_M, MAX_POSITION_M)
+               for w in waypoints):
             self.tracker.set_path(waypoints)
 
     def _subtask(self, tether: TetherOutput, now: float) -> Vector6:
