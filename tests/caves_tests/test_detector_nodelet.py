@@ -102,6 +102,30 @@ class DetectorNodeletTest(unittest.TestCase):
         self.assertTrue(self.detections.wait_for(lambda m: answered(m, good) is not None))
         self.assertIsNone(answered(self.detections.snapshot(), bad))
 
+    def test_3b_images_too_small_for_a_tag_do_not_kill_the_manager(self) -> None:
+        """An rgb8 image of width 0 (cvtColor threw, aborting the manager) and mono8 1x1, 640x1,
+        3x3 images (libapriltag segfaulted): skipped, counted in the diagnostics, and the next
+        frame is detected as usual."""
+        def too_small(messages):
+            return sum(int(kv.value) for m in messages for s in m.status
+                       if s.name.endswith("processing time") for kv in s.values
+                       if kv.key == "frames too small for a tag")
+        n = len(self.diagnostics.snapshot())
+        empty = Image()
+        empty.header.stamp, empty.encoding, empty.width, empty.height = rospy.Time.now(), "rgb8", 0, 480
+        self.pub.publish(empty)
+        for shape in ((1, 1), (1, 640), (3, 3), (4, 4)):
+            self.pub.publish(image_msg(np.full(shape, 128, np.uint8), rospy.Time.now()))
+        good = rospy.Time.now() + rospy.Duration(0.01)
+        self.pub.publish(image_msg(frame(5)[0], good))
+        self.assertTrue(self.detections.wait_for(lambda m: answered(m, good) is not None))
+        self.assertEqual(len(answered(self.detections.snapshot(), good).detections), 1)
+        deadline = rospy.get_time() + 10.0
+        while too_small(self.diagnostics.snapshot()[n:]) < 4:   # diagnostics come at 1 Hz
+            self.pub.publish(image_msg(frame(5)[0], rospy.Time.now()))
+            self.assertLess(rospy.get_time(), deadline, "no 'frames too small' in diagnostics")
+            rospy.rostime.wallsleep(0.05)
+
     def test_4_debug_image_only_while_subscribed(self) -> None:
         def statuses(messages):
             return [{kv.key: kv.value for kv in s.values} for m in messages for s in m.status

@@ -84,3 +84,18 @@ def test_unreadable_image_is_an_error_but_the_others_are_read(tmp_path):
 def test_bad_arguments_exit_2_with_a_message(args, message):
     rc, lines, err = detect(*args)
     assert rc == 2 and message in err and not lines
+
+
+def test_images_too_small_for_a_tag_are_skipped_with_a_message(tmp_path):
+    """1x1, 2x2, 640x1 (and 3x3, 4x4 at the default decimation) used to segfault."""
+    paths = []
+    for w, h in ((1, 1), (2, 2), (640, 1), (3, 3), (4, 4)):
+        paths.append(tmp_path / ("%dx%d.png" % (w, h)))
+        cv2.imwrite(str(paths[-1]), np.full((h, w), 128, np.uint8))
+    good = tmp_path / "good.png"
+    image = np.full((200, 200), 128, np.uint8)
+    draw_tag(image, 1, square(100.0, 100.0, 60.0))
+    cv2.imwrite(str(good), image)
+    rc, lines, err = detect(*paths, good)
+    assert rc == 0 and [l["image"] for l in lines] == [str(good)]
+    assert err.count("too small to hold a tag") == len(paths)

@@ -118,6 +118,11 @@ int main(int argc, char** argv) {
     }
     const auto& detections =
         core.detect({image.data, image.cols, image.rows, static_cast<int>(image.step)});
+    if (core.stats().too_small) {
+      std::cerr << "caves detect: " << path << ": " << image.cols << "x" << image.rows
+                << " is too small to hold a tag at decimate " << params.decimate
+                << ": not searched\n";
+    }
     for (const auto& d : detections) {
       std::ostringstream line;
       line.precision(10);

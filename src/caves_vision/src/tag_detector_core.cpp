@@ -163,6 +163,7 @@ bool TagDetectorCore::duplicate(const Detection& candidate) const {
 
 void TagDetectorCore::search(const GrayView& image, int x0, int y0, int w, int h,
                              double decimate) {
+  if (w / decimate < kMinDecimatedSidePx || h / decimate < kMinDecimatedSidePx) return;
   // A window is the same buffer at an offset with the full stride: no copy.
   image_u8_t view = {w, h, image.stride,
                      const_cast<uint8_t*>(image.data) + static_cast<size_t>(y0) * image.stride + x0};
@@ -217,6 +218,13 @@ const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
   stats_ = FrameStats{};
   if (!image.data || image.width <= 0 || image.height <= 0 || image.stride < image.width) {
     tracks_.clear();
+    stats_.too_small = true;
+    return detections_;
+  }
+  if (std::min(image.width, image.height) < kMinImageSidePx ||
+      std::min(image.width, image.height) / params_.decimate < kMinDecimatedSidePx) {
+    tracks_.clear();
+    stats_.too_small = true;
     return detections_;
   }
   // Plan the windows around the predicted centres (last centre + last frame's motion); search

@@ -54,7 +54,7 @@ class TagDetectorNodelet : public nodelet::Nodelet {
   double min_rate_ = 1.0, max_rate_ = 100.0;
   std::unique_ptr<diagnostic_updater::FrequencyStatus> input_rate_, detection_rate_;
   double time_sum_ms_ = 0.0, time_max_ms_ = 0.0;
-  int time_count_ = 0, skipped_ = 0, debug_images_ = 0;
+  int time_count_ = 0, skipped_ = 0, debug_images_ = 0, too_small_ = 0;
 };
 
 namespace {
@@ -141,6 +141,10 @@ void TagDetectorNodelet::on_camera_info(const sensor_msgs::CameraInfoConstPtr& m
 
 bool TagDetectorNodelet::gray_view(const sensor_msgs::Image& msg, GrayView& view) {
   const int w = static_cast<int>(msg.width), h = static_cast<int>(msg.height);
+  if (w <= 0 || h <= 0 || msg.width > 1u << 15 || msg.height > 1u << 15) {
+    NODELET_WARN_THROTTLE(5.0, "TagDetector: %ux%u image skipped", msg.width, msg.height);
+    return false;
+  }
   if (msg.encoding == enc::MONO8) {
     if (msg.step < msg.width || msg.data.size() < static_cast<size_t>(msg.step) * msg.height) {
       NODELET_WARN_THROTTLE(5.0, "TagDetector: mono8 image with inconsistent step/size skipped");
@@ -162,7 +166,13 @@ bool TagDetectorNodelet::gray_view(const sensor_msgs::Image& msg, GrayView& view
     return false;
   }
   const cv::Mat colour(h, w, CV_8UC3, const_cast<uint8_t*>(msg.data.data()), msg.step);
-  cv::cvtColor(colour, gray_, code);  // reuses gray_'s buffer once it has the right size
+  try {
+    cv::cvtColor(colour, gray_, code);  // reuses gray_'s buffer once it has the right size
+  } catch (const cv::Exception& error) {
+    NODELET_WARN_THROTTLE(5.0, "TagDetector: colour conversion failed, frame skipped: %s",
+                          error.what());
+    return false;
+  }
   view = {gray_.data, gray_.cols, gray_.rows, static_cast<int>(gray_.step)};
   return true;
 }
@@ -178,6 +188,13 @@ void TagDetectorNodelet::on_image(const sensor_msgs::ImageConstPtr& msg) {
   }
   const ros::WallTime start = ros::WallTime::now();
   const std::vector<Detection>& detections = core_->detect(view);
+  if (core_->stats().too_small) {
+    ++too_small_;
+    NODELET_WARN_THROTTLE(5.0, "TagDetector: a %dx%d image is too small to hold a tag (at least "
+                          "%d px a side, %.0f after decimation): not searched", view.width,
+                          view.height, caves_vision::kMinImageSidePx,
+                          caves_vision::kMinDecimatedSidePx);
+  }
   caves_msgs::TagDetectionArrayPtr out(new caves_msgs::TagDetectionArray);
   out->header = msg->header;
   out->image_width = msg->width;
@@ -231,8 +248,9 @@ void TagDetectorNodelet::processing_status(diagnostic_updater::DiagnosticStatusW
   status.add("max ms", time_max_ms_);
   status.add("skipped frames (bad encoding or size)", skipped_);
   status.add("debug images", debug_images_);
+  status.add("frames too small for a tag", too_small_);
   time_sum_ms_ = time_max_ms_ = 0.0;
-  time_count_ = skipped_ = debug_images_ = 0;
+  time_count_ = skipped_ = debug_images_ = too_small_ = 0;
 }
 
 }  // namespace caves_vision

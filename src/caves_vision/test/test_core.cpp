@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <random>
 #include <regex>
 #include <sstream>
 #include <stdexcept>
@@ -284,4 +285,46 @@ TEST(RealPhotographs, AtLeast95PercentOfReferenceTagsWithin1px) {
 int main(int argc, char** argv) {
   ::testing::InitGoogleTest(&argc, argv);
   return RUN_ALL_TESTS();
+}
+
+// Images too small to hold a tag crashed libapriltag (apriltag_quad_thresh) at 1x1, 640x1 and,
+// at the default decimation, 3x3 and 4x4: they are now not searched, and said so.
+TEST(Hostile, ImagesTooSmallForATagAreNotSearched) {
+  for (double decimate : {1.0, 2.0, 4.0}) {
+    DetectorParams p;
+    p.decimate = decimate;
+    TagDetectorCore core(p);
+    for (auto [w, h] : std::vector<std::pair<int, int>>{{0, 0}, {1, 1}, {2, 2}, {3, 3}, {4, 4},
+                                                        {640, 1}, {1, 480}, {640, 7}, {15, 15},
+                                                        {17, 5}}) {
+      std::vector<uint8_t> pixels(static_cast<size_t>(std::max(1, w * h)), 128);
+      EXPECT_TRUE(core.detect({pixels.data(), w, h, w}).empty()) << w << "x" << h;
+      EXPECT_TRUE(core.stats().too_small) << w << "x" << h << " at decimate " << decimate;
+    }
+    std::vector<uint8_t> big(640 * 480, 128);
+    core.detect({big.data(), 640, 480, 640});
+    EXPECT_FALSE(core.stats().too_small);
+  }
+}
+
+// Bounded fuzz: random sizes (0-4 px and odd shapes included), strides and random bytes, with
+// and without tracking, never crash; a rendered tag among them is still found afterwards.
+TEST(Hostile, RandomSizesStridesAndBytesNeverCrash) {
+  std::mt19937 rng(12345);
+  std::uniform_int_distribution<int> small(0, 4), side(0, 700), pad(0, 9), byte(0, 255);
+  for (bool tracking : {false, true}) {
+    DetectorParams p;
+    p.roi_tracking = tracking;
+    TagDetectorCore core(p);
+    for (int i = 0; i < 300; ++i) {
+      const int w = i % 3 == 0 ? small(rng) : side(rng), h = i % 3 == 1 ? small(rng) : side(rng) / 2;
+      const int stride = w + pad(rng);
+      std::vector<uint8_t> pixels(static_cast<size_t>(std::max(1, stride * h)));
+      for (auto& v : pixels) v = static_cast<uint8_t>(byte(rng));
+      core.detect({pixels.data(), w, h, stride});
+    }
+    cv::Mat scene = caves_test::blank();
+    caves_test::draw_tag(scene, 0, caves_test::square(320, 240, 80));
+    EXPECT_EQ(core.detect(caves_test::view(scene)).size(), 1u);
+  }
 }

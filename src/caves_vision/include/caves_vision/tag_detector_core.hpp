@@ -73,7 +73,15 @@ struct FrameStats {
   int roi_searches = 0;      // windows searched this frame
   bool full_frame = false;   // whether the full frame was searched
   double roi_area_px = 0.0;  // pixels covered by the windows
+  bool too_small = false;    // the image cannot hold a tag: not searched (no libapriltag call)
 };
+
+// The smallest image side that can hold a tag36h11 with its white margin (10 cells of at least
+// a pixel, and some context): smaller images are not searched.
+constexpr int kMinImageSidePx = 16;
+// libapriltag's quad threshold works on 4x4-pixel tiles of the decimated image and crashes on
+// inputs of less than two tiles: no search runs on a smaller (decimated) window.
+constexpr double kMinDecimatedSidePx = 8.0;
 
 class TagDetectorCore {
  public:
