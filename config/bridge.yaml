@@ -15,3 +15,5 @@ surface_pressure_hpa: 0.0   # 0: calibrate from the first surface_samples (robot
 surface_samples: 20
 system_id: 1                # ours: the vehicle's system id, onboard-computer component
 component_id: 191
+fcu_system_id: 1            # the FCU we obey and command: PX4's MAV_SYS_ID (default 1) and its
+fcu_component_id: 1         # autopilot component; MAVLink from anyone else is ignored, counted

@@ -248,3 +248,47 @@ def test_a_missing_serial_device_is_an_error_and_retried(rig_factory):
                        "an ERROR on diagnostics")
     assert "cannot open the FCU link" in error[2] and "ttyCAVES_none" in error[2]
     assert rig.bridge.poll() is None   # still running, retrying
+
+
+def test_mavlink_from_another_system_is_ignored_and_counted(rig):
+    """A second vehicle (system 2, armed, rolled over) on the bridge's UDP port: its heartbeat,
+    attitude and pressure are not used, no datagram is sent to it, the counter shows it."""
+    import socket
+    rig.await_link()
+    rig.command((0.05, 0.0, 0.0))
+    rogue = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    rogue.bind(("127.0.0.1", 0))
+    rogue.setblocking(False)
+
+    class Out:
+        def write(self, data):
+            rogue.sendto(data, ("127.0.0.1", rig.port))
+
+    mav = mavlink.MAVLink(Out(), srcSystem=2, srcComponent=1)
+    received = bytearray()
+    deadline = time.monotonic() + 3.0
+    try:
+        while time.monotonic() < deadline:
+            mav.heartbeat_send(mavlink.MAV_TYPE_SUBMARINE, mavlink.MAV_AUTOPILOT_PX4,
+                               mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+                               | mavlink.MAV_MODE_FLAG_SAFETY_ARMED, px4.custom_mode(6), 4)
+            mav.attitude_send(0, 1.0, 0.5, 2.0, 0.0, 0.0, 0.0)
+            mav.scaled_pressure2_send(0, 2000.0, 0.0, 2000)
+            try:
+                while True:
+                    received += rogue.recv(65536)
+            except BlockingIOError:
+                pass
+            time.sleep(0.05)
+    finally:
+        rogue.close()
+    diag = await_true(lambda: rig.diagnostic() if int(rig.diagnostic()[3]["foreign_messages"]) > 0
+                      else None, 5.0, "foreign messages counted")
+    assert diag[3]["armed"] == "False" and diag[3]["fcu"] == "1/1"
+    assert diag[3]["mode"] != "OFFBOARD"            # the rogue claimed OFFBOARD (custom mode 6)
+    imu = rig.latest.get("imu")
+    assert imu is not None and abs(imu.orientation.x) < 0.1   # not the rogue's 1 rad roll
+    assert len(received) == 0, "the bridge sent %d bytes to the other system" % len(received)
+    setpoints = rig.record.events("setpoint")
+    assert setpoints and all(near(e["v"][:1], [0.05]) or e["v"] == [0.0, 0.0, 0.0]
+                             for e in setpoints[-20:])

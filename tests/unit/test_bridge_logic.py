@@ -145,7 +145,9 @@ def test_bad_fcu_urls_are_refused(bridge_tree, url, message):
     ("setpoint_rate_hz", 5.0, "bridge.setpoint_rate_hz: must be >= 10"),
     ("cmd_vel_timeout_s", 0.0, "bridge.cmd_vel_timeout_s: must be > 0"),
     ("pressure_message", "VFR_HUD", "bridge.pressure_message: expected one of"),
-    ("system_id", 300, "must be <= 255"),
+    ("system_id", 300, r"bridge.system_id: must be in \[1, 255\]"),
+    ("fcu_system_id", 0, "bridge.fcu_system_id: expected an integer >= 1"),
+    ("fcu_component_id", 191, "the bridge cannot have the FCU's ids"),
     ("surface_pressure_hpa", -1.0, "bridge.surface_pressure_hpa: must be >= 0"),
     ("setpoint_hz", 20.0, "bridge.setpoint_hz: unknown key")])
 def test_bad_bridge_settings_are_refused_by_name(bridge_tree, key, value, message):

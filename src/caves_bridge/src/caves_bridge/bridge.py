@@ -34,13 +34,16 @@ class FcuBridge:
         self.reconnects = 0
         self.setpoints_sent = 0
         self.stream_start: Optional[float] = None    # first setpoint since the link came up
-        self.target = (1, 1)                           # FCU system and component, from its heartbeat
+        self.target = (config.fcu_system_id, config.fcu_component_id)   # the only FCU we obey
+        self.foreign_messages = 0                      # MAVLink from any other system, ignored
         self.fcu_mode, self.armed = "", False
         self.start = clock()
         self._next_setpoint = self._next_heartbeat = self._next_open = self.start
         self._send_lock = threading.Lock()
         self._changed = threading.Condition()          # heartbeats and acks, for the services
         self._acks: Dict[int, int] = {}
+        self._foreign_senders: set = set()
+        self._fcu_address = None                       # udpin: where the FCU's datagrams come from
 
     # -- connection --------------------------------------------------------------------------
     def _open(self, now: float) -> None:
@@ -80,8 +83,13 @@ class FcuBridge:
             self.log("error", "FCU link read failed: %s" % error)
             msg, self.open_error = None, str(error)
         now = self.clock()
-        if msg is not None:
-            self._handle(msg, now)
+        if msg is not None and msg.get_type() != "BAD_DATA":
+            from_fcu = (msg.get_srcSystem(), msg.get_srcComponent()) == self.target
+            self._answer_only_the_fcu(from_fcu)
+            if from_fcu:
+                self._handle(msg, now)
+            else:
+                self._foreign(msg)
         if self.link.update(now) == "lost":
             self.stream_start = None
             self.log("error", "FCU heartbeat lost for over %.1f s on %s: no setpoints until it "
@@ -118,13 +126,35 @@ class FcuBridge:
         if self.stream_start is None:
             self.stream_start = now
 
+    def _answer_only_the_fcu(self, from_fcu: bool) -> None:
+        """pymavlink's udpin sends to every address it has heard from: once the FCU's address is
+        known (the sender of its latest datagram), send to it alone."""
+        clients = getattr(self.conn, "clients", None)
+        alive = getattr(self.conn, "clients_last_alive", None)
+        if not clients or alive is None:
+            return
+        if from_fcu:
+            self._fcu_address = max(clients, key=lambda a: alive.get(a, 0.0))
+        if self._fcu_address is not None:
+            clients.intersection_update({self._fcu_address})
+
+    def _foreign(self, msg) -> None:
+        """A message from another system or component on the link: never used, counted, and
+        reported once per sender (a second vehicle, a GCS, or someone spoofing)."""
+        self.foreign_messages += 1
+        sender = (msg.get_srcSystem(), msg.get_srcComponent())
+        if sender not in self._foreign_senders:
+            self._foreign_senders.add(sender)
+            self.log("warn", "ignoring MAVLink from system %d component %d (%s): only the FCU "
+                     "%d/%d is obeyed" % (sender[0], sender[1], msg.get_type(), self.target[0],
+                                          self.target[1]))
+
     def _handle(self, msg, now: float) -> None:
         kind = msg.get_type()
         if kind == "HEARTBEAT":
             if msg.autopilot == mavlink.MAV_AUTOPILOT_INVALID:   # a GCS or another computer
                 return
             with self._changed:
-                self.target = (msg.get_srcSystem(), msg.get_srcComponent())
                 self.fcu_mode, self.armed = px4.mode_name(msg.custom_mode), px4.is_armed(msg.base_mode)
                 was_up = self.link.state == UP
                 if self.link.beat(now) == "recovered":
@@ -221,7 +251,8 @@ class FcuBridge:
                   "pressure_rejected": str(self.depth.rejected),
                   "surface_pressure_hpa": ("calibrating" if not self.depth.calibrated
                                            else "%.2f" % self.depth.surface_hpa),
-                  "heartbeat_losses": str(self.link.losses), "reconnects": str(self.reconnects)}
+                  "heartbeat_losses": str(self.link.losses), "reconnects": str(self.reconnects),
+                  "fcu": "%d/%d" % self.target, "foreign_messages": str(self.foreign_messages)}
         if self.open_error:
             return "error", "cannot open the FCU link: %s" % self.open_error, values
         if self.link.state != UP:

@@ -10,7 +10,7 @@ KEYS = ("setpoint_rate_hz", "heartbeat_rate_hz", "cmd_vel_timeout_s", "fcu_timeo
         "reconnect_period_s", "offboard_stream_s", "command_timeout_s", "pressure_message",
         "attitude_rate_hz", "pressure_rate_hz",
         "water_density_kg_m3", "surface_pressure_hpa", "surface_samples", "system_id",
-        "component_id")
+        "component_id", "fcu_system_id", "fcu_component_id")
 _NETWORK = re.compile(r"^(udpin|udpout|udp|tcp|tcpin):[^:]+:(\d+)$")
 _SERIAL = re.compile(r"^(/dev/[^:,]+)(?:[:,](\d+))?$")
 
@@ -34,6 +34,8 @@ class BridgeConfig:
     surface_samples: int
     system_id: int
     component_id: int
+    fcu_system_id: int         # the only system and component whose MAVLink is used
+    fcu_component_id: int
 
 
 def parse_fcu_url(url: Any, baud: Any) -> tuple:
@@ -69,11 +71,14 @@ def parse_bridge_config(node: Mapping[str, Any], fcu_url: Any, baud: Any = 92160
     if node["pressure_message"] not in PRESSURE_MESSAGES:
         raise ConfigError("bridge.pressure_message: expected one of %s, got %r"
                           % (", ".join(PRESSURE_MESSAGES), node["pressure_message"]))
-    system_id = integer(node, "system_id", "bridge", minimum=1)
-    component_id = integer(node, "component_id", "bridge", minimum=1)
-    if system_id > 255 or component_id > 255:
-        raise ConfigError("bridge.system_id, bridge.component_id: must be <= 255")
+    ids = {}
+    for key in ("system_id", "component_id", "fcu_system_id", "fcu_component_id"):
+        ids[key] = integer(node, key, "bridge", minimum=1)
+        if ids[key] > 255:
+            raise ConfigError("bridge.%s: must be in [1, 255], got %d" % (key, ids[key]))
+    if (ids["system_id"], ids["component_id"]) == (ids["fcu_system_id"], ids["fcu_component_id"]):
+        raise ConfigError("bridge.component_id: the bridge cannot have the FCU's ids")
     return BridgeConfig(fcu_url=device, baud=rate, pressure_message=node["pressure_message"],
                         surface_pressure_hpa=surface or None,
                         surface_samples=integer(node, "surface_samples", "bridge", minimum=1),
-                        system_id=system_id, component_id=component_id, **values)
+                        **ids, **values)
