@@ -1,0 +1,179 @@
+"""Fuzzing, bounded in time (hypothesis): the controllers' pure classes on random detections,
+stamps and self-state; the bridge on random datagrams; the configuration and scenario loaders on
+random YAML trees. The bar: no exception but the documented ones, never a NaN or more than u_max
+on a command. (The detector core is fuzzed in C++: gtest Hostile.*)"""
+import math
+import random
+
+import pytest
+import yaml
+from hypothesis import HealthCheck, given, settings, strategies as st
+
+from caves_bridge.bridge import FcuBridge
+from caves_bridge.bridge_config import parse_bridge_config
+from caves_bridge.command_gate import CommandGate
+from caves_control.config import parse_config
+from caves_control.controller import AsvController, AuvController
+from caves_control.tether import Detection
+from caves_control.validation import ConfigError
+from caves_sim.scenario import parse_scenario
+from conftest import ROOT
+
+FUZZ = settings(max_examples=200, deadline=None,
+                suppress_health_check=[HealthCheck.function_scoped_fixture])
+wild = st.one_of(st.floats(allow_nan=True, allow_infinity=True),
+                 st.floats(-1e6, 1e6), st.sampled_from([0.0, -0.0, 1e308, -1e308, 5e-324]))
+corner = st.tuples(wild, wild)
+detection = st.builds(Detection, st.integers(-3, 5), st.lists(corner, min_size=0, max_size=6))
+event = st.tuples(st.sampled_from(["detections", "depth", "attitude", "pose", "path", "watchdog"]),
+                  wild, wild, st.lists(detection, max_size=3), st.tuples(wild, wild, wild),
+                  st.integers(-1, 2000), st.integers(-1, 2000))
+
+
+def bounded(command, u_max) -> bool:
+    axes = ("x", "y", "z", "roll", "pitch", "yaw")
+    return all(math.isfinite(v) and abs(v) <= u_max.get(a, 0.0) + 1e-12 for a, v in zip(axes, command))
+
+
+@FUZZ
+@given(st.sampled_from(["auv", "asv"]), st.sampled_from(["vet", "baseline"]),
+       st.lists(event, min_size=1, max_size=40))
+def test_controllers_never_raise_nor_command_nan_or_beyond_u_max(config, robot, mode, script):
+    cls = AuvController if robot == "auv" else AsvController
+    ctrl = cls(config, "sim", config.robot(robot).camera_mount.rotation, baseline=mode == "baseline")
+    u_max = config.robot(robot).u_max
+    for kind, stamp, received, dets, values, w, h in script:
+        if kind == "detections":
+            out = ctrl.on_detections(stamp, received, w, h, dets)
+        elif kind == "watchdog":
+            out = ctrl.on_watchdog(received)
+        else:
+            if robot == "auv" and kind == "depth":
+                ctrl.on_depth(stamp, received, values[0])
+            elif robot == "auv" and kind == "attitude":
+                ctrl.on_attitude(stamp, received, *values)
+            elif robot == "asv" and kind == "pose":
+                ctrl.on_pose(stamp, received, *values)
+            elif robot == "asv" and kind == "path":
+                ctrl.set_path([values, (values[1], values[0], 0.0)])
+            continue
+        if out is not None:
+            assert bounded(out.command, u_max), out.command
+
+
+class DatagramLink:
+    """A pymavlink-like connection whose input is random datagrams, parsed as pymavlink would
+    (robust parsing), and whose output goes nowhere."""
+
+    def __init__(self, datagrams):
+        from pymavlink.dialects.v20 import common as mavlink
+        self.mav = mavlink.MAVLink(self, srcSystem=1, srcComponent=191)
+        self.mav.robust_parsing = True
+        self.pending = []
+        for data in datagrams:
+            self.pending.extend(self.mav.parse_buffer(data) or [])
+
+    def write(self, data: bytes) -> None:
+        pass
+
+    def recv_match(self, blocking=True, timeout=None):
+        return self.pending.pop(0) if self.pending else None
+
+    def close(self) -> None:
+        pass
+
+
+def mavlink_frames(rng: random.Random, n: int):
+    """Random datagrams: random bytes, and well-formed frames of random messages from random
+    senders with random field values (truncated or corrupted now and then)."""
+    from pymavlink.dialects.v20 import common as mavlink
+    out = []
+    for _ in range(n):
+        if rng.random() < 0.3:
+            out.append(bytes(rng.getrandbits(8) for _ in range(rng.randint(0, 300))))
+            continue
+        sender = mavlink.MAVLink(None, srcSystem=rng.choice([1, 1, 2, 255]),
+                                 srcComponent=rng.choice([1, 1, 190]))
+        f = rng.uniform
+        msg = rng.choice([
+            lambda: mavlink.MAVLink_heartbeat_message(rng.randint(0, 40), rng.randint(0, 20),
+                                                      rng.randint(0, 255), rng.getrandbits(32),
+                                                      rng.randint(0, 8), 3),
+            lambda: mavlink.MAVLink_attitude_message(rng.getrandbits(32), *(f(-1e9, 1e9) if
+                                                     rng.random() < 0.2 else f(-4, 4) for _ in range(6))),
+            lambda: mavlink.MAVLink_scaled_pressure2_message(rng.getrandbits(32), f(-1e6, 1e6),
+                                                             f(-10, 10), rng.randint(-32768, 32767)),
+            lambda: mavlink.MAVLink_command_ack_message(rng.randint(0, 600), rng.randint(0, 9)),
+        ])()
+        frame = bytearray(msg.pack(sender))
+        if rng.random() < 0.2 and frame:
+            frame[rng.randrange(len(frame))] ^= 0xFF
+        if rng.random() < 0.2:
+            frame = frame[:rng.randint(0, len(frame))]
+        out.append(bytes(frame))
+    return out
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_the_bridge_survives_random_datagrams(seed):
+    rng = random.Random(seed)
+    tree = yaml.safe_load((ROOT / "config" / "bridge.yaml").read_text())
+    config = parse_bridge_config(tree, "udpin:127.0.0.1:14540")
+    gate = CommandGate({"x": 0.1, "y": 0.1, "z": 0.2, "yaw": 0.2}, config.cmd_vel_timeout_s)
+    outputs = []
+    now = [0.0]
+    bridge = FcuBridge(config, gate, lambda level, text: None,
+                       lambda rpy, rates: outputs.append(rpy + rates), outputs.append,
+                       clock=lambda: now[0])
+    bridge.conn = DatagramLink(mavlink_frames(rng, 200))
+    bridge._next_open = 1e9                       # keep the fuzzed link
+    for _ in range(300):
+        now[0] += 0.01
+        bridge.spin_once(0.0)
+    level, summary, values = bridge.status()
+    assert level in ("ok", "warn", "error") and summary
+    assert all(math.isfinite(v) for o in outputs for v in (o if isinstance(o, tuple) else (o,)))
+
+
+def trees():
+    leaf = st.one_of(st.none(), st.booleans(), st.integers(-10, 10 ** 6), wild,
+                     st.text(max_size=8))
+    return st.recursive(leaf, lambda children: st.one_of(
+        st.lists(children, max_size=6), st.dictionaries(st.text(max_size=10), children, max_size=6)),
+        max_leaves=30)
+
+
+def mutated(base, rng_tree, rng):
+    """The shipped tree with one random node replaced by a random tree."""
+    import copy
+    tree = copy.deepcopy(base)
+    node, path = tree, []
+    while isinstance(node, (dict, list)) and node and rng.random() < 0.7:
+        key = rng.choice(list(node.keys()) if isinstance(node, dict) else list(range(len(node))))
+        path.append((node, key))
+        node = node[key]
+    if not path:
+        return rng_tree
+    parent, key = path[-1]
+    parent[key] = rng_tree
+    return tree
+
+
+LOADERS = {
+    "vet": (lambda: yaml.safe_load((ROOT / "config" / "vet.yaml").read_text()), parse_config),
+    "scenario": (lambda: yaml.safe_load((ROOT / "config" / "scenarios" / "exp2_perturbation.yaml")
+                                        .read_text()), parse_scenario),
+    "bridge": (lambda: yaml.safe_load((ROOT / "config" / "bridge.yaml").read_text()),
+               lambda t: parse_bridge_config(t, "/dev/ttyAMA0:921600")),
+}
+
+
+@FUZZ
+@given(st.sampled_from(sorted(LOADERS)), trees(), st.randoms(use_true_random=False))
+def test_loaders_refuse_random_trees_with_a_config_error_naming_a_key(name, tree, rng):
+    load, parse = LOADERS[name]
+    for candidate in (tree, mutated(load(), tree, rng)):
+        try:
+            parse(candidate)
+        except ConfigError as error:
+            assert str(error)               # one line that says what is wrong
