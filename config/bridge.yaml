@@ -17,3 +17,5 @@ system_id: 1                # ours: the vehicle's system id, onboard-computer co
 component_id: 191
 fcu_system_id: 1            # the FCU we obey and command: PX4's MAV_SYS_ID (default 1) and its
 fcu_component_id: 1         # autopilot component; MAVLink from anyone else is ignored, counted
+signing_key: ""             # MAVLink 2 signing: the 32-byte key shared with PX4, as 64 hex
+                            # digits; "" = unsigned (docs/security.md)

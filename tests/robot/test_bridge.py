@@ -292,3 +292,29 @@ def test_mavlink_from_another_system_is_ignored_and_counted(rig):
     setpoints = rig.record.events("setpoint")
     assert setpoints and all(near(e["v"][:1], [0.05]) or e["v"] == [0.0, 0.0, 0.0]
                              for e in setpoints[-20:])
+
+
+KEY = "a5" * 32   # a test key: 32 bytes
+
+
+def signed_bridge_config(tmp_path):
+    config = tmp_path / "bridge.yaml"
+    config.write_text((ROOT / "config" / "bridge.yaml").read_text().replace(
+        'signing_key: ""', 'signing_key: "%s"' % KEY))
+    return str(config)
+
+
+def test_mavlink_2_signing_links_signed_peers_and_refuses_the_unsigned(rig_factory, tmp_path):
+    """With signing_key set, a fake PX4 with the same key links up and gets setpoints; one
+    without it is refused: no link, its messages counted as unsigned."""
+    signed = rig_factory(fake_args=["--signing-key", KEY], bridge_config=signed_bridge_config(tmp_path))
+    signed.await_link()
+    signed.command((0.05, 0.0, 0.0))
+    signed.await_setpoint(lambda e: near(e["v"][:1], [0.05]), "a signed setpoint arriving")
+    assert signed.diagnostic()[3]["signing"] == "on"
+    signed.close()
+    unsigned = rig_factory(bridge_config=signed_bridge_config(tmp_path))
+    diag = await_true(lambda: unsigned.diagnostic() if unsigned.diagnostic()
+                      and int(unsigned.diagnostic()[3]["unsigned_rejected"]) > 5 else None,
+                      15.0, "unsigned messages refused")
+    assert diag[3]["link"] != "up" and diag[1] == 2       # an error: no FCU heartbeat

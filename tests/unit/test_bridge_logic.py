@@ -149,6 +149,9 @@ def test_bad_fcu_urls_are_refused(bridge_tree, url, message):
     ("fcu_system_id", 0, "bridge.fcu_system_id: expected an integer >= 1"),
     ("fcu_component_id", 191, "the bridge cannot have the FCU's ids"),
     ("surface_pressure_hpa", -1.0, "bridge.surface_pressure_hpa: must be >= 0"),
+    ("signing_key", "abc", "bridge.signing_key: expected 64 hex digits"),
+    ("signing_key", "zz" * 32, "bridge.signing_key: expected 64 hex digits"),
+    ("signing_key", 12, "bridge.signing_key: expected 64 hex digits"),
     ("setpoint_hz", 20.0, "bridge.setpoint_hz: unknown key")])
 def test_bad_bridge_settings_are_refused_by_name(bridge_tree, key, value, message):
     bridge_tree[key] = value

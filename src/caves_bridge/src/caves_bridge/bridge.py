@@ -36,6 +36,7 @@ class FcuBridge:
         self.stream_start: Optional[float] = None    # first setpoint since the link came up
         self.target = (config.fcu_system_id, config.fcu_component_id)   # the only FCU we obey
         self.foreign_messages = 0                      # MAVLink from any other system, ignored
+        self.unsigned_rejected = 0                     # with signing: refused messages
         self.fcu_mode, self.armed = "", False
         self.start = clock()
         self._next_setpoint = self._next_heartbeat = self._next_open = self.start
@@ -54,7 +55,7 @@ class FcuBridge:
             self.reconnects += 1
         try:
             self.conn = px4.connect(self.config.fcu_url, self.config.baud, self.config.system_id,
-                                    self.config.component_id)
+                                    self.config.component_id, self.config.signing_key)
             self.open_error = ""
         except (OSError, ValueError) as error:   # serial.SerialException is an OSError
             if str(error) != self.open_error:
@@ -83,7 +84,10 @@ class FcuBridge:
             self.log("error", "FCU link read failed: %s" % error)
             msg, self.open_error = None, str(error)
         now = self.clock()
-        if msg is not None and msg.get_type() != "BAD_DATA":
+        if msg is not None and msg.get_type() == "BAD_DATA":
+            if "signature" in str(getattr(msg, "reason", "")):
+                self.unsigned_rejected += 1     # unsigned or badly signed, with signing on
+        elif msg is not None:
             from_fcu = (msg.get_srcSystem(), msg.get_srcComponent()) == self.target
             self._answer_only_the_fcu(from_fcu)
             if from_fcu:
@@ -252,7 +256,9 @@ class FcuBridge:
                   "surface_pressure_hpa": ("calibrating" if not self.depth.calibrated
                                            else "%.2f" % self.depth.surface_hpa),
                   "heartbeat_losses": str(self.link.losses), "reconnects": str(self.reconnects),
-                  "fcu": "%d/%d" % self.target, "foreign_messages": str(self.foreign_messages)}
+                  "fcu": "%d/%d" % self.target, "foreign_messages": str(self.foreign_messages),
+                  "signing": "on" if self.config.signing_key else "off",
+                  "unsigned_rejected": str(self.unsigned_rejected)}
         if self.open_error:
             return "error", "cannot open the FCU link: %s" % self.open_error, values
         if self.link.state != UP:

@@ -10,7 +10,7 @@ KEYS = ("setpoint_rate_hz", "heartbeat_rate_hz", "cmd_vel_timeout_s", "fcu_timeo
         "reconnect_period_s", "offboard_stream_s", "command_timeout_s", "pressure_message",
         "attitude_rate_hz", "pressure_rate_hz",
         "water_density_kg_m3", "surface_pressure_hpa", "surface_samples", "system_id",
-        "component_id", "fcu_system_id", "fcu_component_id")
+        "component_id", "fcu_system_id", "fcu_component_id", "signing_key")
 _NETWORK = re.compile(r"^(udpin|udpout|udp|tcp|tcpin):[^:]+:(\d+)$")
 _SERIAL = re.compile(r"^(/dev/[^:,]+)(?:[:,](\d+))?$")
 
@@ -36,6 +36,7 @@ class BridgeConfig:
     component_id: int
     fcu_system_id: int         # the only system and component whose MAVLink is used
     fcu_component_id: int
+    signing_key: Optional[bytes]   # MAVLink 2 signing key, None: unsigned
 
 
 def parse_fcu_url(url: Any, baud: Any) -> tuple:
@@ -78,7 +79,13 @@ def parse_bridge_config(node: Mapping[str, Any], fcu_url: Any, baud: Any = 92160
             raise ConfigError("bridge.%s: must be in [1, 255], got %d" % (key, ids[key]))
     if (ids["system_id"], ids["component_id"]) == (ids["fcu_system_id"], ids["fcu_component_id"]):
         raise ConfigError("bridge.component_id: the bridge cannot have the FCU's ids")
+    key = node["signing_key"]
+    if not isinstance(key, str) or (key and not re.fullmatch(r"[0-9a-fA-F]{64}", key)):
+        raise ConfigError("bridge.signing_key: expected 64 hex digits (a 32-byte key) or \"\", "
+                          "got %s" % ("a string of %d characters" % len(key)
+                                      if isinstance(key, str) else repr(key)))
     return BridgeConfig(fcu_url=device, baud=rate, pressure_message=node["pressure_message"],
+                        signing_key=bytes.fromhex(key) if key else None,
                         surface_pressure_hpa=surface or None,
                         surface_samples=integer(node, "surface_samples", "bridge", minimum=1),
                         **ids, **values)

@@ -69,8 +69,9 @@ class FakePx4:
                  surface_hpa: float = 1013.25, water_density: float = 997.0,
                  offboard_stream_s: float = 1.0, offboard_loss_s: float = 0.5,
                  attitude_rate_hz: float = 10.0, pressure_rate_hz: float = 1.0,
-                 record: Optional[IO[str]] = None, clock: Callable[[], float] = time.monotonic) -> None:
-        self.conn = px4.connect(url, 0, system_id, mavlink.MAV_COMP_ID_AUTOPILOT1)
+                 record: Optional[IO[str]] = None, clock: Callable[[], float] = time.monotonic,
+                 signing_key: Optional[bytes] = None) -> None:
+        self.conn = px4.connect(url, 0, system_id, mavlink.MAV_COMP_ID_AUTOPILOT1, signing_key)
         self.vehicle_type = VEHICLE_TYPES[vehicle]
         self.water = DepthFromPressure(water_density, surface_hpa)
         self.rules = OffboardRules(offboard_stream_s, offboard_loss_s)
@@ -214,13 +215,15 @@ def main(argv=None) -> int:
     parser.add_argument("--surface-hpa", type=float, default=1013.25)
     parser.add_argument("--record", help="write what arrives and the vehicle's truth as JSON lines")
     parser.add_argument("--rate-hz", type=float, default=100.0, help="loop rate")
+    parser.add_argument("--signing-key", default="", help="MAVLink 2 signing key, 64 hex digits")
     args = parser.parse_args(argv)
     stop = []
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.append(True))
     record = open(args.record, "a", encoding="utf-8") if args.record else None
     try:
-        fake = FakePx4(args.url, args.vehicle, args.system_id, args.surface_hpa, record=record)
+        fake = FakePx4(args.url, args.vehicle, args.system_id, args.surface_hpa, record=record,
+                       signing_key=bytes.fromhex(args.signing_key) if args.signing_key else None)
         vehicle = IdealVehicle(args.vehicle, args.start_depth)
         period, last = 1.0 / args.rate_hz, time.monotonic()
         while not stop:

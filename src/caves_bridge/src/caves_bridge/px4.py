@@ -1,6 +1,6 @@
 """What CAVES uses of MAVLink and PX4: frames, the setpoint type mask, PX4's custom modes."""
 import os
-from typing import Dict
+from typing import Dict, Optional
 
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -51,9 +51,15 @@ RESULTS: Dict[int, str] = {mavlink.MAV_RESULT_ACCEPTED: "ACCEPTED",
                            mavlink.MAV_RESULT_FAILED: "FAILED"}
 
 
-def connect(device: str, baud: int, system_id: int, component_id: int, **kwargs):
-    """A pymavlink connection speaking MAVLink 2 with the common dialect (PX4's)."""
+def connect(device: str, baud: int, system_id: int, component_id: int,
+            signing_key: Optional[bytes] = None, **kwargs):
+    """A pymavlink connection speaking MAVLink 2 with the common dialect (PX4's); with a
+    signing_key (32 bytes) every message sent is signed and unsigned or badly signed ones are
+    refused (they arrive as BAD_DATA)."""
     os.environ["MAVLINK20"] = "1"   # read by pymavlink when it loads the dialect
     from pymavlink import mavutil
-    return mavutil.mavlink_connection(device, baud=baud or 57600, source_system=system_id,
+    conn = mavutil.mavlink_connection(device, baud=baud or 57600, source_system=system_id,
                                       source_component=component_id, dialect="common", **kwargs)
+    if signing_key is not None:
+        conn.setup_signing(signing_key, sign_outgoing=True, allow_unsigned_callback=None)
+    return conn
