@@ -54,11 +54,11 @@ install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
-  # The real photographs live beside the repository, in ../shared (CAVES_SHARED_DIR overrides).
-  get_filename_component(CAVES_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../../../shared" ABSOLUTE)
+  # The real photographs are the repository's test data (tests/data; CAVES_TEST_DATA_DIR overrides).
+  get_filename_component(CAVES_TEST_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../../tests/data" ABSOLUTE)
   catkin_add_gtest(gtest_tag_detector_core test/test_core.cpp)
   target_compile_definitions(gtest_tag_detector_core PRIVATE
-    CAVES_DEFAULT_SHARED_DIR="${CAVES_SHARED_DIR}")
+    CAVES_DEFAULT_TEST_DATA_DIR="${CAVES_TEST_DATA_DIR}")
   target_link_libraries(gtest_tag_detector_core ${PROJECT_NAME}_core apriltag::apriltag
     ${OpenCV_LIBS})
 endif()

@@ -12,7 +12,7 @@ from conftest import ROOT
 
 from caves_vision.tag_image import draw_tag, square  # noqa: E402  (devel space, after make setup)
 
-SHARED = ROOT.parent / "shared" / "data" / "apriltag-upstream"
+PHOTOS = ROOT / "tests" / "data" / "apriltag-upstream"   # CC BY-SA 2.0: README.md beside them
 KEYS = {"image", "id", "corners", "centre", "side_px", "diagonal_px", "yaw_rad",
         "decision_margin", "hamming"}
 
@@ -45,8 +45,8 @@ def test_rendered_tags_are_reported_in_a_b_c_d_order(tmp_path):
 
 
 def test_real_photographs_match_the_reference():
-    photos = sorted(SHARED.glob("*.jpg"))
-    assert len(photos) == 3, "the photographs are read from ../shared/data/apriltag-upstream"
+    photos = sorted(PHOTOS.glob("*.jpg"))
+    assert len(photos) == 3, "the photographs are read from tests/data/apriltag-upstream"
     rc, lines, _ = detect("--decimate", "1", "--no-refine-edges", *photos)
     assert rc == 0
     matched = total = 0

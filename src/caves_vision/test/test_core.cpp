@@ -228,11 +228,11 @@ TEST(Pose, TranslationFromARenderedPinholeView) {
   EXPECT_NEAR(ds[0].translation[2], z, 0.02);
 }
 
-// ---- The AprilTag library's own photographs (../shared/data/apriltag-upstream) ----
+// ---- The AprilTag library's own photographs (tests/data/apriltag-upstream, CC BY-SA 2.0) ----
 
-std::string shared_dir() {
-  const char* env = std::getenv("CAVES_SHARED_DIR");
-  return env ? env : CAVES_DEFAULT_SHARED_DIR;
+std::string test_data_dir() {
+  const char* env = std::getenv("CAVES_TEST_DATA_DIR");
+  return env ? env : CAVES_DEFAULT_TEST_DATA_DIR;
 }
 
 std::vector<Quad> read_reference(const std::string& path) {
@@ -254,7 +254,7 @@ std::vector<Quad> read_reference(const std::string& path) {
 }
 
 TEST(RealPhotographs, AtLeast95PercentOfReferenceTagsWithin1px) {
-  const std::string dir = shared_dir() + "/data/apriltag-upstream/";
+  const std::string dir = test_data_dir() + "/apriltag-upstream/";
   const std::vector<std::string> names = {"33369213973_9d9bb4cc96_c", "34085369442_304b6bafd9_c",
                                           "34139872896_defdb2f8d9_c"};
   DetectorParams p = untracked(1.0);  // as the reference was made: decimate 1, no edge refinement
