@@ -1,4 +1,4 @@
-"""./caves campaign SCENARIO.yaml --trials N --jobs J --out DIR [--seed S] [--engine E]
+"""./caves campaign SCENARIO.yaml --trials N --jobs J --out DIR [--seed S] [--engine E] [--cluster A]
 
 The evidence the paper's single runs lack: N randomised variants of a scenario (perturbation
 magnitude, direction and timing; a camera-dropout burst on U in half of them; the world's seed),
@@ -7,7 +7,10 @@ time. Engines: inprocess (default: the same pure classes in one process, caves_s
 judged by the same metrics code) or ros (full runs, each on its own roscore). Writes
 DIR/campaign.csv (one row per run, failed runs with their log path), DIR/survival.png
 (formation-survival rate against perturbation size) and a summary (survival with its Wilson 95 %
-interval, recovery time median and p90). Reproducible from --seed.
+interval, recovery time median and p90). Reproducible from --seed: each trial carries its own
+seed, so the results are the same whatever the engine, the worker count or the order runs finish
+in. --cluster tcp://HOST:PORT sends the runs to a Dask scheduler. Rerun with the same --out to
+resume an interrupted campaign: finished runs are kept, not rerun.
 """
 import argparse
 import csv
@@ -17,7 +20,7 @@ import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
-from typing import Dict, List, Tuple
+from typing import Dict, List, Optional, Set, Tuple, Union
 
 import numpy as np
 import yaml
@@ -73,21 +76,24 @@ def vet_config_for(label: str, out: Path) -> Path:
     return path
 
 
-def inprocess_metrics(path: Path, label: str) -> Dict:
-    """One run in this process (caves_sim.closed_loop), judged by the bag's metrics code."""
+def inprocess_metrics(scenario_file: Union[Path, Dict], label: str) -> Dict:
+    """One run in this process (caves_sim.closed_loop), judged by the bag's metrics code; the
+    scenario as a file or as its tree (what a cluster's worker is sent)."""
     tree = load_yaml(str(VET_CONFIG), "VET configuration")
     tree["recovery"]["enabled"] = CONTROLLERS[label][1]
-    scenario = load_scenario(str(path))
+    scenario = parse_scenario(scenario_file) if isinstance(scenario_file, dict) \
+        else load_scenario(str(scenario_file))
     trace = closed_loop.run(parse_config(tree), load_sim_config(str(SIM_CONFIG)), scenario,
                             CONTROLLERS[label][0])
     return metrics_of(trace.run_data(), MetricParams(break_distance_m=scenario.break_distance_m))
 
 
-def _run_one(path: Path, label: str, out: Path, engine: str = "inprocess") -> Dict:
+def _run_one(path: Union[Path, Dict], label: str, out: Path, engine: str = "inprocess") -> Dict:
     try:
         if engine == "inprocess":
             m = inprocess_metrics(path, label)
         else:
+            assert isinstance(path, Path), "the ros engine runs scenario files"
             m = run(path, CONTROLLERS[label][0], out, vet_config=vet_config_for(label, out))
         return {"formation_broken": m["formation_broken"],
                 "max_projected_distance_m": round(m["max_projected_distance_m"], 4),
@@ -170,17 +176,85 @@ def summary_lines(s: Dict[str, Dict]) -> List[str]:
     return lines
 
 
+MANIFEST = "campaign.json"   # what a campaign directory holds: resumed only for the same one
+
+
+def _typed(row: Dict) -> Dict:
+    """A campaign.csv row read back with the types the runs gave it."""
+    out = dict(row)
+    for key in ("trial", "seed"):
+        out[key] = int(row[key])
+    for key in ("force_n", "direction_rad", "time_s", "dropout_s"):
+        out[key] = float(row[key])
+    if row["status"] == "ok":
+        out["formation_broken"] = row["formation_broken"] == "True"
+        out["max_projected_distance_m"] = float(row["max_projected_distance_m"])
+        out["recovery_time_s"] = float(row["recovery_time_s"]) if row["recovery_time_s"] else None
+    return out
+
+
+def _resume(out: Path, manifest: Dict) -> List[Dict]:
+    """The finished runs of the same campaign already in ``out`` (none for a new directory); a
+    directory holding another campaign is refused rather than mixed."""
+    path, csv_path = out / MANIFEST, out / "campaign.csv"
+    if path.exists():
+        if json.loads(path.read_text()) != manifest:
+            raise ConfigError("%s holds another campaign (scenario or seed differ): choose "
+                              "another --out" % out)
+        if csv_path.exists():
+            with open(csv_path, newline="") as stream:
+                return [_typed(r) for r in csv.DictReader(stream) if r["status"] == "ok"]
+    out.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n")
+    return []
+
+
+class _Pool:
+    """Where runs go: a local process pool, or a Dask cluster's scheduler (in-process runs only:
+    the scenario is sent as its tree, so workers need the same checkout, not the same disk)."""
+
+    def __init__(self, jobs: int, cluster: Optional[str]) -> None:
+        self.client = None
+        if cluster:
+            from distributed import Client
+            self.client = Client(cluster, timeout=30)
+            self.client.wait_for_workers(1, timeout=120)
+            self.executor = self.client.get_executor(pure=False)
+        else:
+            self.executor = ProcessPoolExecutor(max_workers=jobs)
+
+    def close(self) -> None:
+        self.executor.shutdown(wait=True)
+        if self.client is not None:
+            self.client.close()
+
+
 def run_campaign(scenario: Path, trials: int, jobs: int, out: Path, seed: int = 1,
-                 engine: str = "inprocess") -> Tuple[List[Dict], Dict[str, Dict]]:
-    """The campaign's rows and summary; writes campaign.csv, summary.json and survival.png to
-    ``out`` and prints progress. A bad scenario is a ConfigError."""
+                 engine: str = "inprocess", cluster: Optional[str] = None
+                 ) -> Tuple[List[Dict], Dict[str, Dict]]:
+    """The campaign's rows and summary; writes campaign.csv (row by row as runs finish, so an
+    interrupted campaign resumes from it without rerunning finished runs), summary.json and
+    survival.png to ``out`` and prints progress. A bad scenario is a ConfigError."""
+    if cluster and engine != "inprocess":
+        raise ConfigError("--cluster runs the in-process engine only (ros runs need a roscore "
+                          "and shared storage per worker)")
     base = load_yaml(str(scenario), "scenario")
     parse_scenario(base)
     trees = variants(base, trials, seed)
-    rows: List[Dict] = []
+    rows = [r for r in _resume(out, {"scenario": base, "seed": seed}) if r["trial"] < trials]
+    done: Set[Tuple[int, str]] = {(r["trial"], r["controller"]) for r in rows}
+    if done:
+        print("resuming: %d of %d runs already in %s" % (len(done), trials * len(CONTROLLERS),
+                                                         out / "campaign.csv"), flush=True)
+    csv_path = out / "campaign.csv"
+    with open(csv_path, "w", newline="") as stream:        # the finished rows, then the new ones
+        writer = csv.DictWriter(stream, fieldnames=FIELDS)
+        writer.writeheader()
+        writer.writerows(rows)
+    pool = _Pool(jobs, cluster)
     jobs_of = {}
     started = time.monotonic()
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
+    try:
         for i, tree in enumerate(trees):
             trial_dir = out / "trials" / ("trial_%03d" % i)
             trial_dir.mkdir(parents=True, exist_ok=True)
@@ -193,20 +267,28 @@ def run_campaign(scenario: Path, trials: int, jobs: int, out: Path, seed: int = 
                     "dropout_s": tree["dropouts"][0]["duration"] if tree["dropouts"] else 0.0,
                     "seed": tree["seed"]}
             for controller in CONTROLLERS:
-                future = pool.submit(_run_one, path, controller, trial_dir / controller, engine)
+                if (i, controller) in done:
+                    continue
+                future = pool.executor.submit(_run_one, tree if cluster else path, controller,
+                                              trial_dir / controller, engine)
                 jobs_of[future] = dict(meta, controller=controller)
-        for n, future in enumerate(as_completed(jobs_of), start=1):
-            row = dict(jobs_of[future], **future.result())
-            rows.append(row)
-            elapsed = time.monotonic() - started
-            print("[%d/%d] trial %d %s: %s (ETA %.0f s)" % (
-                n, len(jobs_of), row["trial"], row["controller"],
-                row["status"] if row["status"] != "ok" else
-                ("broken" if row["formation_broken"] else "kept"),
-                elapsed / n * (len(jobs_of) - n)), flush=True)
+        with open(csv_path, "a", newline="") as stream:
+            writer = csv.DictWriter(stream, fieldnames=FIELDS)
+            for n, future in enumerate(as_completed(jobs_of), start=1):
+                row = dict(jobs_of[future], **future.result())
+                rows.append(row)
+                writer.writerow(row)
+                stream.flush()
+                elapsed = time.monotonic() - started
+                print("[%d/%d] trial %d %s: %s (ETA %.0f s)" % (
+                    n, len(jobs_of), row["trial"], row["controller"],
+                    row["status"] if row["status"] != "ok" else
+                    ("broken" if row["formation_broken"] else "kept"),
+                    elapsed / n * (len(jobs_of) - n)), flush=True)
+    finally:
+        pool.close()
     rows.sort(key=lambda r: (r["trial"], list(CONTROLLERS).index(r["controller"])))
-    out.mkdir(parents=True, exist_ok=True)
-    with open(out / "campaign.csv", "w", newline="") as stream:
+    with open(csv_path, "w", newline="") as stream:
         writer = csv.DictWriter(stream, fieldnames=FIELDS)
         writer.writeheader()
         writer.writerows(rows)
@@ -225,14 +307,16 @@ def main(argv=None) -> int:
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--engine", choices=ENGINES, default="inprocess",
                         help="inprocess: the pure loop (fast); ros: full ROS runs with bags")
+    parser.add_argument("--cluster", metavar="tcp://HOST:PORT",
+                        help="a running Dask scheduler (docs/campaigns.md); default: local processes")
     args = parser.parse_args(argv)
     if args.trials < 1 or args.jobs < 1:
         print("caves campaign: --trials and --jobs must be >= 1", file=sys.stderr)
         return 2
     try:
         rows, result = run_campaign(args.scenario, args.trials, args.jobs, args.out, args.seed,
-                                    args.engine)
-    except ConfigError as error:
+                                    args.engine, args.cluster)
+    except (ConfigError, OSError) as error:
         print("caves campaign: %s" % error, file=sys.stderr)
         return 1
     print("\n".join(summary_lines(result)))
