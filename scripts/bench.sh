@@ -4,7 +4,8 @@
 #     decimate 1/2, threads 1/2, rendered sequence and real photographs);
 #  2. ../shared/bench/detector_bench.py: the TagDetector nodelet measured from outside, as a user
 #     sees it (recall, latency, CPU per frame of the manager), for the configurations below;
-#  3. the simulator's real-time factor on exp3 (the lawnmower) in both camera modes;
+#  3. the simulator's real-time factor on exp3 (the lawnmower) in both camera modes, through ROS
+#     and in process (the campaigns' engine, bench_inprocess.py);
 #  4. the PX4 bridge: cmd_vel to setpoint latency, setpoint rate and jitter, CPU (bench_bridge.py).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -13,7 +14,7 @@ shared="${CAVES_SHARED_DIR:-$(cd .. && pwd)/shared}"
 mkdir -p out/bench
 
 echo "== detector core (out/bench/detector_core.json)"
-devel/lib/caves_vision/bench_detector out/bench/detector_core.json "$shared"
+devel/lib/caves_vision/bench_detector out/bench/detector_core.json tests   # tests/data/...
 
 harness="$shared/bench/detector_bench.py"
 if [ ! -f "$harness" ]; then
@@ -35,6 +36,8 @@ for mode in geometric render; do
     --out "out/bench/sim_$mode" > /dev/null
   cp "out/bench/sim_$mode/metrics.json" "out/bench/sim_$mode.json"
 done
+echo "== in-process loop, real-time factor per core (out/bench/inprocess.json)"
+python scripts/bench_inprocess.py out/bench/inprocess.json > /dev/null
 echo "== PX4 bridge against a fake PX4 over UDP (out/bench/bridge.json)"
 python scripts/bench_bridge.py out/bench/bridge.json > /dev/null
 /usr/bin/python3 scripts/bench_table.py out/bench | tee out/bench/summary.md

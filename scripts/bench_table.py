@@ -35,6 +35,15 @@ def main(directory: str) -> None:
             r = json.loads(path.read_text())
             print("| %s | %.0f | %.1f | %.1fx | %.1f |" % (mode, r["sim_time_s"], r["wall_time_s"],
                                                          r["real_time_factor"], r["run_wall_time_s"]))
+    path = root / "inprocess.json"
+    if path.exists():
+        print("\nIn-process loop (caves_sim.closed_loop, the campaigns' engine), VET\n")
+        print("| scenario | simulated s | CPU s | real-time factor per core | CPU ms per frame |")
+        print("|---|---|---|---|---|")
+        for r in json.loads(path.read_text()):
+            print("| %s | %.0f | %.2f | %.1fx | %.2f |" % (r["scenario"], r["sim_time_s"], r["cpu_s"],
+                                                        r["real_time_factor_per_core"],
+                                                        r["cpu_ms_per_frame"]))
     path = root / "bridge.json"
     if path.exists():
         r = json.loads(path.read_text())
