@@ -146,3 +146,24 @@ def test_self_state_stamped_long_ago_is_stale_even_if_just_received(auv):
     auv.on_attitude(30.0, 30.0, 0.0, 0.0)
     out = tag(30.0, auv)
     assert out.command[2] == 0.0 and "missing self-state: no depth" in out.tether.last_rejection
+
+
+def test_a_lagging_node_clock_does_not_make_fresh_input_stale(auv, config):
+    """Under simulated time a starved /clock subscriber can leave the node's clock frames behind
+    the stamps it receives: samples count from their stamp then, not from the lagging clock (a
+    watchdog STALE answer here once let the lockstep run on without the controller)."""
+    lag = config.tether.stale_timeout_s + 0.2
+    for k in range(40):
+        t = 10.0 + k / 30.0
+        auv.on_depth(t, t - lag, -0.9)
+        auv.on_attitude(t, t - lag, 0.0, 0.0)
+        out = auv.on_detections(
+            t, t - lag, W, H, [Detection(auv.tether.tag_id, square(319.5, 239.5, 40.0))])
+        assert out.tether.mode == Mode.TRACKING and out.command[2] != 0.0
+    assert auv.on_watchdog(10.0 + 39 / 30.0) is None
+    assert auv.tether.rejected_inputs == 0
+
+
+def test_self_state_stamped_in_the_future_is_refused(auv):
+    auv.on_depth(100.0, 1.0, -0.5)
+    assert "depth stamp in the future" in auv.tether.last_rejection

@@ -15,7 +15,7 @@ import numpy as np
 from caves_control.config import AsvConfig, AuvConfig, VetConfig
 from caves_control.recovery import Recovery
 from caves_control.subtask import DepthAttitudeHold, PathFollower, PathTracker, Pose2D
-from caves_control.tether import Detection, Mode, TetherEnd, TetherOutput
+from caves_control.tether import MAX_FUTURE_S, Detection, Mode, TetherEnd, TetherOutput, arrival
 from caves_control.tether_law import IbvsLaw, TetherLaw, Zone
 
 CONTROLLERS = ("vet", "baseline")
@@ -91,6 +91,17 @@ class _RobotController:
             return True
         self.tether.reject("non-finite %s: %r" % (name, tuple(values)))
         return False
+
+    def _arrived(self, name: str, stamp: float, received: float) -> Optional[float]:
+        """The arrival time of a self-state sample (tether.arrival), None if its stamp is not
+        finite or lies in the future (rejected, counted)."""
+        if not self._reject_unless_finite(name, (stamp,)):
+            return None
+        if stamp > received + MAX_FUTURE_S:
+            self.tether.reject("%s stamp in the future: %.6f, the node's clock %.6f"
+                               % (name, stamp, received))
+            return None
+        return arrival(stamp, received)
 
     def _reject_unless_within(self, name: str, values: Sequence[float], low: float,
                               high: float) -> bool:
@@ -174,16 +185,18 @@ class AuvController(_RobotController):
         return out
 
     def on_depth(self, stamp: float, received: float, z: float) -> None:
-        if self._reject_unless_finite("depth", (stamp,)) and \
+        at = self._arrived("depth", stamp, received)
+        if at is not None and \
                 self._reject_unless_within("depth", (z,), -MAX_DEPTH_M, MAX_ABOVE_SURFACE_M):
-            self._depth = _Stamped(stamp, received, (z,))
+            self._depth = _Stamped(stamp, at, (z,))
 
     def on_attitude(self, stamp: float, received: float, roll: float, pitch: float,
                     yaw: float = float("nan")) -> None:
         """yaw (the IMU's heading) is used only by the recovery's dead reckoning."""
-        if self._reject_unless_finite("attitude", (stamp,)) and \
+        at = self._arrived("attitude", stamp, received)
+        if at is not None and \
                 self._reject_unless_within("attitude", (roll, pitch), -math.pi, math.pi):
-            self._attitude = _Stamped(stamp, received, (roll, pitch, yaw))
+            self._attitude = _Stamped(stamp, at, (roll, pitch, yaw))
 
     def _subtask(self, tether: TetherOutput, now: float) -> Vector6:
         depth = self._fresh("depth", self._depth, now)
@@ -210,9 +223,10 @@ class AsvController(_RobotController):
         self.waiting = False
 
     def on_pose(self, stamp: float, received: float, x: float, y: float, yaw: float) -> None:
-        if self._reject_unless_finite("pose", (stamp, yaw)) and \
+        at = self._arrived("pose", stamp, received)
+        if at is not None and self._reject_unless_finite("pose", (yaw,)) and \
                 self._reject_unless_within("pose", (x, y), -MAX_POSITION_M, MAX_POSITION_M):
-            self._pose = _Stamped(stamp, received, (x, y, yaw))
+            self._pose = _Stamped(stamp, at, (x, y, yaw))
 
     def _own_motion(self, stamp: float, now: float) -> None:
         pose = self._fresh("pose", self._pose, now)

@@ -135,7 +135,7 @@ class TetherEnd:
     def update(self, stamp: float, received: float, width: int, height: int,
                detections: Sequence[Detection]) -> TetherOutput:
         """One detection array: image ``stamp``, ``received`` on the node's clock."""
-        self._last_received = received
+        self._last_received = arrival(stamp, received)
         if width != self.law.width or height != self.law.height:
             self.reject("image size: %dx%d, configured %dx%d"
                         % (width, height, self.law.width, self.law.height))
@@ -201,6 +201,15 @@ class TetherEnd:
         if self.recovery is not None:
             self.recovery.reset()
         return self._output(now, Mode.STALE, None, ZERO6)
+
+
+def arrival(stamp: float, received: float) -> float:
+    """When a message arrived: its receipt on the node's clock, but never before its own stamp
+    (a node whose clock lags, e.g. a starved /clock subscriber under simulated time, would
+    otherwise take fresh data for stale). Stamps beyond MAX_FUTURE_S are refused beforehand."""
+    if math.isfinite(stamp) and received < stamp <= received + MAX_FUTURE_S:
+        return stamp
+    return received
 
 
 def zone_of(output: TetherOutput) -> Tuple[Zone, Zone, Zone]:

@@ -150,7 +150,10 @@ class PhysicsNode:
         self.record(self.ns[robot] + "/tether_state", msg)
         with self.cond:
             self.states[robot] = msg
-            self.answered[robot] = max(self.answered[robot], msg.header.stamp.to_sec())
+            # a watchdog's STALE state is not an answer to a frame: counting it once let the
+            # world move on without a controller, which then fell further behind
+            if msg.mode != TetherState.STALE:
+                self.answered[robot] = max(self.answered[robot], msg.header.stamp.to_sec())
             self.cond.notify_all()
 
     def wait_for_stacks(self) -> None:
