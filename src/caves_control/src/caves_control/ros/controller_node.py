@@ -13,7 +13,9 @@ Parameters  ~robot (auv | asv), ~parameter_set (sim | tank), ~vet (config/vet.ya
             recovery's search keeps to; none: unbounded),
             ~await_self_state_s (0: off). In the lockstep simulation the self-state of an image's
             instant is published just before the image: with this > 0 the node waits up to that
-            long (wall) for it before answering, so that arrival order never changes a run.
+            long (wall) for it before answering, and S for its path before its first answer
+            (the latched path may reach it after the physics), so that arrival order never
+            changes a run.
 """
 import sys
 import threading
@@ -96,6 +98,7 @@ class ControllerNode:
         self.self_state = threading.Condition(self.lock)
         inputs = ("depth", "imu") if robot_name == "auv" else ("pose",)
         self.self_state_stamps = {name: -1.0 for name in inputs}
+        self.has_path = robot_name != "asv"   # S: set once a goal or path arrived
         self.await_self_state = float(rospy.get_param("~await_self_state_s", 0.0))
         self._reported = 0
         self._mode = Mode.TRACKING
@@ -134,7 +137,7 @@ class ControllerNode:
         with self.lock:
             if self.await_self_state > 0.0:
                 self.self_state.wait_for(
-                    lambda: min(self.self_state_stamps.values()) >= stamp,
+                    lambda: min(self.self_state_stamps.values()) >= stamp and self.has_path,
                     timeout=self.await_self_state)
             out = self.controller.on_detections(msg.header.stamp.to_sec(), rospy.get_time(),
                                                 msg.image_width, msg.image_height, detections)
@@ -192,6 +195,8 @@ class ControllerNode:
         assert isinstance(self.controller, AsvController)
         with self.lock:
             self.controller.set_path(waypoints)
+            self.has_path = True
+            self.self_state.notify_all()
 
     def _announce(self, mode: Mode) -> None:
         """Log the recovery's phases as they change (a warning when it gives up)."""
