@@ -53,7 +53,8 @@ def test_rviz_shows_the_world_and_the_cameras(rviz_sim):
     while True:
         _, subscribers, _ = master.getSystemState()
         read = {topic for topic, nodes in subscribers if "/rviz" in nodes}
-        if wanted <= read:
+        physics_up = any("/physics" in nodes for _, nodes in subscribers)
+        if wanted <= read and physics_up:    # rviz can be up before the physics has registered
             break
         assert time.monotonic() < deadline, "rviz reads only %s (log %s)" % (sorted(read), logs)
         time.sleep(0.2)
