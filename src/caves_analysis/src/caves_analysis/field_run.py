@@ -20,7 +20,7 @@ import numpy as np
 
 from caves_analysis.bagio import BagError, read_topics, record_times
 from caves_analysis.metrics import MetricParams, lost_for_good, lost_time
-from caves_analysis.pairing import Coverage, coverage, nearest, tolerance
+from caves_analysis.pairing import Coverage, coverage, nearest_sample
 from caves_analysis.pnp import Reconstruction, Stamped
 from caves_analysis.run_data import ASV_DETECTIONS, PATH, ROBOTS, TETHER, Tether, goal_of, tether_of
 
@@ -76,12 +76,10 @@ def estimated_distance(run: FieldRun, rec: Reconstruction) -> np.ndarray:
     s = run.asv_xy()
     if not len(rec.t):
         return np.zeros(0)
-    t = run.asv_pose[0]
-    order = np.argsort(t, kind="stable")
-    j = nearest(rec.t, t[order], tolerance(t[order]))
+    j = nearest_sample(rec.t, run.asv_pose[0])
     d = np.full(len(rec.t), np.nan)
     ok = j >= 0
-    sx, sy = s[order[j[ok]], 0], s[order[j[ok]], 1]
+    sx, sy = s[j[ok], 0], s[j[ok], 1]
     d[ok] = np.hypot(rec.position[ok, 0] - sx, rec.position[ok, 1] - sy)
     return d
 

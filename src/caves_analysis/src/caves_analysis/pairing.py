@@ -51,6 +51,14 @@ def tolerance(t: np.ndarray) -> float:
     return 0.0 if p is None else GAP_FACTOR / 2.0 * p
 
 
+def nearest_sample(query: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """For each query stamp the index (into t, in any order) of t's nearest sample within
+    tolerance(t), -1 where there is none: the robot-bag pairing."""
+    order = np.argsort(np.asarray(t, dtype=float), kind="stable")
+    j = nearest(query, np.asarray(t, dtype=float)[order], tolerance(np.asarray(t)[order]))
+    return np.where(j >= 0, order[np.maximum(j, 0)], -1)
+
+
 def period(t: np.ndarray) -> Optional[float]:
     """The nominal sample interval of a topic: the median of its positive intervals."""
     dt = np.diff(np.asarray(t, dtype=float))

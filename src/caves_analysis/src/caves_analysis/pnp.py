@@ -13,7 +13,7 @@ import numpy as np
 
 from caves_control.config import VetConfig
 from caves_control.frames import Pose, rotation_from_quaternion, tag_corners_in_tag_frame
-from caves_analysis.pairing import exact, nearest, tolerance
+from caves_analysis.pairing import exact, nearest_sample
 from caves_analysis.run_data import RunData
 
 
@@ -43,13 +43,11 @@ def reconstruct_auv(asv_pose: Stamped, asv_detections: Stamped, config: VetConfi
     times, points = [], []
     if not len(pose_t):
         return Reconstruction(np.zeros(0), np.zeros((0, 3)))
-    order = np.argsort(pose_t, kind="stable")
-    pose_of = nearest(asv_detections[0], pose_t[order], tolerance(pose_t[order]))
-    for stamp, array, j in zip(asv_detections[0], asv_detections[1], pose_of):
+    pose_of = nearest_sample(asv_detections[0], pose_t)
+    for stamp, array, i in zip(asv_detections[0], asv_detections[1], pose_of):
         tags = [d for d in array.detections if d.id == config.auv.tag_id]
-        if not tags or j < 0:
+        if not tags or i < 0:                             # i: the SLAM pose of that instant
             continue
-        i = int(order[j])                                 # the SLAM pose of that instant
         image = np.array([[p.x, p.y] for p in tags[0].corners], dtype=np.float64)
         ok, rvec, tvec = cv2.solvePnP(corners_tag, image, k, None, flags=cv2.SOLVEPNP_IPPE)
         if not ok:

@@ -66,10 +66,16 @@ def variants(base: Dict, trials: int, seed: int) -> List[Dict]:
     return out
 
 
-def vet_config_for(label: str, out: Path) -> Path:
-    """config/vet.yaml with the label's recovery switch, written into ``out``."""
+def vet_tree(label: str) -> Dict:
+    """config/vet.yaml's tree with the label's recovery switch."""
     tree = load_yaml(str(VET_CONFIG), "VET configuration")
     tree["recovery"]["enabled"] = CONTROLLERS[label][1]
+    return tree
+
+
+def vet_config_for(label: str, out: Path) -> Path:
+    """vet_tree(label) written into ``out`` (for the ros engine's nodes)."""
+    tree = vet_tree(label)
     out.mkdir(parents=True, exist_ok=True)
     path = out / "vet.yaml"
     path.write_text(yaml.safe_dump(tree, sort_keys=False))
@@ -79,8 +85,7 @@ def vet_config_for(label: str, out: Path) -> Path:
 def inprocess_metrics(scenario_file: Union[Path, Dict], label: str) -> Dict:
     """One run in this process (caves_sim.closed_loop), judged by the bag's metrics code; the
     scenario as a file or as its tree (what a cluster's worker is sent)."""
-    tree = load_yaml(str(VET_CONFIG), "VET configuration")
-    tree["recovery"]["enabled"] = CONTROLLERS[label][1]
+    tree = vet_tree(label)
     scenario = parse_scenario(scenario_file) if isinstance(scenario_file, dict) \
         else load_scenario(str(scenario_file))
     trace = closed_loop.run(parse_config(tree), load_sim_config(str(SIM_CONFIG)), scenario,

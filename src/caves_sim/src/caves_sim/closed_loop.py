@@ -10,7 +10,7 @@ from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 
-from caves_control.config import VetConfig
+from caves_control.config import ROBOTS, VetConfig
 from caves_control.controller import make_controller
 from caves_control.planner import mission_waypoints
 from caves_control.tether import Detection, zone_of
@@ -19,9 +19,6 @@ from caves_sim.cameras import Camera
 from caves_sim.scenario import Scenario
 from caves_sim.sim_config import SimConfig
 from caves_sim.world import World
-
-
-ROBOTS = ("auv", "asv")
 
 
 def ros_stamp(t: float) -> float:
