@@ -69,8 +69,9 @@ class Camera:
             return False
         b = self.params.border_px
         w, h = self.vet.camera.width, self.vet.camera.height
-        inside = np.all((view.corners >= b) & (view.corners <= [w - 1 - b, h - 1 - b]))
-        return bool(inside) and tag_geometry([tuple(p) for p in view.corners]).side_px >= self.params.min_side_px
+        corners = [(float(x), float(y)) for x, y in view.corners]
+        inside = all(b <= x <= w - 1 - b and b <= y <= h - 1 - b for x, y in corners)
+        return inside and tag_geometry(corners).side_px >= self.params.min_side_px
 
     def detections(self, view: View, dropped: bool, rng: np.random.Generator
                    ) -> List[Tuple[int, List[Tuple[float, float]]]]:

@@ -8,10 +8,13 @@ magnitudes); g(eta) = -(weight + buoyancy) in the body frame, buoyancy acting at
 Damping and added-mass Coriolis act on the velocity relative to the water (currents).
 Thrust: tau = Lambda_K u (eq:sys_inputs) is allocated to the thrusters by the pseudo-inverse of the
 allocation matrix, scaled down as a whole if a thruster would exceed its limit, and summed back.
-The dynamics are written with plain floats: for 6x6 diagonal models they are several times faster
-than numpy at this size.
+The derivative and the RK4 step are C++ (src/fossen.cpp, through ctypes): they are the simulation's
+inner loop (5 RK4 steps per camera frame and vehicle): an RK4 step cost 29 us written in Python
+floats and costs 1.6 us through ctypes. The Python side keeps the state and the per-frame work.
 """
+import ctypes
 import math
+import os
 from dataclasses import dataclass
 from typing import List, Sequence, Tuple
 
@@ -93,87 +96,84 @@ def _mat_t_vec(m, v) -> Vec:
             m[0][2] * v[0] + m[1][2] * v[1] + m[2][2] * v[2]]
 
 
-def _cross(a, b) -> Vec:
-    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+class _FossenParams(ctypes.Structure):
+    """caves_vehicle of include/caves_sim/fossen.h."""
+    _fields_ = [("mass", ctypes.c_double), ("inertia", ctypes.c_double * 3),
+                ("added_mass", ctypes.c_double * 6), ("linear_damping", ctypes.c_double * 6),
+                ("quadratic_damping", ctypes.c_double * 6), ("total_mass", ctypes.c_double * 6),
+                ("weight", ctypes.c_double), ("buoyancy", ctypes.c_double),
+                ("buoyancy_centre", ctypes.c_double * 3), ("dof", ctypes.c_int * 6)]
+
+
+def _load_fossen() -> ctypes.CDLL:
+    """libcaves_sim_fossen.so from the workspace (LD_LIBRARY_PATH, as devel/setup.bash sets it,
+    or a CMAKE_PREFIX_PATH entry's lib/)."""
+    name = "libcaves_sim_fossen.so"
+    candidates = [name] + [os.path.join(prefix, "lib", name)
+                           for prefix in os.environ.get("CMAKE_PREFIX_PATH", "").split(os.pathsep)
+                           if prefix]
+    for candidate in candidates:
+        try:
+            lib = ctypes.CDLL(candidate)
+            break
+        except OSError:
+            continue
+    else:
+        raise ImportError("caves_sim: %s not found: build the workspace (make setup) and source "
+                          "devel/setup.bash" % name)
+    double6, double12 = ctypes.c_double * 6, ctypes.c_double * 12
+    params = ctypes.POINTER(_FossenParams)
+    lib.caves_fossen_derivative.argtypes = [params, double6, double6, double6,
+                                            ctypes.c_double * 3, ctypes.c_double * 3, double6, double6]
+    lib.caves_fossen_derivative.restype = None
+    lib.caves_fossen_rk4.argtypes = [params, ctypes.c_double, double12, double12]
+    lib.caves_fossen_rk4.restype = None
+    return lib
+
+
+_FOSSEN = _load_fossen()
 
 
 class Vehicle:
-    """State (eta, nu) and its derivative; integrate() advances it with RK4."""
+    """State (eta, nu) and its derivative; integrate() advances it with RK4.
+
+    The arithmetic is src/fossen.cpp (the simulation's inner loop, 20 evaluations per camera
+    frame and vehicle); tests/unit/test_vehicles.py holds it to the matrix form above."""
 
     def __init__(self, params: VehicleParams, eta: Sequence[float]) -> None:
         self.p = params
         self.eta: Vec = [float(v) for v in eta]
         self.nu: Vec = [0.0] * 6
         rb = (params.mass,) * 3 + tuple(params.inertia)
-        self._m = [a + b for a, b in zip(rb, params.added_mass)]
-        self._inertia = list(params.inertia)
-        self._added = list(params.added_mass)
-        self._weight = params.mass * GRAVITY
-        self._buoyancy = WATER_DENSITY * GRAVITY * params.volume
+        d6 = ctypes.c_double * 6
+        self._params = _FossenParams(
+            params.mass, (ctypes.c_double * 3)(*params.inertia), d6(*params.added_mass),
+            d6(*params.linear_damping), d6(*params.quadratic_damping),
+            d6(*[a + b for a, b in zip(rb, params.added_mass)]), params.mass * GRAVITY,
+            WATER_DENSITY * GRAVITY * params.volume,
+            (ctypes.c_double * 3)(*params.buoyancy_centre), (ctypes.c_int * 6)(*params.dof))
+        self._ref = ctypes.pointer(self._params)
+        self._state = (ctypes.c_double * 12)()
+        self._inputs = (ctypes.c_double * 12)()
         self.allocator = ThrustAllocator(params)
 
     def accelerations(self, eta: Sequence[float], nu: Sequence[float], tau: Sequence[float],
                       current_world: Sequence[float], force_world: Sequence[float]) -> Tuple[Vec, Vec]:
-        p = self.p
-        r = rotation(eta[3], eta[4], eta[5])
-        v, w = nu[:3], nu[3:]
-        vc = _mat_t_vec(r, current_world)
-        vr = [v[0] - vc[0], v[1] - vc[1], v[2] - vc[2]]
-        nur = vr + list(w)
-        # C_RB nu = [m w x v; w x (I w)]
-        m = p.mass
-        wxv = _cross(w, v)
-        iw = [self._inertia[i] * w[i] for i in range(3)]
-        crb = [m * wxv[0], m * wxv[1], m * wxv[2]] + _cross(w, iw)
-        # C_A nu_r = [-(A11 v_r) x w; -(A11 v_r) x v_r - (A22 w) x w]
-        a1 = [self._added[i] * vr[i] for i in range(3)]
-        a2 = [self._added[3 + i] * w[i] for i in range(3)]
-        ca1 = _cross(a1, w)
-        ca2a, ca2b = _cross(a1, vr), _cross(a2, w)
-        ca = [-ca1[0], -ca1[1], -ca1[2], -ca2a[0] - ca2b[0], -ca2a[1] - ca2b[1], -ca2a[2] - ca2b[2]]
-        # D(nu_r) nu_r
-        d = [(p.linear_damping[i] + p.quadratic_damping[i] * abs(nur[i])) * nur[i] for i in range(6)]
-        # restoring: weight at the CG, buoyancy at r_B (world z up), in the body frame
-        g_body = _mat_t_vec(r, [0.0, 0.0, self._buoyancy - self._weight])
-        buoy = _mat_t_vec(r, [0.0, 0.0, self._buoyancy])
-        restoring = g_body + _cross(p.buoyancy_centre, buoy)
-        f_ext = _mat_t_vec(r, force_world) + [0.0, 0.0, 0.0]
-        nu_dot = []
-        for i in range(6):
-            if not p.dof[i]:
-                nu_dot.append(0.0)
-                continue
-            total = tau[i] + restoring[i] + f_ext[i] - crb[i] - ca[i] - d[i]
-            nu_dot.append(total / self._m[i])
-        # kinematics: p_dot = R v, Euler rates from body rates (ZYX)
-        pos_dot = _mat_vec(r, v)
-        phi, theta = eta[3], eta[4]
-        ct = math.cos(theta)
-        ct = ct if abs(ct) > 1e-6 else 1e-6
-        tt = math.sin(theta) / ct
-        sphi, cphi = math.sin(phi), math.cos(phi)
-        rates = [w[0] + sphi * tt * w[1] + cphi * tt * w[2],
-                 cphi * w[1] - sphi * w[2],
-                 (sphi * w[1] + cphi * w[2]) / ct]
-        return pos_dot + rates, nu_dot
+        """(eta_dot, nu_dot) at (eta, nu) with tau (body) and the disturbances (world)."""
+        d6, d3 = ctypes.c_double * 6, ctypes.c_double * 3
+        eta_dot, nu_dot = d6(), d6()
+        _FOSSEN.caves_fossen_derivative(self._ref, d6(*eta), d6(*nu), d6(*tau), d3(*current_world),
+                                        d3(*force_world), eta_dot, nu_dot)
+        return list(eta_dot), list(nu_dot)
 
     def integrate(self, dt: float, tau: Sequence[float], current_world: Sequence[float],
                   force_world: Sequence[float]) -> None:
         """One classical Runge-Kutta step of length dt with tau and the disturbances held."""
-        def f(eta, nu):
-            return self.accelerations(eta, nu, tau, current_world, force_world)
-
-        e0, n0 = self.eta, self.nu
-        k1e, k1n = f(e0, n0)
-        k2e, k2n = f([a + 0.5 * dt * b for a, b in zip(e0, k1e)], [a + 0.5 * dt * b for a, b in zip(n0, k1n)])
-        k3e, k3n = f([a + 0.5 * dt * b for a, b in zip(e0, k2e)], [a + 0.5 * dt * b for a, b in zip(n0, k2n)])
-        k4e, k4n = f([a + dt * b for a, b in zip(e0, k3e)], [a + dt * b for a, b in zip(n0, k3n)])
-        self.eta = [a + dt / 6.0 * (b + 2 * c + 2 * d + e)
-                    for a, b, c, d, e in zip(e0, k1e, k2e, k3e, k4e)]
-        self.nu = [a + dt / 6.0 * (b + 2 * c + 2 * d + e)
-                   for a, b, c, d, e in zip(n0, k1n, k2n, k3n, k4n)]
-        for i in (3, 4, 5):
-            self.eta[i] = math.atan2(math.sin(self.eta[i]), math.cos(self.eta[i]))
+        state, inputs = self._state, self._inputs
+        state[0:6], state[6:12] = self.eta, self.nu
+        inputs[0:6], inputs[6:9], inputs[9:12] = tau, current_world, force_world
+        _FOSSEN.caves_fossen_rk4(self._ref, dt, inputs, state)
+        self.eta, self.nu = state[0:6], state[6:12]
 
     def world_velocity(self) -> Vec:
         r = rotation(*self.eta[3:])

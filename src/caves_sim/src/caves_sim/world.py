@@ -71,6 +71,10 @@ class World:
         self.rng = np.random.default_rng(s.seed)
         self.perturbations = [ActivePerturbation(p) for p in s.perturbations]
         self.thrust = {"auv": (0.0,) * 6, "asv": (0.0,) * 6}
+        tank, m = self.config.tank, self.config.tank.wall_margin
+        horizontal = [(tank.x[0] + m, tank.x[1] - m), (tank.y[0] + m, tank.y[1] - m)]
+        self._bounds = {True: horizontal + [(-tank.depth + m, 0.0)],
+                        False: horizontal + [(0.0, 0.0)]}
         self._clamp(self.auv, underwater=True)
         self._clamp(self.asv, underwater=False)
 
@@ -99,18 +103,15 @@ class World:
 
     def _clamp(self, vehicle: Vehicle, underwater: bool) -> None:
         """The tank's walls and floor: the robot stops at them (inelastic contact)."""
-        tank, m = self.config.tank, self.config.tank.wall_margin
-        bounds = [(tank.x[0] + m, tank.x[1] - m), (tank.y[0] + m, tank.y[1] - m),
-                  (-tank.depth + m, 0.0) if underwater else (0.0, 0.0)]
-        velocity = vehicle.world_velocity()
-        hit = False
-        for i, (lo, hi) in enumerate(bounds):
+        velocity = None
+        for i, (lo, hi) in enumerate(self._bounds[underwater]):
             if vehicle.eta[i] < lo or vehicle.eta[i] > hi:
+                if velocity is None:   # clamping moves the position only, not the attitude
+                    velocity = vehicle.world_velocity()
                 vehicle.eta[i] = min(hi, max(lo, vehicle.eta[i]))
                 if (vehicle.eta[i] == lo and velocity[i] < 0) or (vehicle.eta[i] == hi and velocity[i] > 0):
                     velocity[i] = 0.0
-                hit = True
-        if hit:
+        if velocity is not None:
             vehicle.set_world_velocity(velocity)
 
     def step_frame(self, commands: Dict[str, Sequence[float]]) -> None:
