@@ -14,9 +14,12 @@ Parameters  ~robot (auv | asv), ~parameter_set (sim | tank), ~vet (config/vet.ya
             ~await_self_state_s (0: off). In the lockstep simulation the self-state of an image's
             instant is published just before the image: with this > 0 the node waits up to that
             long (wall) for it before answering, and S for its path before its first answer
-            (the latched path may reach it after the physics), so that arrival order never
-            changes a run.
+            (the latched path may reach it after the physics), and for its own clock to reach
+            the image's stamp (a starved /clock subscriber fell a second behind on a loaded
+            machine, and the images then looked stamped in the future), so that arrival order
+            never changes a run; and it runs no watchdog (see __init__).
 """
+import gc
 import sys
 import threading
 import time
@@ -111,8 +114,12 @@ class ControllerNode:
                                area)
                 sys.exit(1)
             self.controller.set_area(area)
-        self.cmd_pub = rospy.Publisher("cmd_vel", Twist, queue_size=10)
-        self.state_pub = rospy.Publisher("tether_state", TetherState, queue_size=10)
+        # In the lockstep the physics node waits for these two on every frame: published
+        # synchronously (queue_size=None) they skip rospy's hand-over to a sender thread per
+        # message. On a robot a queue keeps a slow remote subscriber from stalling the controller.
+        queue = None if self.await_self_state > 0.0 else 10
+        self.cmd_pub = rospy.Publisher("cmd_vel", Twist, queue_size=queue)
+        self.state_pub = rospy.Publisher("tether_state", TetherState, queue_size=queue)
         self.frame_id = frame(robot.namespace, BASE_LINK)
         subs = [rospy.Subscriber("tag_detections", TagDetectionArray, self.on_detections,
                                  queue_size=5, tcp_nodelay=True)]
@@ -127,13 +134,20 @@ class ControllerNode:
                      rospy.Subscriber("goal", PoseStamped, self.on_goal, queue_size=1),
                      rospy.Subscriber("path", Path, self.on_path, queue_size=1)]
         self._subs = subs
+        # The watchdog covers detections that stop arriving. In the lockstep they cannot: the
+        # physics waits for every frame's answer. There a starved /clock subscriber's clock can
+        # jump (rospy keeps one /clock message), and the watchdog then fired between two frames,
+        # published a STALE state at a frame's stamp and reset the tether: no watchdog there, as
+        # in the in-process loop (caves_sim.closed_loop).
         rate = rospy.get_param("~watchdog_rate_hz", 10.0)
-        self._timer = rospy.Timer(rospy.Duration(1.0 / rate), self.on_watchdog)
+        self._timer = None if self.await_self_state > 0.0 else \
+            rospy.Timer(rospy.Duration(1.0 / rate), self.on_watchdog)
         rospy.loginfo("vet_controller for %s (%s, %s gains) ready", robot_name, mode, parameter_set)
 
     def on_detections(self, msg: TagDetectionArray) -> None:
         detections = [Detection(d.id, [(p.x, p.y) for p in d.corners]) for d in msg.detections]
         stamp = msg.header.stamp.to_sec()
+        self._await_clock_in_lockstep(stamp)
         with self.lock:
             if self.await_self_state > 0.0:
                 self.self_state.wait_for(
@@ -142,6 +156,19 @@ class ControllerNode:
             out = self.controller.on_detections(msg.header.stamp.to_sec(), rospy.get_time(),
                                                 msg.image_width, msg.image_height, detections)
             self.publish(out, msg.header.stamp)
+
+    def _await_clock_in_lockstep(self, stamp: float) -> None:
+        """Lockstep only: until the node's clock reaches an input's ``stamp`` (bounded, wall)."""
+        if self.await_self_state <= 0.0:
+            return
+        clock = rospy.rostime.get_rostime_cond()
+        deadline = time.monotonic() + self.await_self_state
+        with clock:
+            while rospy.get_time() < stamp and not rospy.is_shutdown():
+                left = deadline - time.monotonic()
+                if left <= 0.0:
+                    return
+                clock.wait(min(left, 0.1))
 
     def on_watchdog(self, _event) -> None:
         with self.lock:
@@ -155,11 +182,13 @@ class ControllerNode:
         self.self_state.notify_all()
 
     def on_depth(self, msg: Depth) -> None:
+        self._await_clock_in_lockstep(msg.header.stamp.to_sec())
         with self.lock:
             self.controller.on_depth(msg.header.stamp.to_sec(), rospy.get_time(), msg.z)
             self._self_state_arrived("depth", msg.header.stamp.to_sec())
 
     def on_imu(self, msg: Imu) -> None:
+        self._await_clock_in_lockstep(msg.header.stamp.to_sec())
         q = msg.orientation
         try:
             roll, pitch, yaw = rpy_from_rotation(rotation_from_quaternion(q.x, q.y, q.z, q.w))
@@ -171,6 +200,7 @@ class ControllerNode:
             self._self_state_arrived("imu", msg.header.stamp.to_sec())
 
     def on_pose(self, msg: PoseStamped) -> None:
+        self._await_clock_in_lockstep(msg.header.stamp.to_sec())
         try:
             x, y, yaw = _pose2d(msg)
         except ValueError:
@@ -242,5 +272,6 @@ class ControllerNode:
 def main() -> Optional[ControllerNode]:
     rospy.init_node("vet_controller")
     node = ControllerNode()
+    gc.freeze()   # the start-up's objects live for the run: not walked by every full collection
     rospy.spin()
     return node

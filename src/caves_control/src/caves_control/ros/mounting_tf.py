@@ -6,7 +6,7 @@ from geometry_msgs.msg import TransformStamped
 
 from caves_control.frames import Pose, quaternion_from_rotation
 from caves_control.ros.startup import (BASE_LINK, CAMERA_FRAME, TAG_FRAME, frame,
-                                       load_validated_config)
+                                       load_validated_config, release_clock)
 
 
 def transform(parent: str, child: str, pose: Pose) -> TransformStamped:
@@ -32,4 +32,5 @@ def main() -> None:
         transform(base, frame(robot.namespace, TAG_FRAME), robot.tag_mount),
     ])
     rospy.loginfo("published the %s mountings under %s", robot.name, base)
+    release_clock()   # static and latched: no time needed any more
     rospy.spin()

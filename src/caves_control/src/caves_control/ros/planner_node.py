@@ -13,6 +13,7 @@ from nav_msgs.msg import Path
 
 from caves_control.frames import quaternion_from_rotation, rotation_from_rpy
 from caves_control.planner import mission_waypoints
+from caves_control.ros.startup import release_clock
 
 
 def _structure(value):
@@ -46,4 +47,5 @@ def main() -> None:
     pub = rospy.Publisher("path", Path, queue_size=1, latch=True)
     pub.publish(path)
     rospy.loginfo("mission_planner: %s mission, %d waypoints", mission.get("type"), len(waypoints))
+    release_clock()   # latched: no time needed any more
     rospy.spin()

@@ -2,6 +2,7 @@
 import sys
 
 import rospy
+import rospy.impl.simtime
 
 from caves_control.config import ConfigError, VetConfig, parse_config
 from caves_control.connectivity import check_connectivity
@@ -36,3 +37,15 @@ def load_validated_config() -> VetConfig:
         sys.exit(1)
     rospy.set_param("~resolved_parameter_set", parameter_set)
     return config
+
+
+def release_clock() -> None:
+    """Stop receiving /clock, for a node whose work is done at start-up (latched outputs) or that
+    publishes /clock itself. Under /use_sim_time every rospy node receives every /clock message:
+    in the lockstep simulation 30 per simulated second, about 600 per wall second, each a send for
+    the physics node and a deserialisation here. A no-op without /use_sim_time. (rospy keeps the
+    subscription in rospy.impl.simtime._clock_sub; ROS 1 is frozen, so is this name.)"""
+    sub = getattr(rospy.impl.simtime, "_clock_sub", None)
+    if sub is not None:
+        sub.unregister()
+        rospy.impl.simtime._clock_sub = None

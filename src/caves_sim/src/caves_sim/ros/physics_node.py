@@ -19,6 +19,7 @@ Parameters ~scenario (file), ~sim_config (file), ~vet (config/vet.yaml via rospa
            ~fcu (ros | mavlink), ~fcu_urls ({auv: udpout:HOST:PORT, asv: ...}, mavlink only),
            ~bag ('' = none).
 """
+import gc
 import math
 import sys
 import threading
@@ -35,6 +36,7 @@ from visualization_msgs.msg import MarkerArray
 
 from caves_control.config import ConfigError, parse_config
 from caves_control.frames import quaternion_from_rotation, rotation_from_rpy
+from caves_control.ros.startup import release_clock
 from caves_sim.cameras import Camera, Renderer
 from caves_sim.fcu import SimulatedFcus
 from caves_sim.ros.markers import world_markers
@@ -85,6 +87,7 @@ class PhysicsNode:
         # Synchronous publishers (queue_size=None): no hand-over to a sender thread per frame and
         # connection, which halves the cost of a frame; the lockstep waits for answers anyway.
         self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=None)
+        release_clock()
         if self.fcus is None:   # otherwise U's bridge publishes them from MAVLink
             self.depth_pub = rospy.Publisher(ns["auv"] + "/depth", Depth, queue_size=None)
             self.imu_pub = rospy.Publisher(ns["auv"] + "/imu/data", Imu, queue_size=None)
@@ -128,6 +131,11 @@ class PhysicsNode:
                                                   queue_size=None, tcp_nodelay=True))
             self.subs.append(rospy.Subscriber(ns[r] + "/tether_state", TetherState, self.on_state, r,
                                               queue_size=None, tcp_nodelay=True))
+
+    def publish_clock(self, stamp: rospy.Time) -> None:
+        """/clock, and this node's own time (it does not listen to its own /clock)."""
+        self.clock_pub.publish(Clock(clock=stamp))
+        rospy.rostime._set_rostime(stamp)
 
     def record(self, topic: str, msg, stamp: Optional[rospy.Time] = None) -> None:
         if self.recorder is not None:
@@ -199,7 +207,7 @@ class PhysicsNode:
 
     def publish_frame(self, stamp: rospy.Time) -> None:
         w = self.world
-        self.clock_pub.publish(Clock(clock=stamp))
+        self.publish_clock(stamp)
         sensors, self.first_sensors = self.first_sensors or w.sensors(), None
         self.publish_sensors(stamp, sensors)
         for r in ROBOTS:
@@ -321,6 +329,9 @@ class PhysicsNode:
     def run(self) -> None:
         self.wait_for_stacks()
         self.wait_for_mission()
+        # Everything made so far (modules, message classes, the world) lives for the run: frozen,
+        # the collector no longer walks it on each full collection (~10 % of a frame's CPU).
+        gc.freeze()
         frames = int(round(self.scenario.duration * self.sim.camera_rate_hz))
         rospy.loginfo("physics: %s, %s cameras, %d frames", self.scenario.name, self.mode, frames)
         start = time.monotonic()
@@ -342,7 +353,7 @@ class PhysicsNode:
                 ahead = self.world.time - (time.monotonic() - start)
                 if ahead > 0:
                     time.sleep(ahead)
-        self.clock_pub.publish(Clock(clock=rospy.Time.from_sec(self.world.time)))
+        self.publish_clock(rospy.Time.from_sec(self.world.time))
         wall = time.monotonic() - start
         self.close_bag()
         result = {"sim_time_s": self.world.time, "wall_time_s": wall, "unanswered_frames": late,

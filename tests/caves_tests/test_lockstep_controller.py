@@ -1,0 +1,114 @@
+#!/usr/bin/env python3
+"""rostest node: in the lockstep, U's controller answers an image only once its own clock and its
+self-state have reached the image's stamp, whatever order they arrive in (this node plays the
+physics node and sends them out of order)."""
+import threading
+import time
+import unittest
+
+import rospy
+import rostest
+from caves_msgs.msg import Depth, TagDetectionArray, TetherState
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Imu
+
+from ros_helpers import detection_array, square
+
+S_TAG = 0   # the tag S carries (config/vet.yaml asv.tag_id)
+
+
+class Messages:
+    """Every message of a topic; awaited on the wall clock (simulated time is ours to move)."""
+
+    def __init__(self, topic: str, msg_type) -> None:
+        self.messages = []
+        self.cond = threading.Condition()
+        self.sub = rospy.Subscriber(topic, msg_type, self._on, queue_size=1000)
+
+    def _on(self, msg) -> None:
+        with self.cond:
+            self.messages.append(msg)
+            self.cond.notify_all()
+
+    def wait_for(self, predicate, timeout_s: float) -> bool:
+        deadline = time.monotonic() + timeout_s
+        with self.cond:
+            while not predicate(self.messages):
+                left = deadline - time.monotonic()
+                if left <= 0.0:
+                    return False
+                self.cond.wait(left)
+            return True
+
+
+def at(messages, stamp):
+    return [m for m in messages if m.header.stamp == stamp]
+
+
+class LockstepControllerTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls) -> None:
+        rospy.init_node("lockstep_controller_test")
+        cls.clock = rospy.Publisher("/clock", Clock, queue_size=None, latch=True)  # for late joiners
+        cls.det = rospy.Publisher("/bluerov/tag_detections", TagDetectionArray, queue_size=None)
+        cls.depth = rospy.Publisher("/bluerov/depth", Depth, queue_size=None)
+        cls.imu = rospy.Publisher("/bluerov/imu/data", Imu, queue_size=None)
+        cls.states = Messages("/bluerov/tether_state", TetherState)
+        deadline = time.monotonic() + 30.0
+        while not all(p.get_num_connections() > 0
+                      for p in (cls.clock, cls.det, cls.depth, cls.imu, cls.states.sub)):
+            assert time.monotonic() < deadline, "vet_controller did not subscribe"
+            time.sleep(0.02)
+
+    def set_clock(self, t: rospy.Time) -> None:
+        self.clock.publish(Clock(clock=t))
+
+    def self_state(self, t: rospy.Time) -> None:
+        depth, imu = Depth(), Imu()
+        depth.header.stamp, depth.z = t, -1.0
+        imu.header.stamp, imu.orientation.w = t, 1.0
+        self.depth.publish(depth)
+        self.imu.publish(imu)
+
+    def image(self, t: rospy.Time) -> None:
+        self.det.publish(detection_array(t, [(S_TAG, square(319.5, 239.5, 60.0))]))
+
+    def test_an_image_ahead_of_the_clock_is_answered_once_the_clock_reaches_it(self) -> None:
+        t0 = rospy.Time(10)
+        self.set_clock(t0)
+        self.self_state(t0)
+        self.image(t0)
+        self.assertTrue(self.states.wait_for(lambda m: at(m, t0), 20.0), "frame t0 not answered")
+        before = at(self.states.messages, t0)[0].rejected_inputs
+        # the next image 2 s ahead of the node's clock (beyond the 1 s a stamp may lead it), its
+        # self-state before it: not answered while the clock lags ...
+        t1 = rospy.Time(12)
+        self.self_state(t1)
+        self.image(t1)
+        self.assertFalse(self.states.wait_for(lambda m: at(m, t1), 1.0),
+                         "answered before the node's clock reached the image")
+        # ... and answered, accepted, once it has; the clock's 2 s jump fired no watchdog (which
+        # would have published a STALE state at t1 as well and reset the tether)
+        self.set_clock(t1)
+        self.assertTrue(self.states.wait_for(lambda m: at(m, t1), 10.0), "frame t1 not answered")
+        states = at(self.states.messages, t1)
+        self.assertEqual(len(states), 1, [(s.mode, s.last_rejection) for s in states])
+        self.assertEqual(states[0].rejected_inputs, before, states[0].last_rejection)
+        self.assertEqual(states[0].mode, TetherState.TRACKING)
+        self.assertTrue(states[0].line_of_sight)
+
+    def test_an_image_before_its_self_state_waits_for_it(self) -> None:
+        t2 = rospy.Time(20)
+        self.set_clock(t2)
+        self.image(t2)
+        self.assertFalse(self.states.wait_for(lambda m: at(m, t2), 1.0),
+                         "answered before the self-state of the image's instant")
+        self.self_state(t2)
+        self.assertTrue(self.states.wait_for(lambda m: at(m, t2), 10.0), "frame t2 not answered")
+        states = at(self.states.messages, t2)
+        self.assertEqual(len(states), 1)
+        self.assertEqual(states[0].mode, TetherState.TRACKING, states[0].last_rejection)
+
+
+if __name__ == "__main__":
+    rostest.rosrun("caves_tests", "lockstep_controller", LockstepControllerTest)
