@@ -4,12 +4,13 @@ SHELL := /bin/bash
 .DEFAULT_GOAL := help
 VENV_STAMP := .venv/.installed-requirements
 
-.PHONY: help setup apt venv build test lint demo bench clean
+.PHONY: help setup apt venv build test lint compat demo bench clean
 
 help:
 	@echo "make setup   install Debian packages, .venv and build the workspace"
 	@echo "make demo    setup, then the paper's experiments in simulation, VET against the baseline"
 	@echo "make test    setup, then catkin_lint, pytest, gtest, rostest and the simulated runs"
+	@echo "make compat  the robots' pure packages' unit tests under Python 3.8 (ROS Noetic's numpy 1.17)"
 	@echo "make bench   benchmarks of the detector: printed and saved in out/bench/"
 	@echo "make clean   remove build/, devel/ and .venv/"
 
@@ -35,11 +36,14 @@ lint: setup
 test: setup
 	@scripts/run_tests.sh all
 
+compat:
+	@scripts/compat.sh
+
 demo: setup
-	@source scripts/ros_env.sh && python -m caves_sim.demo --out out/demo
+	@source scripts/ros_env.sh && python -m caves_experiments.demo --out out/demo
 
 bench: setup
 	@scripts/bench.sh
 
 clean:
-	rm -rf build devel .venv
+	rm -rf build devel .venv .venv-noetic

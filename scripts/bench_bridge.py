@@ -18,7 +18,7 @@ from xmlrpc.client import ServerProxy
 import numpy as np
 
 from caves_bridge.fake_px4 import FakePx4, Telemetry
-from caves_sim.runner import _stop, free_port, ros_master
+from caves_experiments.runner import _stop, free_port, ros_master
 
 ROOT = Path(__file__).resolve().parents[1]
 COMMANDS, PERIOD_S, STEP = 400, 0.0437, 1e-4   # 23 Hz: publish phases sweep the 20 Hz tick

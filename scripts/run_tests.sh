@@ -20,6 +20,11 @@ run_pytest() {
   [ $rc = 0 ] || status=1
 }
 
+run_compat() {
+  echo "== compat (caves_control and caves_bridge under Python 3.8, ROS Noetic's numpy and PyYAML)"
+  scripts/compat.sh --if-available || status=1
+}
+
 run_integration() {
   echo "== closed-loop simulation (./caves run, judged from the bags)"
   python -m pytest -q tests/integration --junitxml="$results/pytest/integration.xml" \
@@ -64,7 +69,7 @@ run_rostest() {
 rm -rf "$results"; mkdir -p "$results"
 case "${1:-all}" in
   lint) run_lint; exit $status ;;
-  all) run_lint; run_pytest; run_gtest; run_rostest; run_robot; run_integration ;;
+  all) run_lint; run_pytest; run_compat; run_gtest; run_rostest; run_robot; run_integration ;;
   *) echo "usage: $0 all | lint" >&2; exit 2 ;;
 esac
 python scripts/test_summary.py "$results" || status=1

@@ -12,7 +12,6 @@
   <buildtool_depend>python3-setuptools</buildtool_depend>
   <build_depend>python3-catkin-pkg</build_depend>
 
-  <exec_depend>caves_analysis</exec_depend>
   <exec_depend>caves_bridge</exec_depend>
   <exec_depend>caves_control</exec_depend>
   <exec_depend>caves_msgs</exec_depend>
@@ -23,7 +22,6 @@
   <exec_depend>python3-opencv</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>rosbag</exec_depend>
-  <exec_depend>rosgraph</exec_depend>
   <exec_depend>roslaunch</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>rospy</exec_depend>

@@ -9,6 +9,7 @@ import numpy as np
 import roslib.packages
 import rospy
 import rostest
+from caves_control.tag_geometry import tag_geometry
 from caves_msgs.msg import TagDetectionArray
 from caves_vision.tag_image import draw_tag, square
 from diagnostic_msgs.msg import DiagnosticArray
@@ -83,6 +84,12 @@ class DetectorNodeletTest(unittest.TestCase):
             self.assertLess(self.max_corner_error(m, corners), 0.5)
             d = m.detections[0]
             self.assertAlmostEqual(d.centre.x, np.mean([c[0] for c in corners]), delta=0.3)
+            # eq:dim_image exists twice, in the detector (C++) and the controller (Python,
+            # caves_control.tag_geometry): on the same corners they agree to rounding
+            g = tag_geometry([(c.x, c.y) for c in d.corners])
+            np.testing.assert_allclose(
+                [d.centre.x, d.centre.y, d.side_px, d.diagonal_px, d.yaw_rad],
+                [g.centre[0], g.centre[1], g.side_px, g.diagonal_px, g.yaw_rad], rtol=0, atol=1e-9)
 
     def test_2_colour_encodings(self) -> None:
         pixels, corners = frame(10)

@@ -64,7 +64,7 @@ def test_analyze_reports_a_missing_topic(tmp_path):
 
 
 def test_report_is_self_contained(exp2_bag, tmp_path):
-    from caves_analysis.cli import analyze as analyze_bag
+    from caves_analysis.analysis import analyze as analyze_bag
     from caves_analysis.report import write_report
     run_dir = tmp_path / "exp2_perturbation_vet"
     run_dir.mkdir()
@@ -82,7 +82,7 @@ def test_campaign_on_a_tiny_grid_through_both_engines(tmp_path):
     """The same two trials (three controllers each) through the in-process engine and through
     full ROS runs: the same rows, the same verdicts, the same metrics (to 1e-6: the ROS runs
     equal the in-process loop to 1e-9)."""
-    from caves_sim.campaign import variants
+    from caves_experiments.campaign import variants
     base = yaml.safe_load((SCENARIOS / "exp2_perturbation.yaml").read_text())
     base["duration"] = 20.0
     assert variants(base, 3, 5) == variants(base, 3, 5)            # reproducible from the seed
@@ -121,7 +121,7 @@ def test_a_bag_with_an_injected_gap_is_refused_by_the_run_check_and_paired_by_an
     import numpy as np
     from bag_factory import copy_with_hole
     from caves_analysis.run_data import RunData
-    from caves_sim.runner import RunError, verify_frames
+    from caves_experiments.runner import RunError, verify_frames
     gapped = copy_with_hole(exp2_bag, tmp_path / "gapped.bag", "/sim/asv/ground_truth", 19.99, 22.89)
     intact, holed = RunData.load(exp2_bag), RunData.load(gapped)
     verify_frames(intact, exp2_bag, 1800, 30.0)            # the recorded run is complete

@@ -10,7 +10,7 @@ import time
 import pytest
 import yaml
 
-from caves_sim.runner import free_port
+from caves_experiments.runner import free_port
 from conftest import ROOT
 
 SCENARIOS = ROOT / "config" / "scenarios"

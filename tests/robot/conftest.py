@@ -16,10 +16,10 @@ from typing import Callable, Dict, List, Optional
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-for package in ("caves_control", "caves_sim", "caves_bridge"):
+for package in ("caves_control", "caves_sim", "caves_bridge", "caves_experiments"):
     sys.path.insert(0, str(ROOT / "src" / package / "src"))
 
-from caves_sim.runner import _stop, free_port, ros_master  # noqa: E402
+from caves_experiments.runner import _stop, free_port, ros_master  # noqa: E402
 
 
 def await_true(condition: Callable[[], object], timeout_s: float, what: str):

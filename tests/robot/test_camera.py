@@ -6,7 +6,7 @@ import cv2
 import numpy as np
 import pytest
 
-from caves_sim.runner import _stop
+from caves_experiments.runner import _stop
 from conftest import ROOT, await_true
 
 CENTRE, SIDE = (400.0, 200.0), 120.0

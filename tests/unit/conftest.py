@@ -8,7 +8,8 @@ import pytest
 import yaml
 
 ROOT = Path(__file__).resolve().parents[2]
-for package in ("caves_control", "caves_sim", "caves_analysis", "caves_bridge"):
+for package in ("caves_control", "caves_sim", "caves_analysis", "caves_bridge",
+                "caves_experiments"):
     sys.path.insert(0, str(ROOT / "src" / package / "src"))
 CONFIG_PATH = ROOT / "config" / "vet.yaml"
 

@@ -1,7 +1,7 @@
 """make demo's claims table: each claim judged from the runs' metrics."""
 import pytest
 
-from caves_sim.demo import MAVLINK, claims, directory_name, table
+from caves_experiments.demo import MAVLINK, claims, directory_name, table
 
 
 def metrics(**changes):
@@ -70,7 +70,7 @@ def test_the_claims_are_checked_literally():
 
 
 def test_campaign_summary_wilson_interval_and_its_claims():
-    from caves_sim.campaign import summary, wilson
+    from caves_experiments.campaign import summary, wilson
     low, high = wilson(40, 40)
     assert low == pytest.approx(0.9124, abs=1e-4) and high == 1.0
     low, high = wilson(20, 40)

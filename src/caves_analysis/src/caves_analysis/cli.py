@@ -6,51 +6,15 @@ With --robots the bags are one run on the robots (S's bag, and U's if you have i
 caves_analysis.field_run): metrics and figures go to DIR/.
 """
 import argparse
-import json
 import sys
 from pathlib import Path
 from typing import Dict
 
+from caves_analysis.analysis import analyze, analyze_field
 from caves_analysis.bagio import BagError
-from caves_analysis.field_run import FieldRun, estimated_distance, field_metrics
-from caves_analysis.figures import all_figures, field_overview, tether
-from caves_analysis.metrics import MetricParams, metrics_of
-from caves_analysis.pnp import reconstruct_auv, reconstruction_error
-from caves_analysis.run_data import RunData
-from caves_control.config import load_config
 from caves_control.validation import ConfigError
 
 ROOT = Path(__file__).resolve().parents[4]
-
-
-def analysis_of(run: RunData, out: Path, config_path: Path, break_m: float = 0.6,
-                title: str = "") -> Dict:
-    """Metrics, the PnP reconstruction of U and the figures (written to ``out``) of one run."""
-    metrics = metrics_of(run, MetricParams(break_distance_m=break_m))
-    rec = reconstruct_auv(run.asv_pose, run.asv_detections, load_config(str(config_path)))
-    metrics["pnp_reconstruction"] = {"samples": int(len(rec.t)), "error": reconstruction_error(run, rec)}
-    figures = all_figures(run, out, break_m, title)
-    metrics["figures"] = {k: str(v.name) for k, v in figures.items()}
-    return metrics
-
-
-def analyze(bag: Path, out: Path, config_path: Path, break_m: float = 0.6, title: str = "") -> Dict:
-    metrics = analysis_of(RunData.load(bag), out, config_path, break_m, title)
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
-    return metrics
-
-
-def analyze_field(bags, out: Path, config_path: Path, pose_topic: str, break_m: float = 0.6) -> Dict:
-    """A run on the robots: PnP-estimated distance, line of sight, the mission (field_run)."""
-    run = FieldRun.load(bags, pose_topic)
-    rec = reconstruct_auv(run.asv_pose, run.asv_detections, load_config(str(config_path)))
-    metrics = field_metrics(run, rec, MetricParams(break_distance_m=break_m))
-    figures = {"overview": field_overview(run, rec, estimated_distance(run, rec),
-                                          out / "field_overview.png", break_m),
-               "tether": tether(run, out / "tether.png")}
-    metrics["figures"] = {k: v.name for k, v in figures.items()}
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
-    return metrics
 
 
 def print_gaps(metrics: Dict) -> None:
@@ -68,18 +32,22 @@ def print_gaps(metrics: Dict) -> None:
                                              first["after_s"], longest["length_s"]))
 
 
+def parser() -> argparse.ArgumentParser:
+    cli = argparse.ArgumentParser(prog="caves analyze", description=__doc__.splitlines()[0])
+    cli.add_argument("bags", nargs="+", type=Path)
+    cli.add_argument("--out", type=Path, required=True)
+    cli.add_argument("--config", type=Path, default=ROOT / "config" / "vet.yaml",
+                     help="the VET configuration the run used (mountings, camera)")
+    cli.add_argument("--break-distance", type=float, default=0.6)
+    cli.add_argument("--robots", action="store_true",
+                     help="the bags are one run on the robots (S's, and U's if given)")
+    cli.add_argument("--pose-topic", default="/mallard/pose",
+                     help="--robots: S's SLAM pose topic in its bag (asv.launch pose_topic)")
+    return cli
+
+
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="caves analyze", description=__doc__.splitlines()[0])
-    parser.add_argument("bags", nargs="+", type=Path)
-    parser.add_argument("--out", type=Path, required=True)
-    parser.add_argument("--config", type=Path, default=ROOT / "config" / "vet.yaml",
-                        help="the VET configuration the run used (mountings, camera)")
-    parser.add_argument("--break-distance", type=float, default=0.6)
-    parser.add_argument("--robots", action="store_true",
-                        help="the bags are one run on the robots (S's, and U's if given)")
-    parser.add_argument("--pose-topic", default="/mallard/pose",
-                        help="--robots: S's SLAM pose topic in its bag (asv.launch pose_topic)")
-    args = parser.parse_args(argv)
+    args = parser().parse_args(argv)
     if args.robots:
         args.out.mkdir(parents=True, exist_ok=True)
         try:

@@ -22,6 +22,7 @@ from typing import IO, Callable, Optional, Tuple
 from pymavlink.dialects.v20 import common as mavlink
 
 from caves_bridge import ned, px4
+from caves_control.angles import wrap_angle
 from caves_bridge.depth import DepthFromPressure
 
 Twist6 = Tuple[float, float, float, float, float, float]
@@ -200,7 +201,7 @@ class IdealVehicle:
         self.y += (s * twist[0] + c * twist[1]) * dt
         if not self.planar:
             self.z = min(self.z + twist[2] * dt, 0.0)
-        self.yaw = ned.wrap(self.yaw + twist[5] * dt)
+        self.yaw = wrap_angle(self.yaw + twist[5] * dt)
 
     def telemetry(self) -> Telemetry:
         return Telemetry(yaw=self.yaw, r=self.twist[5], z=self.z)

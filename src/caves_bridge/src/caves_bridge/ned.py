@@ -5,6 +5,8 @@ Both maps are their own inverses, so each function serves both directions.
 import math
 from typing import Tuple
 
+from caves_control.angles import wrap_angle
+
 Vec3 = Tuple[float, float, float]
 
 
@@ -18,14 +20,10 @@ def enu_ned(x: float, y: float, z: float) -> Vec3:
     return (y, x, -z)
 
 
-def wrap(angle: float) -> float:
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
-
-
 def attitude_enu_ned(roll: float, pitch: float, yaw: float) -> Vec3:
     """Euler angles of R = Rz(yaw) Ry(pitch) Rx(roll): body FLU in ENU <-> body FRD in NED.
     R_NED_FRD = P R_ENU_FLU F with P = enu_ned and F = flu_frd (tests/unit/test_bridge_ned.py)."""
-    return (roll, -pitch, wrap(math.pi / 2.0 - yaw))
+    return (roll, -pitch, wrap_angle(math.pi / 2.0 - yaw))
 
 
 def body_rates_flu_frd(p: float, q: float, r: float) -> Vec3:

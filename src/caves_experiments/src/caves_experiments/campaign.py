@@ -28,8 +28,9 @@ import yaml
 from caves_analysis.metrics import MetricParams, metrics_of
 from caves_control.config import parse_config
 from caves_control.validation import ConfigError, load_yaml
+from caves_experiments.inprocess import run_data_of
+from caves_experiments.runner import ROOT, RunError, run
 from caves_sim import closed_loop
-from caves_sim.runner import ROOT, RunError, run
 from caves_sim.scenario import load_scenario, parse_scenario
 from caves_sim.sim_config import load_sim_config
 
@@ -90,7 +91,7 @@ def inprocess_metrics(scenario_file: Union[Path, Dict], label: str) -> Dict:
         else load_scenario(str(scenario_file))
     trace = closed_loop.run(parse_config(tree), load_sim_config(str(SIM_CONFIG)), scenario,
                             CONTROLLERS[label][0])
-    return metrics_of(trace.run_data(), MetricParams(break_distance_m=scenario.break_distance_m))
+    return metrics_of(run_data_of(trace), MetricParams(break_distance_m=scenario.break_distance_m))
 
 
 def _run_one(path: Union[Path, Dict], label: str, out: Path, engine: str = "inprocess") -> Dict:
@@ -303,18 +304,22 @@ def run_campaign(scenario: Path, trials: int, jobs: int, out: Path, seed: int = 
     return rows, result
 
 
+def parser() -> argparse.ArgumentParser:
+    cli = argparse.ArgumentParser(prog="caves campaign", description=__doc__.splitlines()[2])
+    cli.add_argument("scenario", type=Path)
+    cli.add_argument("--trials", type=int, required=True)
+    cli.add_argument("--jobs", type=int, default=1)
+    cli.add_argument("--out", type=Path, required=True)
+    cli.add_argument("--seed", type=int, default=1)
+    cli.add_argument("--engine", choices=ENGINES, default="inprocess",
+                     help="inprocess: the pure loop (fast); ros: full ROS runs with bags")
+    cli.add_argument("--cluster", metavar="tcp://HOST:PORT",
+                     help="a running Dask scheduler (docs/campaigns.md); default: local processes")
+    return cli
+
+
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="caves campaign", description=__doc__.splitlines()[2])
-    parser.add_argument("scenario", type=Path)
-    parser.add_argument("--trials", type=int, required=True)
-    parser.add_argument("--jobs", type=int, default=1)
-    parser.add_argument("--out", type=Path, required=True)
-    parser.add_argument("--seed", type=int, default=1)
-    parser.add_argument("--engine", choices=ENGINES, default="inprocess",
-                        help="inprocess: the pure loop (fast); ros: full ROS runs with bags")
-    parser.add_argument("--cluster", metavar="tcp://HOST:PORT",
-                        help="a running Dask scheduler (docs/campaigns.md); default: local processes")
-    args = parser.parse_args(argv)
+    args = parser().parse_args(argv)
     if args.trials < 1 or args.jobs < 1:
         print("caves campaign: --trials and --jobs must be >= 1", file=sys.stderr)
         return 2

@@ -15,8 +15,8 @@ from typing import Dict, List, Optional, Tuple
 
 from caves_analysis.report import gaps_text, write_report
 from caves_control.validation import ConfigError
-from caves_sim.campaign import run_campaign, summary_lines
-from caves_sim.runner import ROOT, RunError, run
+from caves_experiments.campaign import run_campaign, summary_lines
+from caves_experiments.runner import ROOT, RunError, run
 from caves_sim.scenario import load_scenario
 
 SCENARIOS = ("exp1_nominal", "exp2_perturbation", "exp2_sideways", "exp3_lawnmower", "dropout")

@@ -20,7 +20,7 @@ from typing import Dict, Iterator, Optional, Sequence, Tuple
 
 import rosgraph
 
-from caves_analysis.cli import analysis_of
+from caves_analysis.analysis import analysis_of
 from caves_analysis.metrics import MetricParams, metrics_of
 from caves_analysis.pairing import check_frames
 from caves_analysis.run_data import PER_FRAME, RunData
@@ -168,19 +168,23 @@ def run(scenario_path: Path, controller: str, out: Path, camera_mode: str = "",
     return metrics
 
 
+def parser() -> argparse.ArgumentParser:
+    cli = argparse.ArgumentParser(prog="caves run", description=__doc__.splitlines()[0])
+    cli.add_argument("scenario", type=Path, help="scenario file (config/scenarios/*.yaml)")
+    cli.add_argument("--controller", choices=("vet", "baseline"), default="vet")
+    cli.add_argument("--out", type=Path, required=True, help="output directory")
+    cli.add_argument("--camera-mode", choices=("geometric", "render"), default="",
+                     help="override the scenario's camera mode")
+    cli.add_argument("--real-time", action="store_true", help="keep pace with the wall clock")
+    cli.add_argument("--fcu", choices=("ros", "mavlink"), default="ros",
+                     help="mavlink: through each robot's PX4 bridge and a fake PX4 (real time)")
+    cli.add_argument("--config", type=Path, default=ROOT / "config" / "vet.yaml",
+                     help="the VET configuration (e.g. with recovery.enabled: false)")
+    return cli
+
+
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="caves run", description=__doc__.splitlines()[0])
-    parser.add_argument("scenario", type=Path, help="scenario file (config/scenarios/*.yaml)")
-    parser.add_argument("--controller", choices=("vet", "baseline"), default="vet")
-    parser.add_argument("--out", type=Path, required=True, help="output directory")
-    parser.add_argument("--camera-mode", choices=("geometric", "render"), default="",
-                        help="override the scenario's camera mode")
-    parser.add_argument("--real-time", action="store_true", help="keep pace with the wall clock")
-    parser.add_argument("--fcu", choices=("ros", "mavlink"), default="ros",
-                        help="mavlink: through each robot's PX4 bridge and a fake PX4 (real time)")
-    parser.add_argument("--config", type=Path, default=ROOT / "config" / "vet.yaml",
-                        help="the VET configuration (e.g. with recovery.enabled: false)")
-    args = parser.parse_args(argv)
+    args = parser().parse_args(argv)
     try:
         m = run(args.scenario, args.controller, args.out, args.camera_mode, args.real_time,
                 fcu=args.fcu, vet_config=args.config)

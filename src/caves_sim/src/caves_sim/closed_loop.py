@@ -2,8 +2,8 @@
 
 The ROS simulation (caves_sim.ros.physics_node with the controller nodes) runs the same world and
 cameras; this in-process loop runs the same controller classes, and serves fast tests, tuning and
-campaigns (`./caves campaign --engine inprocess`): its trace becomes the same RunData a bag gives,
-so the same metrics code judges both.
+campaigns (`./caves campaign --engine inprocess`): caves_experiments.inprocess turns its trace into
+the same RunData a bag gives, so the same metrics code judges both.
 """
 from dataclasses import dataclass, field
 from typing import Dict, List, Optional, Tuple
@@ -14,7 +14,6 @@ from caves_control.config import ROBOTS, VetConfig
 from caves_control.controller import make_controller
 from caves_control.planner import mission_waypoints
 from caves_control.tether import Detection, zone_of
-from caves_analysis.run_data import RunData, Tether
 from caves_sim.cameras import Camera
 from caves_sim.scenario import Scenario
 from caves_sim.sim_config import SimConfig
@@ -48,20 +47,6 @@ class Trace:
     # per robot: (zone, mode, error_x, error_y) of each frame's tether state
     tether: Dict[str, List[tuple]] = field(default_factory=lambda: {"auv": [], "asv": []})
     goal: Optional[Tuple[float, float]] = None
-
-    def run_data(self) -> RunData:
-        """The RunData a complete bag of this run would give (ground truth and tether states)."""
-        t = np.array(self.time)
-        eta = {"auv": np.array(self.auv), "asv": np.array(self.asv)}
-        tether = {}
-        for r in ROBOTS:
-            s = np.array(self.tether[r], dtype=float).reshape(-1, 4)
-            tether[r] = Tether(t, s[:, 0].astype(int), np.array(self.los[r], dtype=bool),
-                               s[:, 2:4], s[:, 1].astype(int))
-        return RunData(t, {r: eta[r][:, :3] for r in ROBOTS},
-                       {r: np.array(self.velocity[r]) for r in ROBOTS},
-                       {r: np.array(self.force[r], dtype=float).reshape(-1, 3) for r in ROBOTS},
-                       tether, self.goal, (np.zeros(0), []), (np.zeros(0), []))
 
     def projected_distance(self) -> np.ndarray:
         u, s = np.array(self.auv), np.array(self.asv)

@@ -139,7 +139,3 @@ class World:
             asv_pose=(eta_s[0] + r.normal(0.0, n.pose_noise_m), eta_s[1] + r.normal(0.0, n.pose_noise_m),
                       wrap_angle(eta_s[5] + r.normal(0.0, n.pose_noise_rad))),
         )
-
-    def projected_distance(self) -> float:
-        """U and S on the z = 0 plane (the paper's distance norm)."""
-        return math.hypot(self.auv.eta[0] - self.asv.eta[0], self.auv.eta[1] - self.asv.eta[1])

@@ -1,0 +1,43 @@
+"""The analysis of one run, as files: metrics (metrics.json), the PnP reconstruction of U and the
+figures. analyze() reads a simulated run's bag, analyze_field() the robots' bags; analysis_of() is
+the part after the bag, shared with the experiments (caves_experiments.runner)."""
+import json
+from pathlib import Path
+from typing import Dict
+
+from caves_analysis.field_run import FieldRun, estimated_distance, field_metrics
+from caves_analysis.figures import all_figures, field_overview, tether
+from caves_analysis.metrics import MetricParams, metrics_of
+from caves_analysis.pnp import reconstruct_auv, reconstruction_error
+from caves_analysis.run_data import RunData
+from caves_control.config import load_config
+
+
+def analysis_of(run: RunData, out: Path, config_path: Path, break_m: float = 0.6,
+                title: str = "") -> Dict:
+    """Metrics, the PnP reconstruction of U and the figures (written to ``out``) of one run."""
+    metrics = metrics_of(run, MetricParams(break_distance_m=break_m))
+    rec = reconstruct_auv(run.asv_pose, run.asv_detections, load_config(str(config_path)))
+    metrics["pnp_reconstruction"] = {"samples": int(len(rec.t)), "error": reconstruction_error(run, rec)}
+    figures = all_figures(run, out, break_m, title)
+    metrics["figures"] = {k: str(v.name) for k, v in figures.items()}
+    return metrics
+
+
+def analyze(bag: Path, out: Path, config_path: Path, break_m: float = 0.6, title: str = "") -> Dict:
+    metrics = analysis_of(RunData.load(bag), out, config_path, break_m, title)
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    return metrics
+
+
+def analyze_field(bags, out: Path, config_path: Path, pose_topic: str, break_m: float = 0.6) -> Dict:
+    """A run on the robots: PnP-estimated distance, line of sight, the mission (field_run)."""
+    run = FieldRun.load(bags, pose_topic)
+    rec = reconstruct_auv(run.asv_pose, run.asv_detections, load_config(str(config_path)))
+    metrics = field_metrics(run, rec, MetricParams(break_distance_m=break_m))
+    figures = {"overview": field_overview(run, rec, estimated_distance(run, rec),
+                                          out / "field_overview.png", break_m),
+               "tether": tether(run, out / "tether.png")}
+    metrics["figures"] = {k: v.name for k, v in figures.items()}
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    return metrics
