@@ -11,6 +11,15 @@ status=0
 run_lint() {
   echo "== catkin_lint"
   catkin_lint -W2 --strict src tests/caves_tests || status=1
+  echo "== ruff (pyflakes, import order: ruff.toml)"
+  ruff check --quiet . scripts/launch_value src/*/nodes/* || status=1
+  echo "== mypy (the Python packages' type hints: mypy.ini)"
+  mypy --no-error-summary -p caves_control -p caves_sim -p caves_analysis -p caves_bridge \
+    -p caves_experiments -p caves_vision || status=1
+  echo "== cppcheck (the C++)"
+  cppcheck --library=googletest --enable=warning,style,performance,portability --std=c++17 \
+    --quiet --inline-suppr --error-exitcode=1 -I src/caves_vision/include -I src/caves_sim/include \
+    src/caves_vision/src src/caves_vision/test src/caves_vision/bench src/caves_sim/src || status=1
 }
 
 run_pytest() {

@@ -4,8 +4,9 @@ import threading
 from typing import Callable, List, Optional, Sequence, Tuple
 
 import rospy
-from caves_msgs.msg import ImagePoint, TagDetection, TagDetectionArray
 from geometry_msgs.msg import Twist
+
+from caves_msgs.msg import ImagePoint, TagDetection, TagDetectionArray
 
 Point = Tuple[float, float]
 

@@ -6,11 +6,19 @@ import unittest
 
 import rospy
 import rostest
-from caves_msgs.msg import TagDetectionArray, TetherState
 from geometry_msgs.msg import PoseStamped, Twist
 from nav_msgs.msg import Path
 
-from ros_helpers import Collector, await_controller, detection_array, finite_twist, square, state_for
+from caves_msgs.msg import TagDetectionArray, TetherState
+
+from ros_helpers import (
+    Collector,
+    await_controller,
+    detection_array,
+    finite_twist,
+    square,
+    state_for,
+)
 
 U_TAG = 1            # the tag U carries (config/vet.yaml auv.tag_id)
 CX, CY = 319.5, 239.5

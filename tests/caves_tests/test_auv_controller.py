@@ -6,11 +6,19 @@ import unittest
 
 import rospy
 import rostest
-from caves_msgs.msg import Depth, TagDetectionArray, TetherState
 from geometry_msgs.msg import Twist
 from sensor_msgs.msg import Imu
 
-from ros_helpers import Collector, await_controller, detection_array, finite_twist, square, state_for
+from caves_msgs.msg import Depth, TagDetectionArray, TetherState
+
+from ros_helpers import (
+    Collector,
+    await_controller,
+    detection_array,
+    finite_twist,
+    square,
+    state_for,
+)
 
 S_TAG = 0            # the tag S carries (config/vet.yaml asv.tag_id)
 DEPTH = -0.9         # 0.1 m above the set-point: E^U asks for 0.5 * -0.1 = -0.05 m/s

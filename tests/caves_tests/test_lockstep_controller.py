@@ -8,9 +8,10 @@ import unittest
 
 import rospy
 import rostest
-from caves_msgs.msg import Depth, TagDetectionArray, TetherState
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
+
+from caves_msgs.msg import Depth, TagDetectionArray, TetherState
 
 from ros_helpers import detection_array, square
 

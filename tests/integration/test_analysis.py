@@ -52,6 +52,7 @@ def test_pnp_reconstruction_matches_the_ground_truth(exp2_bag, tmp_path):
 
 def test_analyze_reports_a_missing_topic(tmp_path):
     import numpy as np
+
     from bag_factory import write_run
     t = np.arange(0.0, 2.0, 0.1)
     xy = np.zeros((len(t), 2))
@@ -119,9 +120,11 @@ def test_campaign_on_a_tiny_grid_through_both_engines(tmp_path):
 def test_a_bag_with_an_injected_gap_is_refused_by_the_run_check_and_paired_by_analyze(exp2_bag,
                                                                                       tmp_path):
     import numpy as np
-    from bag_factory import copy_with_hole
+
     from caves_analysis.run_data import RunData
     from caves_experiments.runner import RunError, verify_frames
+
+    from bag_factory import copy_with_hole
     gapped = copy_with_hole(exp2_bag, tmp_path / "gapped.bag", "/sim/asv/ground_truth", 19.99, 22.89)
     intact, holed = RunData.load(exp2_bag), RunData.load(gapped)
     verify_frames(intact, exp2_bag, 1800, 30.0)            # the recorded run is complete

@@ -5,12 +5,12 @@ import csv
 import os
 import signal
 import subprocess
-import time
 
 import pytest
 import yaml
 
 from caves_experiments.runner import free_port
+
 from conftest import ROOT
 
 SCENARIOS = ROOT / "config" / "scenarios"

@@ -1,10 +1,11 @@
 """./caves: with no command it exits 2 and prints every command's usage, from its own parser."""
 import subprocess
 
-from conftest import ROOT
 from caves_analysis.cli import parser as analyze
 from caves_experiments.campaign import parser as campaign
 from caves_experiments.runner import parser as run
+
+from conftest import ROOT
 
 
 def test_usage_names_every_option_of_every_command():

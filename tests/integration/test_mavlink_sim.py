@@ -3,9 +3,9 @@ bridge -> UDP -> fake PX4 -> stub physics, and U's depth and attitude back the s
 (`./caves run --fcu mavlink`, real time, the engage node arming both)."""
 import numpy as np
 import pytest
+from test_scenarios import caves_run
 
 from caves_analysis.bagio import read_topics
-from test_scenarios import caves_run
 
 
 @pytest.fixture(scope="module")
@@ -47,6 +47,7 @@ def split_by_robot(bag, out_dir):
     robot's own topics only, no ground truth."""
     from rosbags.highlevel import AnyReader
     from rosbags.rosbag1 import Writer
+
     from caves_analysis.bagio import typestore
     store = typestore()
     bags = {}
@@ -66,6 +67,7 @@ def test_the_robots_bags_analyse_like_the_ground_truth(mavlink_run, tmp_path):
     simulator's ground truth, the mission and U's depth are read as they were."""
     import json
     import subprocess
+
     from conftest import ROOT
     out, truth = mavlink_run
     bags = split_by_robot(out / "run.bag", tmp_path)
@@ -93,6 +95,7 @@ def test_a_hole_in_the_robots_bag_is_reported_and_left_out(mavlink_run, tmp_path
     and the images of those instants have no pose to pair with, so they are left out."""
     import json
     import subprocess
+
     from bag_factory import copy_with_hole
     from conftest import ROOT
     out, truth = mavlink_run

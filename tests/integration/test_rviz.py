@@ -7,6 +7,7 @@ from pathlib import Path
 import pytest
 
 from caves_experiments.runner import _stop, ros_master
+
 from conftest import ROOT
 
 

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from caves_analysis.bagio import read_topics
+
 from conftest import ROOT, busy_processes, stop_busy
 
 SCENARIOS = ROOT / "config" / "scenarios"

@@ -6,6 +6,7 @@ import time
 import pytest
 
 from caves_experiments.runner import _stop, ros_master
+
 from conftest import ROOT
 
 NAMESPACES = {"/bluerov/": "/mallard/", "/mallard/": "/bluerov/"}

@@ -82,8 +82,9 @@ class Rig:
         import rospy
         from diagnostic_msgs.msg import DiagnosticArray
         from geometry_msgs.msg import Twist
-        from caves_msgs.msg import Depth
         from sensor_msgs.msg import Imu
+
+        from caves_msgs.msg import Depth
         self.tmp, self.env = tmp, env
         self.port = free_udp_port()
         self.record = FakeRecord(tmp / "fake.jsonl")
@@ -152,8 +153,9 @@ class Rig:
 
     def node_pid(self, name: str) -> int:
         """The pid of a node (roslaunch runs each node in its own process group)."""
-        import rosgraph
         from xmlrpc.client import ServerProxy
+
+        import rosgraph
         uri = rosgraph.Master("/robot_tests").lookupNode(name)
         code, _, pid = ServerProxy(uri).getPid("/robot_tests")
         assert code == 1, "cannot ask %s for its pid" % name

@@ -11,6 +11,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from caves_bridge import px4
 from caves_control.frames import rotation_from_quaternion, rpy_from_rotation
 from caves_experiments.runner import _stop
+
 from conftest import ROOT, await_true, free_udp_port
 
 MASK, BODY_NED = 1479, 8   # velocity + yaw rate; MAV_FRAME_BODY_NED

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from caves_experiments.runner import _stop
+
 from conftest import ROOT, await_true
 
 CENTRE, SIDE = (400.0, 200.0), 120.0
@@ -38,8 +39,9 @@ def launch_camera(env, tmp_path, device):
 def test_frames_from_the_driver_are_detected_in_the_same_manager(ros, tmp_path, video):
     import rosgraph
     import rospy
-    from caves_msgs.msg import TagDetectionArray
     from sensor_msgs.msg import CameraInfo
+
+    from caves_msgs.msg import TagDetectionArray
     got = {"detections": [], "info": []}
     subs = [rospy.Subscriber("/bluerov/tag_detections", TagDetectionArray,
                              lambda m: got["detections"].append((rospy.get_time(), m))),

@@ -9,6 +9,7 @@ import pytest
 
 from caves_bridge.bridge_config import parse_bridge_config
 from caves_control.config import parse_config
+
 from conftest import ROOT
 
 ROBOTS = {

@@ -35,6 +35,7 @@ def sim_config():
 def scenario(name: str, **changes):
     """A shipped scenario, optionally with fields replaced."""
     import dataclasses
+
     from caves_sim.scenario import load_scenario
     loaded = load_scenario(str(ROOT / "config" / "scenarios" / (name + ".yaml")))
     return dataclasses.replace(loaded, **changes) if changes else loaded

@@ -1,11 +1,11 @@
 """./caves analyze on files that are not whole bags: one line naming the file, exit 1, no
 traceback (issue: zero-byte, truncated, text and PNG files)."""
+import numpy as np
 import pytest
 
 from caves_analysis.cli import main
-from bag_factory import write_run
 
-import numpy as np
+from bag_factory import write_run
 
 
 def good_bag(path):

@@ -5,7 +5,8 @@ import math
 import numpy as np
 import pytest
 import yaml
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 
 from caves_bridge import ned, px4
 from caves_bridge.bridge_config import parse_bridge_config
@@ -15,6 +16,7 @@ from caves_bridge.fake_px4 import OffboardRules
 from caves_bridge.link_monitor import LinkMonitor
 from caves_control.frames import rotation_from_rpy
 from caves_control.validation import ConfigError
+
 from conftest import ROOT
 
 ENU_NED = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])

@@ -4,6 +4,7 @@ import pytest
 import yaml
 
 from caves_control.config import parse_config
+
 from conftest import CONFIG_PATH, ROOT
 
 

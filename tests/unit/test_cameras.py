@@ -8,6 +8,7 @@ import pytest
 
 from caves_sim.cameras import Camera, Renderer
 from caves_sim.scenario import Dropout
+
 from conftest import ROOT
 
 U = (0.1, 0.0, -1.0, 0.0, 0.0, 0.0)

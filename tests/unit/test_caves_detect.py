@@ -8,9 +8,9 @@ import cv2
 import numpy as np
 import pytest
 
-from conftest import ROOT
-
 from caves_vision.tag_image import draw_tag, square  # noqa: E402  (devel space, after make setup)
+
+from conftest import ROOT
 
 PHOTOS = ROOT / "tests" / "data" / "apriltag-upstream"   # CC BY-SA 2.0: README.md beside them
 KEYS = {"image", "id", "corners", "centre", "side_px", "diagonal_px", "yaw_rad",

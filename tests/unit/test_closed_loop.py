@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from caves_sim.closed_loop import run
+
 from conftest import scenario
 
 

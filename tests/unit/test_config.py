@@ -2,6 +2,7 @@
 import pytest
 
 from caves_control.config import ConfigError, load_config, parse_config
+
 from conftest import CONFIG_PATH, assert_refused
 
 

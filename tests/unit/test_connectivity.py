@@ -4,12 +4,18 @@ import math
 import numpy as np
 import pytest
 import yaml
-from hypothesis import assume, given, strategies as st
+from hypothesis import assume, given
+from hypothesis import strategies as st
 
 from caves_control.config import parse_config
-from caves_control.connectivity import (ConnectivityError, aligned_offset, check_connectivity,
-                                        world_tether_command)
+from caves_control.connectivity import (
+    ConnectivityError,
+    aligned_offset,
+    check_connectivity,
+    world_tether_command,
+)
 from caves_control.frames import Pose, rotation_from_rpy
+
 from conftest import CONFIG_PATH
 
 PI = math.pi

@@ -5,6 +5,7 @@ import pytest
 
 from caves_control.controller import AsvController, AuvController, saturate
 from caves_control.tether import Detection, Mode
+
 from conftest import square
 
 W, H = 640, 480

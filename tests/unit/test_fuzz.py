@@ -7,7 +7,8 @@ import random
 
 import pytest
 import yaml
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from caves_bridge.bridge import FcuBridge
 from caves_bridge.bridge_config import parse_bridge_config
@@ -17,6 +18,7 @@ from caves_control.controller import AsvController, AuvController
 from caves_control.tether import Detection
 from caves_control.validation import ConfigError
 from caves_sim.scenario import parse_scenario
+
 from conftest import ROOT
 
 FUZZ = settings(max_examples=200, deadline=None,

@@ -5,6 +5,7 @@ import pytest
 from caves_analysis.bagio import BagError
 from caves_analysis.metrics import metrics_of
 from caves_analysis.run_data import RunData
+
 from bag_factory import write_run
 
 DT = 0.1

@@ -4,11 +4,13 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from caves_control.controller import AsvController, AuvController
-from caves_control.recovery import Recovery, spiral
+from caves_control.recovery import spiral
 from caves_control.tether import Detection, Mode
+
 from conftest import square
 
 W, H = 640, 480

@@ -6,6 +6,7 @@ import yaml
 from caves_control.validation import ConfigError
 from caves_sim.scenario import load_scenario, parse_scenario
 from caves_sim.sim_config import parse_sim_config
+
 from conftest import ROOT, assert_refused
 
 SCENARIOS = sorted((ROOT / "config" / "scenarios").glob("*.yaml"))

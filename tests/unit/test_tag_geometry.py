@@ -1,9 +1,11 @@
 import math
 
 import pytest
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 
 from caves_control.tag_geometry import tag_geometry
+
 from conftest import square
 
 

@@ -5,6 +5,7 @@ import pytest
 
 from caves_control.tether import Detection, Mode, TetherEnd, body_tether_term, zone_of
 from caves_control.tether_law import TetherLaw, Zone
+
 from conftest import square
 
 W, H = 640, 480

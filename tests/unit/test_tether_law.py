@@ -2,11 +2,19 @@
 import math
 
 import pytest
-from hypothesis import assume, given, strategies as st
+from hypothesis import assume, given
+from hypothesis import strategies as st
 
 from caves_control.tag_geometry import tag_geometry
-from caves_control.tether_law import (TetherGains, TetherLaw, Zone, image_centre, los_zone,
-                                      normalised_error)
+from caves_control.tether_law import (
+    TetherGains,
+    TetherLaw,
+    Zone,
+    image_centre,
+    los_zone,
+    normalised_error,
+)
+
 from conftest import square
 
 W, H = 640, 480

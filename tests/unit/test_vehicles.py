@@ -3,7 +3,8 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from caves_control.frames import rotation_from_rpy
 from caves_sim.vehicles import GRAVITY, WATER_DENSITY, Vehicle, allocation_matrix
@@ -69,8 +70,9 @@ def test_force_pushes_in_the_world_frame_whatever_the_heading(sim_config):
 @given(st.lists(st.floats(-0.5, 0.5), min_size=6, max_size=6))
 def test_unforced_motion_loses_energy(nu0):
     # damping dissipates; Coriolis does no work: kinetic energy never grows without thrust
-    from conftest import ROOT
     from caves_sim.sim_config import load_sim_config
+
+    from conftest import ROOT
     params = load_sim_config(str(ROOT / "config" / "sim.yaml")).auv
     params = params.__class__(**{**params.__dict__, "volume": params.mass / 1000.0,
                                  "buoyancy_centre": (0.0, 0.0, 0.0)})   # no restoring

@@ -3,6 +3,7 @@ import numpy as np
 import pytest
 
 from caves_sim.world import World
+
 from conftest import scenario
 
 
@@ -83,8 +84,10 @@ def test_a_robot_starting_outside_the_tank_is_refused_naming_the_key(sim_config,
 
 def test_caves_run_refuses_a_scenario_outside_the_tank_before_starting(tmp_path, capsys):
     import yaml
-    from conftest import ROOT
+
     from caves_experiments.runner import main
+
+    from conftest import ROOT
     tree = yaml.safe_load((ROOT / "config" / "scenarios" / "exp1_nominal.yaml").read_text())
     tree["auv"]["initial"][0] = 10.0
     path = tmp_path / "outside.yaml"

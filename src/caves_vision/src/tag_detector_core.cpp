@@ -41,10 +41,9 @@ const FamilyEntry kFamilies[] = {
 };
 
 const FamilyEntry* find_family(const std::string& name) {
-  for (const auto& f : kFamilies) {
-    if (name == f.name) return &f;
-  }
-  return nullptr;
+  const auto* f = std::find_if(std::begin(kFamilies), std::end(kFamilies),
+                               [&](const FamilyEntry& e) { return name == e.name; });
+  return f == std::end(kFamilies) ? nullptr : f;
 }
 
 // libapriltag puts the centre of the top-left pixel at (0.5, 0.5); ours is at (0, 0).
@@ -90,12 +89,9 @@ std::string validate(const DetectorParams& p) {
   } else if (p.estimate_pose && !(p.tag_size_m > 0.0)) {
     err << "tag_size_m: must be > 0 to estimate the pose, got " << p.tag_size_m;
   } else {
-    for (int id : p.id_whitelist) {
-      if (id < 0) {
-        err << "id_whitelist: ids are >= 0, got " << id;
-        break;
-      }
-    }
+    const auto negative = std::find_if(p.id_whitelist.begin(), p.id_whitelist.end(),
+                                       [](int id) { return id < 0; });
+    if (negative != p.id_whitelist.end()) err << "id_whitelist: ids are >= 0, got " << *negative;
   }
   return err.str();
 }
@@ -155,10 +151,9 @@ bool TagDetectorCore::accepted(int id, float margin, int hamming) const {
 
 bool TagDetectorCore::duplicate(const Detection& candidate) const {
   // The same tag found by a window and then by the full frame (or by two windows).
-  for (const auto& d : detections_) {
-    if (d.id == candidate.id && distance(d.centre, candidate.centre) < d.side_px / 2.0) return true;
-  }
-  return false;
+  return std::any_of(detections_.begin(), detections_.end(), [&](const Detection& d) {
+    return d.id == candidate.id && distance(d.centre, candidate.centre) < d.side_px / 2.0;
+  });
 }
 
 void TagDetectorCore::search(const GrayView& image, int x0, int y0, int w, int h,

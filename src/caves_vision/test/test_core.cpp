@@ -2,6 +2,7 @@
 // real photographs with reference corners.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <random>
@@ -39,9 +40,8 @@ DetectorParams untracked(double decimate = 2.0) {
 }
 
 const Detection* find_id(const std::vector<Detection>& ds, int id) {
-  for (const auto& d : ds)
-    if (d.id == id) return &d;
-  return nullptr;
+  const auto d = std::find_if(ds.begin(), ds.end(), [id](const Detection& e) { return e.id == id; });
+  return d == ds.end() ? nullptr : &*d;
 }
 
 struct Case {
@@ -320,7 +320,7 @@ TEST(Hostile, RandomSizesStridesAndBytesNeverCrash) {
       const int w = i % 3 == 0 ? small(rng) : side(rng), h = i % 3 == 1 ? small(rng) : side(rng) / 2;
       const int stride = w + pad(rng);
       std::vector<uint8_t> pixels(static_cast<size_t>(std::max(1, stride * h)));
-      for (auto& v : pixels) v = static_cast<uint8_t>(byte(rng));
+      std::generate(pixels.begin(), pixels.end(), [&] { return static_cast<uint8_t>(byte(rng)); });
       core.detect({pixels.data(), w, h, stride});
     }
     cv::Mat scene = caves_test::blank();

@@ -18,11 +18,19 @@ from typing import Dict, Optional, Sequence, Tuple
 
 import numpy as np
 
-from caves_analysis.bagio import BagError, read_topics, record_times
+from caves_analysis.bagio import BagError, Series, read_topics, record_times
 from caves_analysis.metrics import MetricParams, lost_for_good, lost_time
 from caves_analysis.pairing import Coverage, coverage, nearest_sample
 from caves_analysis.pnp import Reconstruction, Stamped
-from caves_analysis.run_data import ASV_DETECTIONS, PATH, ROBOTS, TETHER, Tether, goal_of, tether_of
+from caves_analysis.run_data import (
+    ASV_DETECTIONS,
+    PATH,
+    ROBOTS,
+    TETHER,
+    Tether,
+    goal_of,
+    tether_of,
+)
 
 AUV_DEPTH = "/bluerov/depth"
 
@@ -39,7 +47,7 @@ class FieldRun:
     @classmethod
     def load(cls, bags: Sequence[Path], pose_topic: str = "/mallard/pose") -> "FieldRun":
         tether: Dict[str, Tether] = {}
-        found: Dict[str, object] = {}
+        found: Dict[str, Series] = {}
         cover: Dict[str, Coverage] = {}
         for bag in bags:
             for topic, times in record_times(bag).items():

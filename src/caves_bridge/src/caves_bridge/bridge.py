@@ -253,7 +253,7 @@ class FcuBridge:
                   "cmd_vel_clamped": str(self.gate.clamped),
                   "cmd_vel_malformed": str(self.gate.malformed),
                   "pressure_rejected": str(self.depth.rejected),
-                  "surface_pressure_hpa": ("calibrating" if not self.depth.calibrated
+                  "surface_pressure_hpa": ("calibrating" if self.depth.surface_hpa is None
                                            else "%.2f" % self.depth.surface_hpa),
                   "heartbeat_losses": str(self.link.losses), "reconnects": str(self.reconnects),
                   "fcu": "%d/%d" % self.target, "foreign_messages": str(self.foreign_messages),

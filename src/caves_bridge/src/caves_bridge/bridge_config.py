@@ -1,7 +1,7 @@
 """The bridge's configuration (config/bridge.yaml plus the launch's FCU URL), validated at start."""
 import re
 from dataclasses import dataclass
-from typing import Any, Mapping, Optional
+from typing import Any, Dict, Mapping, Optional
 
 from caves_control.validation import ConfigError, integer, mapping, number
 
@@ -72,7 +72,7 @@ def parse_bridge_config(node: Mapping[str, Any], fcu_url: Any, baud: Any = 92160
     if node["pressure_message"] not in PRESSURE_MESSAGES:
         raise ConfigError("bridge.pressure_message: expected one of %s, got %r"
                           % (", ".join(PRESSURE_MESSAGES), node["pressure_message"]))
-    ids = {}
+    ids: Dict[str, int] = {}
     for key in ("system_id", "component_id", "fcu_system_id", "fcu_component_id"):
         ids[key] = integer(node, key, "bridge", minimum=1)
         if ids[key] > 255:
@@ -84,8 +84,9 @@ def parse_bridge_config(node: Mapping[str, Any], fcu_url: Any, baud: Any = 92160
         raise ConfigError("bridge.signing_key: expected 64 hex digits (a 32-byte key) or \"\", "
                           "got %s" % ("a string of %d characters" % len(key)
                                       if isinstance(key, str) else repr(key)))
+    fields: Dict[str, Any] = {**ids, **values}
     return BridgeConfig(fcu_url=device, baud=rate, pressure_message=node["pressure_message"],
                         signing_key=bytes.fromhex(key) if key else None,
                         surface_pressure_hpa=surface or None,
                         surface_samples=integer(node, "surface_samples", "bridge", minimum=1),
-                        **ids, **values)
+                        **fields)

@@ -22,8 +22,8 @@ from typing import IO, Callable, Optional, Tuple
 from pymavlink.dialects.v20 import common as mavlink
 
 from caves_bridge import ned, px4
-from caves_control.angles import wrap_angle
 from caves_bridge.depth import DepthFromPressure
+from caves_control.angles import wrap_angle
 
 Twist6 = Tuple[float, float, float, float, float, float]
 STILL: Twist6 = (0.0,) * 6
@@ -62,7 +62,8 @@ class OffboardRules:
         return self.last is None or now - self.last > self.loss_s
 
     def may_enter(self, now: float) -> bool:
-        return not self.lost(now) and now - self.stream_since > self.stream_s
+        return not self.lost(now) and self.stream_since is not None and \
+            now - self.stream_since > self.stream_s
 
 
 class FakePx4:

@@ -9,8 +9,15 @@ from typing import Any, Dict, Mapping, Sequence, Tuple
 from caves_control.frames import PinholeCamera, Pose
 from caves_control.recovery import RecoveryConfig
 from caves_control.tether_law import TetherGains
-from caves_control.validation import (ConfigError, boolean, integer, load_yaml, mapping, number,
-                                      vector)
+from caves_control.validation import (
+    ConfigError,
+    boolean,
+    integer,
+    load_yaml,
+    mapping,
+    number,
+    vector,
+)
 
 ROBOTS = ("auv", "asv")
 AUV_AXES = ("x", "y", "z", "roll", "pitch", "yaw")
@@ -58,7 +65,7 @@ class RobotConfig:
 
 @dataclass(frozen=True)
 class AuvConfig(RobotConfig):
-    setpoint: Tuple[float, float, float]   # z_d (m, up), phi_d, theta_d (rad)
+    setpoint: Tuple[float, ...]   # z_d (m, up), phi_d, theta_d (rad)
 
 
 @dataclass(frozen=True)

@@ -215,6 +215,7 @@ class AsvController(_RobotController):
                  baseline: bool = False) -> None:
         super().__init__(config, "asv", parameter_set, rotation_body_camera, baseline)
         asv: AsvConfig = config.asv
+        self.asv = asv
         self.follower = PathFollower(self.gains.asv_kp, self.gains.asv_kd,
                                      asv.self_state_rate_filter_tau_s, asv.self_state_timeout_s)
         self.tracker = PathTracker(asv.waypoint_radius_m)
@@ -250,7 +251,7 @@ class AsvController(_RobotController):
         pose = self._fresh("pose", self._pose, now)
         if pose is None:
             return (0.0,) * 6
-        self.waiting = (not self.baseline and self.robot.wait_when_lost
+        self.waiting = (not self.baseline and self.asv.wait_when_lost
                         and tether.mode in (Mode.RELEASED, Mode.STALE, Mode.PREDICTING,
                                             Mode.SEARCHING))
         # with recovery on, S also yields to a taut tether: in the danger zone its path is
@@ -258,6 +259,7 @@ class AsvController(_RobotController):
         recovering = tether.mode in (Mode.PREDICTING, Mode.SEARCHING) or (
             self.tether.recovery is not None and tether.mode == Mode.TRACKING
             and tether.camera is not None and tether.camera.zone >= Zone.ELASTIC)
+        target: Optional[Pose2D]
         if self.waiting:
             if self._station is None:
                 self._station = pose.value

@@ -5,13 +5,13 @@ edges, starting at the corner nearest to S and keeping S's heading at 0 (MallARD
 omnidirectional; a constant heading keeps U's tether yaw at rest).
 """
 import math
-from typing import List, Sequence, Tuple
+from typing import List, Sequence, Tuple, cast
 
 Waypoint = Tuple[float, float, float]
 
 
 def lawnmower(area: Sequence[float], spacing: float, margin: float,
-              start: Tuple[float, float]) -> List[Waypoint]:
+              start: Sequence[float]) -> List[Waypoint]:
     """area = [x_min, x_max, y_min, y_max] (m, world)."""
     x0, x1, y0, y1 = area[0] + margin, area[1] - margin, area[2] + margin, area[3] - margin
     if spacing <= 0.0:
@@ -30,7 +30,7 @@ def lawnmower(area: Sequence[float], spacing: float, margin: float,
     return points
 
 
-def path_length(points: Sequence[Waypoint], start: Tuple[float, float]) -> float:
+def path_length(points: Sequence[Waypoint], start: Sequence[float]) -> float:
     total, (px, py) = 0.0, start
     for x, y, _ in points:
         total += math.hypot(x - px, y - py)
@@ -38,13 +38,13 @@ def path_length(points: Sequence[Waypoint], start: Tuple[float, float]) -> float
     return total
 
 
-def mission_waypoints(kind: str, points: Sequence[Waypoint], spacing: float, margin: float,
-                      area: Sequence[float], start: Tuple[float, float]) -> List[Waypoint]:
+def mission_waypoints(kind: str, points: Sequence[Sequence[float]], spacing: float, margin: float,
+                      area: Sequence[float], start: Sequence[float]) -> List[Waypoint]:
     """The waypoints of a mission: goal (one point), waypoints (as given) or lawnmower."""
     if kind in ("goal", "waypoints"):
         if not points:
             raise ValueError("a %s mission needs at least one point" % kind)
-        return [tuple(p) for p in points]
+        return [cast(Waypoint, tuple(p)) for p in points]
     if kind == "lawnmower":
         return lawnmower(area, spacing, margin, start)
     raise ValueError("mission type: expected goal, waypoints or lawnmower, got %r" % (kind,))

@@ -94,14 +94,14 @@ class Recovery:
         self._sighting: Optional[_Loss] = None
         self._loss: Optional[_Loss] = None
 
-    def ego(self, stamp: float, xy: Vec2, yaw: float) -> None:
+    def ego(self, stamp: float, xy: Sequence[float], yaw: float) -> None:
         if all(math.isfinite(v) for v in (stamp, xy[0], xy[1], yaw)):
             self.ego_state = Ego(stamp, (float(xy[0]), float(xy[1])), float(yaw))
 
     def _own(self) -> Ego:
         return self.ego_state or Ego(0.0, (0.0, 0.0), 0.0)
 
-    def seen(self, stamp: float, error: Vec2, error_rate: Vec2, side_px: float) -> None:
+    def seen(self, stamp: float, error: Vec2, error_rate: Sequence[float], side_px: float) -> None:
         """A tracked detection: where the other robot is, and how it moves, in metres."""
         self._loss = None
         if not side_px > 0.0:
@@ -122,8 +122,9 @@ class Recovery:
     def predicted(self, stamp: float) -> Optional[np.ndarray]:
         """P(tau) in the world-aligned frame, or None if the other robot was never seen."""
         loss = self._loss or self._sighting
-        if loss is None:
-            return None
+        return None if loss is None else self._predicted(loss, stamp)
+
+    def _predicted(self, loss: _Loss, stamp: float) -> np.ndarray:
         t = self.config.drift_decay_s
         tau = max(0.0, stamp - loss.stamp)
         return np.array(loss.origin) + loss.offset + loss.velocity * t * (1.0 - math.exp(-tau / t))
@@ -161,7 +162,7 @@ class Recovery:
         step = min(loss.half_view)
         gain = 2.0 * float(np.max(self.u_max)) / step   # full speed until half a step away
         if loss.phase == self.PREDICTING:
-            target = self._clamped(self.predicted(stamp))
+            target = self._clamped(self._predicted(loss, stamp))
             relative = target - np.array(self._own().xy)
             outside = not self._in_view(relative, loss)
             loss.left_view |= outside

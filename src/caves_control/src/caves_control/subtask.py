@@ -7,12 +7,12 @@ set-point that is constant between waypoints), so a new waypoint gives no deriva
 Angular errors are wrapped to [-pi, pi].
 """
 import math
-from typing import List, Optional, Sequence, Tuple
+from typing import List, Optional, Sequence, Tuple, cast
 
 from caves_control.angles import wrap_angle
 from caves_control.rate import StampedRate
 
-Pose2D = Tuple[float, float, float]   # x, y (m, world), psi (rad, about world z)
+Pose2D = Tuple[float, ...]   # (x, y, psi): m in the world, rad about world z
 
 
 class DepthAttitudeHold:
@@ -28,8 +28,8 @@ class DepthAttitudeHold:
         self._depth_rate = StampedRate(1, filter_tau_s, max_gap_s)
         self._attitude_rate = StampedRate(2, filter_tau_s, max_gap_s, angular=(True, True))
 
-    def update(self, depth: Optional[Tuple[float, float]],
-               attitude: Optional[Tuple[float, float, float]]) -> Tuple[float, ...]:
+    def update(self, depth: Optional[Tuple[float, ...]],
+               attitude: Optional[Tuple[float, ...]]) -> Tuple[float, ...]:
         """depth = (stamp, z); attitude = (stamp, roll, pitch)."""
         u_z = u_roll = u_pitch = 0.0
         if depth is not None:
@@ -72,7 +72,7 @@ class PathTracker:
         self._reached = False
 
     def set_path(self, waypoints: Sequence[Pose2D]) -> None:
-        self._waypoints = [tuple(w) for w in waypoints]
+        self._waypoints = [cast(Pose2D, tuple(w)) for w in waypoints]
         self._index = 0
         self._reached = False
 

@@ -15,7 +15,7 @@ inside the image and the paper's gains are dimensionless (docs/tether_law.md).
 import math
 from dataclasses import dataclass
 from enum import IntEnum
-from typing import Tuple
+from typing import Sequence, Tuple
 
 from caves_control.tag_geometry import TagGeometry
 
@@ -108,15 +108,15 @@ class TetherLaw:
     def axis_command(self, zone: Zone, error: float, rate: float, limit: float) -> float:
         return _axis_command(zone, error, rate, limit, self.gains)
 
-    def command(self, geometry: TagGeometry, error_rate: Tuple[float, float]) -> CameraCommand:
+    def command(self, geometry: TagGeometry, error_rate: Sequence[float]) -> CameraCommand:
         g = self.gains
         zone_x, zone_y = self.zones(geometry)
         ex, ey = self.error(geometry)
         ux = self.axis_command(zone_x, ex, error_rate[0], g.u_max_x)
         uy = self.axis_command(zone_y, ey, error_rate[1], g.u_max_y)
         upsi = _clip(g.k_yaw * geometry.yaw_rad, g.u_max_yaw)   # line 11
-        return CameraCommand(zone_x, zone_y, (ex, ey), error_rate, geometry.yaw_rad,
-                             (ux, uy, upsi))
+        return CameraCommand(zone_x, zone_y, (ex, ey), (error_rate[0], error_rate[1]),
+                             geometry.yaw_rad, (ux, uy, upsi))
 
 
 class IbvsLaw(TetherLaw):

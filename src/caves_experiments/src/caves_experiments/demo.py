@@ -11,7 +11,7 @@ import json
 import sys
 import time
 from pathlib import Path
-from typing import Dict, List, Optional, Tuple
+from typing import Any, Dict, List, Optional, Tuple
 
 from caves_analysis.report import gaps_text, write_report
 from caves_control.validation import ConfigError
@@ -23,7 +23,7 @@ SCENARIOS = ("exp1_nominal", "exp2_perturbation", "exp2_sideways", "exp3_lawnmow
 CONTROLLERS = ("vet", "baseline")
 MAVLINK = "vet via MAVLink"   # the label of exp1 flown through the bridges
 # the campaign of the report: randomised exp2 pushes, in process (docs/analysis.md)
-CAMPAIGN = {"scenario": "exp2_perturbation", "trials": 40, "seed": 11}
+CAMPAIGN: Dict[str, Any] = {"scenario": "exp2_perturbation", "trials": 40, "seed": 11}
 SURVIVAL_AIM, RECOVERY_P90_AIM_S = 0.95, 6.0
 # label in the tables -> (controller, fcu, run directory suffix)
 RUNS = {"vet": ("vet", "ros", "vet"), "baseline": ("baseline", "ros", "baseline"),

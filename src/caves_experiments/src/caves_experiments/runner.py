@@ -18,6 +18,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Dict, Iterator, Optional, Sequence, Tuple
 
+import numpy as np
 import rosgraph
 
 from caves_analysis.analysis import analysis_of
@@ -110,7 +111,7 @@ def simulate(env: Dict[str, str], master: rosgraph.Master, logs: Path, args: Seq
 
 def verify_frames(run_data: RunData, bag: Path, frames: int, rate_hz: float) -> None:
     """Every analysed topic has exactly one message per camera frame, or RunError."""
-    bad = [c for c in (check_frames(topic, run_data.stamps.get(topic, []), frames, rate_hz)
+    bad = [c for c in (check_frames(topic, run_data.stamps.get(topic, np.zeros(0)), frames, rate_hz)
                        for topic in PER_FRAME) if not c.complete]
     if bad:
         raise RunError("%s is incomplete, no metrics written: %s"

@@ -78,7 +78,7 @@ class Camera:
         """Geometric mode: [(tag id, corners a..d)], empty when not seen or dropped. Noise is
         drawn every frame (determinism)."""
         noise = rng.normal(0.0, self.params.corner_noise_px, (4, 2))
-        if dropped or not self.visible(view):
+        if dropped or view.corners is None or not self.visible(view):
             return []
         corners = view.corners + noise
         return [(self.target.tag_id, [(float(x), float(y)) for x, y in corners])]
@@ -88,7 +88,7 @@ class Renderer:
     """Render mode for one camera: images the detector nodelet reads."""
 
     def __init__(self, camera: Camera, seed: int) -> None:
-        from caves_vision.tag_image import draw_tag   # OpenCV and libapriltag only when rendering
+        from caves_vision.tag_image import draw_tag  # OpenCV and libapriltag only when rendering
         self._draw_tag = draw_tag
         self.camera = camera
         r = camera.params.render

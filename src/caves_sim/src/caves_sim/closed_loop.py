@@ -6,12 +6,12 @@ campaigns (`./caves campaign --engine inprocess`): caves_experiments.inprocess t
 the same RunData a bag gives, so the same metrics code judges both.
 """
 from dataclasses import dataclass, field
-from typing import Dict, List, Optional, Tuple
+from typing import Dict, List, Optional, Tuple, cast
 
 import numpy as np
 
 from caves_control.config import ROBOTS, VetConfig
-from caves_control.controller import make_controller
+from caves_control.controller import AsvController, AuvController, make_controller
 from caves_control.planner import mission_waypoints
 from caves_control.tether import Detection, zone_of
 from caves_sim.cameras import Camera
@@ -58,20 +58,21 @@ def run(vet: VetConfig, sim: SimConfig, scenario: Scenario, controller: str) -> 
     cameras = {r: Camera(vet, sim.cameras, r, scenario.dropouts) for r in ROBOTS}
     robots = {r: make_controller(vet, r, scenario.parameters, vet.robot(r).camera_mount.rotation,
                                  controller) for r in ROBOTS}
+    auv, asv = cast(AuvController, robots["auv"]), cast(AsvController, robots["asv"])
     m = scenario.mission
     path = mission_waypoints(m.type, m.points, m.spacing, m.margin, planner_area(sim),
                              scenario.asv_initial[:2])
-    robots["asv"].set_path(path)
-    robots["asv"].set_area(planner_area(sim))
+    asv.set_path(path)
+    asv.set_area(planner_area(sim))
     trace = Trace(goal=(path[-1][0], path[-1][1]) if path else None)
     frames = int(round(scenario.duration * sim.camera_rate_hz))
     w, h = vet.camera.width, vet.camera.height
     for _ in range(frames):
         t = ros_stamp(world.time)
         sensors = world.sensors()
-        robots["auv"].on_depth(t, t, sensors.auv_depth)
-        robots["auv"].on_attitude(t, t, *sensors.auv_attitude)
-        robots["asv"].on_pose(t, t, *sensors.asv_pose)
+        auv.on_depth(t, t, sensors.auv_depth)
+        auv.on_attitude(t, t, *sensors.auv_attitude)
+        asv.on_pose(t, t, *sensors.asv_pose)
         commands = {}
         for r, other in (("auv", "asv"), ("asv", "auv")):
             cam = cameras[r]

@@ -22,7 +22,7 @@ TRIGGERS = ("time", "y_above", "y_below", "x_above", "x_below")
 @dataclass(frozen=True)
 class Mission:
     type: str
-    points: Tuple[Tuple[float, float, float], ...] = ()   # goal or waypoints
+    points: Tuple[Tuple[float, ...], ...] = ()   # goal or waypoints
     spacing: float = 0.0
     margin: float = 0.0
 
@@ -32,14 +32,14 @@ class Perturbation:
     robot: str
     trigger: str          # one of TRIGGERS
     value: float
-    force: Tuple[float, float, float]
+    force: Tuple[float, ...]
     duration: float
 
 
 @dataclass(frozen=True)
 class Current:
     robot: str
-    velocity: Tuple[float, float, float]
+    velocity: Tuple[float, ...]
 
 
 @dataclass(frozen=True)

@@ -28,20 +28,20 @@ Vec = List[float]
 
 @dataclass(frozen=True)
 class Thruster:
-    position: Tuple[float, float, float]   # body frame, m
-    direction: Tuple[float, float, float]  # unit thrust direction, body frame
+    position: Tuple[float, ...]   # body frame, m
+    direction: Tuple[float, ...]  # unit thrust direction, body frame
     max_force: float                        # N, symmetric
 
 
 @dataclass(frozen=True)
 class VehicleParams:
     mass: float
-    inertia: Tuple[float, float, float]       # Ixx, Iyy, Izz about the CG, kg m^2
+    inertia: Tuple[float, ...]       # Ixx, Iyy, Izz about the CG, kg m^2
     added_mass: Tuple[float, ...]             # 6 positive magnitudes (X_u_dot ... N_r_dot)
     linear_damping: Tuple[float, ...]         # 6
     quadratic_damping: Tuple[float, ...]      # 6
     volume: float                             # m^3 (0 for a surface vehicle: no restoring)
-    buoyancy_centre: Tuple[float, float, float]
+    buoyancy_centre: Tuple[float, ...]
     thrusters: Tuple[Thruster, ...]
     lambda_k: Tuple[float, ...]               # diagonal of Lambda_K, per body axis
     dof: Tuple[bool, ...]                     # axes that move (S: x, y, yaw only)
@@ -170,8 +170,9 @@ class Vehicle:
                   force_world: Sequence[float]) -> None:
         """One classical Runge-Kutta step of length dt with tau and the disturbances held."""
         state, inputs = self._state, self._inputs
-        state[0:6], state[6:12] = self.eta, self.nu
-        inputs[0:6], inputs[6:9], inputs[9:12] = tau, current_world, force_world
+        # (ctypes' stubs type a slice assignment as list[c_double | float] only)
+        state[0:6], state[6:12] = self.eta, self.nu  # type: ignore[assignment]
+        inputs[0:6], inputs[6:9], inputs[9:12] = tau, current_world, force_world  # type: ignore
         _FOSSEN.caves_fossen_rk4(self._ref, dt, inputs, state)
         self.eta, self.nu = state[0:6], state[6:12]
 

@@ -3,7 +3,7 @@ time. Deterministic for a seed: all noise comes from one numpy Generator, drawn 
 """
 import math
 from dataclasses import dataclass, field
-from typing import Dict, List, Optional, Sequence, Tuple
+from typing import Dict, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -21,7 +21,7 @@ class ActivePerturbation:
     spec: Perturbation
     start: Optional[float] = None   # sim time it fired, None until then
 
-    def force(self, time: float) -> Tuple[float, float, float]:
+    def force(self, time: float) -> Tuple[float, ...]:
         if self.start is not None and time < self.start + self.spec.duration:
             return self.spec.force
         return ZERO3
@@ -47,8 +47,8 @@ def check_in_tank(scenario: Scenario, config: SimConfig) -> None:
 class Sensors:
     """What the robots' own sensors report (noisy)."""
     auv_depth: float
-    auv_attitude: Tuple[float, float, float]   # roll, pitch, yaw
-    asv_pose: Tuple[float, float, float]       # x, y, yaw
+    auv_attitude: Tuple[float, ...]   # roll, pitch, yaw
+    asv_pose: Tuple[float, ...]       # x, y, yaw
 
 
 @dataclass
@@ -81,14 +81,14 @@ class World:
     def vehicle(self, robot: str) -> Vehicle:
         return self.auv if robot == "auv" else self.asv
 
-    def current(self, robot: str) -> Tuple[float, float, float]:
+    def current(self, robot: str) -> Tuple[float, ...]:
         total = [0.0, 0.0, 0.0]
         for c in self.scenario.currents:
             if c.robot == robot:
                 total = [a + b for a, b in zip(total, c.velocity)]
         return tuple(total) if robot == "auv" else (total[0], total[1], 0.0)
 
-    def external_force(self, robot: str) -> Tuple[float, float, float]:
+    def external_force(self, robot: str) -> Tuple[float, ...]:
         """Sum of the perturbation forces acting on the robot now (world frame, N)."""
         total = [0.0, 0.0, 0.0]
         for p in self.perturbations:
@@ -114,7 +114,7 @@ class World:
         if velocity is not None:
             vehicle.set_world_velocity(velocity)
 
-    def step_frame(self, commands: Dict[str, Sequence[float]]) -> None:
+    def step_frame(self, commands: Mapping[str, Sequence[float]]) -> None:
         """Advance one camera frame with the robots' body-frame commands held (zero-order hold)."""
         cfg = self.config
         for robot in ("auv", "asv"):

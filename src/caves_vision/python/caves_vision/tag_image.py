@@ -59,8 +59,8 @@ def tag_homography(tag_id: int, corners: Sequence[Tuple[float, float]], scale: f
     corners a, b, c, d on ``corners``."""
     bitmap, border = tag_bitmap(tag_id)
     lo, hi = border - 0.5, bitmap.shape[1] - border - 0.5
-    src = np.float32([[lo, lo], [hi, lo], [hi, hi], [lo, hi]])
-    dst = (np.float32(corners) + 0.5) * scale - 0.5
+    src = np.array([[lo, lo], [hi, lo], [hi, hi], [lo, hi]], dtype=np.float32)
+    dst = (np.array(corners, dtype=np.float32) + 0.5) * scale - 0.5
     return cv2.getPerspectiveTransform(src, dst)
 
 
@@ -70,7 +70,7 @@ def draw_tag(image: np.ndarray, tag_id: int, corners: Sequence[Tuple[float, floa
     h, w = image.shape
     k = SUPERSAMPLE
     # The white border reaches past the black square: bound the work with a margin.
-    pts = np.float32(corners)
+    pts = np.array(corners, dtype=np.float32)
     centre = pts.mean(axis=0)
     outer = centre + (pts - centre) * (bitmap.shape[0] / (bitmap.shape[0] - 2.0)) * 1.1
     x0, y0 = np.maximum(np.floor(outer.min(axis=0)).astype(int) - 2, 0)

@@ -12,9 +12,9 @@ Parameters  ~fcu_url (udpin:HOST:PORT | udpout:HOST:PORT | tcp:HOST:PORT | /dev/
 """
 import sys
 import time
+from typing import Optional
 
 import rospy
-from caves_msgs.msg import Depth
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Twist
 from sensor_msgs.msg import Imu
@@ -26,6 +26,7 @@ from caves_bridge.command_gate import CommandGate
 from caves_control.config import ConfigError, parse_config
 from caves_control.frames import quaternion_from_rotation, rotation_from_rpy
 from caves_control.ros.startup import BASE_LINK, frame
+from caves_msgs.msg import Depth
 
 LEVELS = {"ok": DiagnosticStatus.OK, "warn": DiagnosticStatus.WARN, "error": DiagnosticStatus.ERROR}
 LOG = {"info": rospy.loginfo, "warn": rospy.logwarn, "error": rospy.logerr}
@@ -54,7 +55,7 @@ class BridgeNode:
         self.depth_pub = rospy.Publisher("depth", Depth, queue_size=10)
         self.diag_pub = rospy.Publisher("/diagnostics", DiagnosticArray, queue_size=10)
         self.bridge = FcuBridge(config, self.gate, self.log, self.on_attitude, self.on_depth)
-        self.link_state = None
+        self.link_state: Optional[str] = None
         rospy.Subscriber("cmd_vel", Twist, self.on_cmd, queue_size=10, tcp_nodelay=True)
         rospy.Service("arm", Trigger, lambda _r: TriggerResponse(*self.bridge.set_armed(True)))
         rospy.Service("disarm", Trigger, lambda _r: TriggerResponse(*self.bridge.set_armed(False)))

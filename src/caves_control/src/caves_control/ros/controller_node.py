@@ -23,22 +23,27 @@ import gc
 import sys
 import threading
 import time
-from typing import Optional
+from typing import Optional, cast
 
 import numpy as np
 import rospy
-import yaml
 import tf2_ros
-from caves_msgs.msg import Depth, TagDetectionArray, TetherState
+import yaml
 from geometry_msgs.msg import PoseStamped, Twist
 from nav_msgs.msg import Path
 from sensor_msgs.msg import Imu
 
-from caves_control.controller import (CONTROLLERS, AsvController, AuvController, ControlOutput,
-                                      make_controller)
+from caves_control.controller import (
+    CONTROLLERS,
+    AsvController,
+    AuvController,
+    ControlOutput,
+    make_controller,
+)
 from caves_control.frames import rotation_from_quaternion, rpy_from_rotation
 from caves_control.ros.startup import BASE_LINK, CAMERA_FRAME, frame, load_validated_config
 from caves_control.tether import Detection, Mode, zone_of
+from caves_msgs.msg import Depth, TagDetectionArray, TetherState
 
 ROTATION_TOLERANCE = 1e-3
 
@@ -184,7 +189,8 @@ class ControllerNode:
     def on_depth(self, msg: Depth) -> None:
         self._await_clock_in_lockstep(msg.header.stamp.to_sec())
         with self.lock:
-            self.controller.on_depth(msg.header.stamp.to_sec(), rospy.get_time(), msg.z)
+            cast(AuvController, self.controller).on_depth(msg.header.stamp.to_sec(),
+                                                          rospy.get_time(), msg.z)
             self._self_state_arrived("depth", msg.header.stamp.to_sec())
 
     def on_imu(self, msg: Imu) -> None:
@@ -195,8 +201,8 @@ class ControllerNode:
         except ValueError:
             roll = pitch = yaw = float("nan")   # rejected and counted by the controller
         with self.lock:
-            self.controller.on_attitude(msg.header.stamp.to_sec(), rospy.get_time(), roll, pitch,
-                                        yaw)
+            cast(AuvController, self.controller).on_attitude(msg.header.stamp.to_sec(),
+                                                             rospy.get_time(), roll, pitch, yaw)
             self._self_state_arrived("imu", msg.header.stamp.to_sec())
 
     def on_pose(self, msg: PoseStamped) -> None:
@@ -206,7 +212,8 @@ class ControllerNode:
         except ValueError:
             x = y = yaw = float("nan")
         with self.lock:
-            self.controller.on_pose(msg.header.stamp.to_sec(), rospy.get_time(), x, y, yaw)
+            cast(AsvController, self.controller).on_pose(msg.header.stamp.to_sec(),
+                                                         rospy.get_time(), x, y, yaw)
             self._self_state_arrived("pose", msg.header.stamp.to_sec())
 
     def on_goal(self, msg: PoseStamped) -> None:

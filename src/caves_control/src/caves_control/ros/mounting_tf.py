@@ -5,8 +5,14 @@ import tf2_ros
 from geometry_msgs.msg import TransformStamped
 
 from caves_control.frames import Pose, quaternion_from_rotation
-from caves_control.ros.startup import (BASE_LINK, CAMERA_FRAME, TAG_FRAME, frame,
-                                       load_validated_config, release_clock)
+from caves_control.ros.startup import (
+    BASE_LINK,
+    CAMERA_FRAME,
+    TAG_FRAME,
+    frame,
+    load_validated_config,
+    release_clock,
+)
 
 
 def transform(parent: str, child: str, pose: Pose) -> TransformStamped:

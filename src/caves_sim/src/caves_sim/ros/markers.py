@@ -3,12 +3,13 @@ the tether between them coloured by the worse of the two robots' zones, with eac
 and line of sight as text. Built only while somebody subscribes."""
 from typing import Dict, List, Optional, Sequence
 
-from caves_msgs.msg import TetherState
 from geometry_msgs.msg import Point, Pose
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
-from caves_control.frames import Pose as RigidPose, quaternion_from_rotation
+from caves_control.frames import Pose as RigidPose
+from caves_control.frames import quaternion_from_rotation
+from caves_msgs.msg import TetherState
 from caves_sim.cameras import body_pose
 from caves_sim.sim_config import Tank
 

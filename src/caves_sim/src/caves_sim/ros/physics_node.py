@@ -27,8 +27,8 @@ import time
 from typing import Dict, Optional
 
 import rospy
-from caves_msgs.msg import Depth, ImagePoint, TagDetection, TagDetectionArray, TetherState
-from geometry_msgs.msg import PoseStamped as PoseStampedType, Twist, WrenchStamped
+from geometry_msgs.msg import PoseStamped as PoseStampedType
+from geometry_msgs.msg import Twist, WrenchStamped
 from nav_msgs.msg import Odometry, Path
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, Imu
@@ -37,6 +37,7 @@ from visualization_msgs.msg import MarkerArray
 from caves_control.config import ConfigError, parse_config
 from caves_control.frames import quaternion_from_rotation, rotation_from_rpy
 from caves_control.ros.startup import release_clock
+from caves_msgs.msg import Depth, ImagePoint, TagDetection, TagDetectionArray, TetherState
 from caves_sim.cameras import Camera, Renderer
 from caves_sim.fcu import SimulatedFcus
 from caves_sim.ros.markers import world_markers
@@ -356,7 +357,7 @@ class PhysicsNode:
         self.publish_clock(rospy.Time.from_sec(self.world.time))
         wall = time.monotonic() - start
         self.close_bag()
-        result = {"sim_time_s": self.world.time, "wall_time_s": wall, "unanswered_frames": late,
+        result: Dict[str, object] = {"sim_time_s": self.world.time, "wall_time_s": wall, "unanswered_frames": late,
                   "frames": frames, "camera_rate_hz": self.sim.camera_rate_hz}
         if self.fcus is not None:
             result["fcu_inactive_frames"] = dict(self.fcus.inactive_frames)
