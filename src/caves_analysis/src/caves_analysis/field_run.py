@@ -25,12 +25,12 @@ from caves_analysis.pnp import Reconstruction, Stamped
 from caves_analysis.run_data import (
     ASV_DETECTIONS,
     PATH,
-    ROBOTS,
     TETHER,
     Tether,
     goal_of,
     tether_of,
 )
+from caves_control.config import ROBOTS
 
 AUV_DEPTH = "/bluerov/depth"
 

@@ -14,6 +14,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from caves_analysis.run_data import RunData, intervals  # noqa: E402
+from caves_control.config import ROBOTS  # noqa: E402
 
 COLOURS = {"auv": "tab:blue", "asv": "tab:orange"}
 NAMES = {"auv": "U (BlueROV2)", "asv": "S (MallARD)"}
@@ -30,7 +31,7 @@ def _shade(ax, span: Optional[Sequence[float]], label: str = "perturbation") -> 
 def trajectories(run: RunData, path: Path, title: str = "") -> Path:
     fig, ax = plt.subplots(figsize=(5.5, 6))
     span = run.perturbation_interval()
-    for r in ("auv", "asv"):
+    for r in ROBOTS:
         p = run.position[r]
         ax.plot(p[:, 0], p[:, 1], color=COLOURS[r], label=NAMES[r])
         ax.plot(p[0, 0], p[0, 1], "o", color=COLOURS[r])
@@ -65,7 +66,7 @@ def distance(run: RunData, path: Path, break_m: float = 0.6, title: str = "") ->
 
 def tether(run, path: Path, title: str = "") -> Path:
     """Of a RunData or FieldRun: the robots whose tether states it holds."""
-    robots = [r for r in ("auv", "asv") if r in run.tether]
+    robots = [r for r in ROBOTS if r in run.tether]
     fig, axes = plt.subplots(len(robots), 1, figsize=(7, 2 * len(robots)), sharex=True, squeeze=False)
     axes = axes[:, 0]
     for ax, r in zip(axes, robots):
@@ -94,7 +95,7 @@ def tether(run, path: Path, title: str = "") -> Path:
 def velocities(run: RunData, path: Path, title: str = "") -> Path:
     fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
     labels = ("u (x)", "v (y)", "w (z)", "p (roll)", "q (pitch)", "r (yaw)")
-    for ax, r in zip(axes, ("auv", "asv")):
+    for ax, r in zip(axes, ROBOTS):
         v = run.velocity[r]
         for i in (range(6) if r == "auv" else (0, 1, 5)):
             ax.plot(run.t, v[:, i], label=labels[i], linewidth=1)

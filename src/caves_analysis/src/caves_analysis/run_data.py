@@ -13,7 +13,6 @@ import numpy as np
 from caves_analysis.bagio import Series, read_topics
 from caves_analysis.pairing import Coverage, coverage, exact, period
 
-ROBOTS = ("auv", "asv")
 TRUTH = {"auv": "/sim/auv/ground_truth", "asv": "/sim/asv/ground_truth"}
 DISTURBANCE = {"auv": "/sim/auv/disturbance", "asv": "/sim/asv/disturbance"}
 TETHER = {"auv": "/bluerov/tether_state", "asv": "/mallard/tether_state"}

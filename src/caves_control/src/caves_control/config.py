@@ -20,6 +20,8 @@ from caves_control.validation import (
 )
 
 ROBOTS = ("auv", "asv")
+# each robot's camera and the robot whose tag it looks at
+VIEWS = (("auv", "asv"), ("asv", "auv"))
 AUV_AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 ASV_AXES = ("x", "y", "yaw")
 

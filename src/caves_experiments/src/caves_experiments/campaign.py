@@ -35,7 +35,8 @@ from caves_sim.scenario import load_scenario, parse_scenario
 from caves_sim.sim_config import load_sim_config
 
 # label -> (controller, recovery on): VET as shipped, the paper's VET, the paper's baseline
-CONTROLLERS = {"vet": ("vet", True), "vet_paper": ("vet", False), "baseline": ("baseline", False)}
+# a campaign's labels: (controller, recovery on)
+LABELS = {"vet": ("vet", True), "vet_paper": ("vet", False), "baseline": ("baseline", False)}
 COLOURS = {"vet": "tab:blue", "vet_paper": "tab:green", "baseline": "tab:red"}
 ENGINES = ("inprocess", "ros")
 VET_CONFIG = ROOT / "config" / "vet.yaml"
@@ -70,7 +71,7 @@ def variants(base: Dict, trials: int, seed: int) -> List[Dict]:
 def vet_tree(label: str) -> Dict:
     """config/vet.yaml's tree with the label's recovery switch."""
     tree = load_yaml(str(VET_CONFIG), "VET configuration")
-    tree["recovery"]["enabled"] = CONTROLLERS[label][1]
+    tree["recovery"]["enabled"] = LABELS[label][1]
     return tree
 
 
@@ -90,7 +91,7 @@ def inprocess_metrics(scenario_file: Union[Path, Dict], label: str) -> Dict:
     scenario = parse_scenario(scenario_file) if isinstance(scenario_file, dict) \
         else load_scenario(str(scenario_file))
     trace = closed_loop.run(parse_config(tree), load_sim_config(str(SIM_CONFIG)), scenario,
-                            CONTROLLERS[label][0])
+                            LABELS[label][0])
     return metrics_of(run_data_of(trace), MetricParams(break_distance_m=scenario.break_distance_m))
 
 
@@ -100,7 +101,7 @@ def _run_one(path: Union[Path, Dict], label: str, out: Path, engine: str = "inpr
             m = inprocess_metrics(path, label)
         else:
             assert isinstance(path, Path), "the ros engine runs scenario files"
-            m = run(path, CONTROLLERS[label][0], out, vet_config=vet_config_for(label, out))
+            m = run(path, LABELS[label][0], out, vet_config=vet_config_for(label, out))
         return {"formation_broken": m["formation_broken"],
                 "max_projected_distance_m": round(m["max_projected_distance_m"], 4),
                 "recovery_time_s": m["recovery_time_s"], "status": "ok"}
@@ -115,7 +116,7 @@ def survival_plot(rows: List[Dict], path: Path, bins: int = 4) -> Path:
     import matplotlib.pyplot as plt
     edges = np.linspace(*FORCE_RANGE_N, bins + 1)
     fig, ax = plt.subplots(figsize=(6, 3.5))
-    for controller in CONTROLLERS:
+    for controller in LABELS:
         colour = COLOURS[controller]
         rates, centres, counts = [], [], []
         for lo, hi in zip(edges[:-1], edges[1:]):
@@ -156,7 +157,7 @@ def summary(rows: List[Dict]) -> Dict[str, Dict]:
     """Per controller: runs, kept, survival with its Wilson interval, recovery median and p90
     (over the kept runs that had a perturbation to recover from)."""
     out = {}
-    for controller in CONTROLLERS:
+    for controller in LABELS:
         done = [r for r in rows if r["controller"] == controller and r["status"] == "ok"]
         kept = [r for r in done if not r["formation_broken"]]
         rec = [float(r["recovery_time_s"]) for r in kept if r["recovery_time_s"] not in (None, "")]
@@ -250,7 +251,7 @@ def run_campaign(scenario: Path, trials: int, jobs: int, out: Path, seed: int = 
     rows = [r for r in _resume(out, {"scenario": base, "seed": seed}) if r["trial"] < trials]
     done: Set[Tuple[int, str]] = {(r["trial"], r["controller"]) for r in rows}
     if done:
-        print("resuming: %d of %d runs already in %s" % (len(done), trials * len(CONTROLLERS),
+        print("resuming: %d of %d runs already in %s" % (len(done), trials * len(LABELS),
                                                          out / "campaign.csv"), flush=True)
     csv_path = out / "campaign.csv"
     with open(csv_path, "w", newline="") as stream:        # the finished rows, then the new ones
@@ -272,7 +273,7 @@ def run_campaign(scenario: Path, trials: int, jobs: int, out: Path, seed: int = 
                     "time_s": p["when"]["time"],
                     "dropout_s": tree["dropouts"][0]["duration"] if tree["dropouts"] else 0.0,
                     "seed": tree["seed"]}
-            for controller in CONTROLLERS:
+            for controller in LABELS:
                 if (i, controller) in done:
                     continue
                 future = pool.executor.submit(_run_one, tree if cluster else path, controller,
@@ -293,7 +294,7 @@ def run_campaign(scenario: Path, trials: int, jobs: int, out: Path, seed: int = 
                     elapsed / n * (len(jobs_of) - n)), flush=True)
     finally:
         pool.close()
-    rows.sort(key=lambda r: (r["trial"], list(CONTROLLERS).index(r["controller"])))
+    rows.sort(key=lambda r: (r["trial"], list(LABELS).index(r["controller"])))
     with open(csv_path, "w", newline="") as stream:
         writer = csv.DictWriter(stream, fieldnames=FIELDS)
         writer.writeheader()

@@ -14,13 +14,13 @@ from pathlib import Path
 from typing import Any, Dict, List, Optional, Tuple
 
 from caves_analysis.report import gaps_text, write_report
+from caves_control.controller import CONTROLLERS
 from caves_control.validation import ConfigError
 from caves_experiments.campaign import run_campaign, summary_lines
 from caves_experiments.runner import ROOT, RunError, run
 from caves_sim.scenario import load_scenario
 
 SCENARIOS = ("exp1_nominal", "exp2_perturbation", "exp2_sideways", "exp3_lawnmower", "dropout")
-CONTROLLERS = ("vet", "baseline")
 MAVLINK = "vet via MAVLink"   # the label of exp1 flown through the bridges
 # the campaign of the report: randomised exp2 pushes, in process (docs/analysis.md)
 CAMPAIGN: Dict[str, Any] = {"scenario": "exp2_perturbation", "trials": 40, "seed": 11}

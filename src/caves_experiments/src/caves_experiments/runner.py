@@ -26,6 +26,7 @@ from caves_analysis.metrics import MetricParams, metrics_of
 from caves_analysis.pairing import check_frames
 from caves_analysis.run_data import PER_FRAME, RunData
 from caves_control.config import load_config
+from caves_control.controller import CONTROLLERS
 from caves_control.validation import ConfigError
 from caves_sim.scenario import load_scenario
 from caves_sim.sim_config import load_sim_config
@@ -172,7 +173,7 @@ def run(scenario_path: Path, controller: str, out: Path, camera_mode: str = "",
 def parser() -> argparse.ArgumentParser:
     cli = argparse.ArgumentParser(prog="caves run", description=__doc__.splitlines()[0])
     cli.add_argument("scenario", type=Path, help="scenario file (config/scenarios/*.yaml)")
-    cli.add_argument("--controller", choices=("vet", "baseline"), default="vet")
+    cli.add_argument("--controller", choices=CONTROLLERS, default="vet")
     cli.add_argument("--out", type=Path, required=True, help="output directory")
     cli.add_argument("--camera-mode", choices=("geometric", "render"), default="",
                      help="override the scenario's camera mode")

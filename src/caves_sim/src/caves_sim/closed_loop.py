@@ -15,6 +15,7 @@ from caves_control.controller import AsvController, AuvController, make_controll
 from caves_control.planner import mission_waypoints
 from caves_control.tether import Detection, zone_of
 from caves_sim.cameras import Camera
+from caves_sim.frame import observe
 from caves_sim.scenario import Scenario
 from caves_sim.sim_config import SimConfig
 from caves_sim.world import World
@@ -69,15 +70,14 @@ def run(vet: VetConfig, sim: SimConfig, scenario: Scenario, controller: str) -> 
     w, h = vet.camera.width, vet.camera.height
     for _ in range(frames):
         t = ros_stamp(world.time)
-        sensors = world.sensors()
+        frame = observe(world, cameras)
+        sensors = frame.sensors
         auv.on_depth(t, t, sensors.auv_depth)
         auv.on_attitude(t, t, *sensors.auv_attitude)
         asv.on_pose(t, t, *sensors.asv_pose)
         commands = {}
-        for r, other in (("auv", "asv"), ("asv", "auv")):
-            cam = cameras[r]
-            view = cam.view(world.vehicle(r).eta, world.vehicle(other).eta)
-            dets = cam.detections(view, cam.dropped(world.time, world.rng), world.rng)
+        for r in ROBOTS:
+            dets = frame.cameras[r].detections
             out = robots[r].on_detections(t, t, w, h, [Detection(i, c) for i, c in dets])
             commands[r] = out.command
             trace.los[r].append(out.tether.line_of_sight)

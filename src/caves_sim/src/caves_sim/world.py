@@ -8,6 +8,7 @@ from typing import Dict, List, Mapping, Optional, Sequence, Tuple
 import numpy as np
 
 from caves_control.angles import wrap_angle
+from caves_control.config import ROBOTS
 from caves_control.validation import ConfigError
 from caves_sim.scenario import Perturbation, Scenario, triggered
 from caves_sim.sim_config import SimConfig
@@ -117,7 +118,7 @@ class World:
     def step_frame(self, commands: Mapping[str, Sequence[float]]) -> None:
         """Advance one camera frame with the robots' body-frame commands held (zero-order hold)."""
         cfg = self.config
-        for robot in ("auv", "asv"):
+        for robot in ROBOTS:
             command = [v if math.isfinite(v) else 0.0 for v in commands.get(robot, (0.0,) * 6)]
             self.thrust[robot], _ = self.vehicle(robot).allocator.thrust(command)
         for _ in range(cfg.steps_per_frame):

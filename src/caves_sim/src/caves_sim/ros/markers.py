@@ -7,6 +7,7 @@ from geometry_msgs.msg import Point, Pose
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
+from caves_control.config import ROBOTS
 from caves_control.frames import Pose as RigidPose
 from caves_control.frames import quaternion_from_rotation
 from caves_msgs.msg import TetherState
@@ -52,7 +53,7 @@ def world_markers(stamp, tank: Tank, etas: Dict[str, Sequence[float]],
                   tag_mounts: Dict[str, RigidPose], tag_size: float,
                   states: Dict[str, Optional[TetherState]]) -> MarkerArray:
     out: List[Marker] = [tank_marker(stamp, tank)]
-    for i, robot in enumerate(("auv", "asv")):
+    for i, robot in enumerate(ROBOTS):
         size, rgb = BODY[robot]
         body = _marker(stamp, 1 + i, Marker.CUBE, rgb, 0.8)
         body.pose = _pose(body_pose(etas[robot]))
@@ -74,6 +75,6 @@ def world_markers(stamp, tank: Tank, etas: Dict[str, Sequence[float]],
     tether = _marker(stamp, 7, Marker.LINE_STRIP,
                      ZONE_COLOURS[max(zones) if zones else TetherState.LOST])
     tether.scale.x = 0.03
-    tether.points = [Point(*etas[r][:3]) for r in ("auv", "asv")]
+    tether.points = [Point(*etas[r][:3]) for r in ROBOTS]
     out.append(tether)
     return MarkerArray(markers=out)

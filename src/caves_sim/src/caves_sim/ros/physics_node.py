@@ -34,19 +34,18 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, Imu
 from visualization_msgs.msg import MarkerArray
 
-from caves_control.config import ConfigError, parse_config
+from caves_control.config import ROBOTS, ConfigError, parse_config
 from caves_control.frames import quaternion_from_rotation, rotation_from_rpy
 from caves_control.ros.startup import release_clock
 from caves_msgs.msg import Depth, ImagePoint, TagDetection, TagDetectionArray, TetherState
 from caves_sim.cameras import Camera, Renderer
 from caves_sim.fcu import SimulatedFcus
+from caves_sim.frame import observe
 from caves_sim.ros.markers import world_markers
 from caves_sim.ros.recorder import RunRecorder
 from caves_sim.scenario import load_scenario
 from caves_sim.sim_config import load_sim_config
 from caves_sim.world import Sensors, World
-
-ROBOTS = ("auv", "asv")
 
 
 def _quaternion(roll: float, pitch: float, yaw: float):
@@ -209,8 +208,9 @@ class PhysicsNode:
     def publish_frame(self, stamp: rospy.Time) -> None:
         w = self.world
         self.publish_clock(stamp)
-        sensors, self.first_sensors = self.first_sensors or w.sensors(), None
-        self.publish_sensors(stamp, sensors)
+        frame = observe(w, self.cameras, self.mode == "geometric", self.first_sensors)
+        self.first_sensors = None
+        self.publish_sensors(stamp, frame.sensors)
         for r in ROBOTS:
             v = w.vehicle(r)
             odom = Odometry()
@@ -234,23 +234,21 @@ class PhysicsNode:
             self.marker_pub.publish(world_markers(
                 stamp, self.sim.tank, {r: w.vehicle(r).eta for r in ROBOTS},
                 {r: self.vet.robot(r).tag_mount for r in ROBOTS}, self.vet.tag_size_m, states))
-        for r, other in (("auv", "asv"), ("asv", "auv")):
-            cam = self.cameras[r]
-            view = cam.view(w.vehicle(r).eta, w.vehicle(other).eta)
-            dropped = cam.dropped(w.time, w.rng)
+        for r in ROBOTS:
+            seen = frame.cameras[r]
             frame_id = self.ns[r][1:] + "/camera_optical_frame"
             if self.mode == "geometric":
                 msg = TagDetectionArray()
                 msg.header.stamp, msg.header.frame_id = stamp, frame_id
                 msg.image_width, msg.image_height = self.vet.camera.width, self.vet.camera.height
-                for tag_id, corners in cam.detections(view, dropped, w.rng):
+                for tag_id, corners in seen.detections:
                     d = TagDetection()
                     d.id = tag_id
                     d.corners = [ImagePoint(x, y) for x, y in corners]
                     msg.detections.append(d)
                 self.emit(self.camera_pub[r], msg, stamp)
             else:
-                pixels = self.renderers[r].render(view, dropped)
+                pixels = self.renderers[r].render(seen.view, seen.dropped)
                 img = Image()
                 img.header.stamp, img.header.frame_id = stamp, frame_id
                 img.height, img.width = pixels.shape
