@@ -7,7 +7,7 @@ import sys
 import time
 from pathlib import Path
 
-from caves_control.config import load_config
+from caves_common.config import load_config
 from caves_sim.closed_loop import run
 from caves_sim.scenario import load_scenario
 from caves_sim.sim_config import load_sim_config

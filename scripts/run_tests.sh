@@ -14,7 +14,7 @@ run_lint() {
   echo "== ruff (pyflakes, import order: ruff.toml)"
   ruff check --quiet . scripts/launch_value src/*/nodes/* || status=1
   echo "== mypy (the Python packages' type hints: mypy.ini)"
-  mypy --no-error-summary -p caves_control -p caves_sim -p caves_analysis -p caves_bridge \
+  mypy --no-error-summary -p caves_common -p caves_control -p caves_sim -p caves_analysis -p caves_bridge \
     -p caves_experiments -p caves_vision || status=1
   echo "== cppcheck (the C++)"
   cppcheck --library=googletest --enable=warning,style,performance,portability --std=c++17 \

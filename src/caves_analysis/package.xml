@@ -10,7 +10,7 @@
   <buildtool_depend>catkin</buildtool_depend>
   <buildtool_depend>python3-setuptools</buildtool_depend>
   <build_depend>python3-catkin-pkg</build_depend>
-  <exec_depend>caves_control</exec_depend>
+  <exec_depend>caves_common</exec_depend>
   <exec_depend>caves_msgs</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-numpy</exec_depend>

@@ -12,7 +12,7 @@
   <buildtool_depend>python3-setuptools</buildtool_depend>
   <build_depend>python3-catkin-pkg</build_depend>
 
-  <exec_depend>caves_control</exec_depend>
+  <exec_depend>caves_common</exec_depend>
   <exec_depend>caves_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>

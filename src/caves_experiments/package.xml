@@ -13,6 +13,7 @@
   <build_depend>python3-catkin-pkg</build_depend>
 
   <exec_depend>caves_analysis</exec_depend>
+  <exec_depend>caves_common</exec_depend>
   <exec_depend>caves_control</exec_depend>
   <exec_depend>caves_sim</exec_depend>
   <exec_depend>python3-numpy</exec_depend>

@@ -131,7 +131,7 @@ def test_a_bad_scenario_is_refused_before_anything_starts(tmp_path):
 def assert_equal_to_the_in_process_loop(bag: Path, scenario: str) -> None:
     """The ROS run's ground truth is the in-process loop's (caves_sim.closed_loop), to 1e-9 m:
     the residue is the nanosecond rounding of ROS stamps and the IMU's quaternion round trip."""
-    from caves_control.config import load_config
+    from caves_common.config import load_config
     from caves_sim.closed_loop import run
     from caves_sim.scenario import load_scenario
     from caves_sim.sim_config import load_sim_config

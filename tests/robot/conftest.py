@@ -16,7 +16,7 @@ from typing import Callable, Dict, List, Optional
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-for package in ("caves_control", "caves_sim", "caves_bridge", "caves_experiments"):
+for package in ("caves_common", "caves_control", "caves_sim", "caves_bridge", "caves_experiments"):
     sys.path.insert(0, str(ROOT / "src" / package / "src"))
 
 from caves_experiments.runner import _stop, free_port, ros_master  # noqa: E402

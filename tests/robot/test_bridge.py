@@ -9,7 +9,7 @@ import time
 from pymavlink.dialects.v20 import common as mavlink
 
 from caves_bridge import px4
-from caves_control.frames import rotation_from_quaternion, rpy_from_rotation
+from caves_common.frames import rotation_from_quaternion, rpy_from_rotation
 from caves_experiments.runner import _stop
 
 from conftest import ROOT, await_true, free_udp_port

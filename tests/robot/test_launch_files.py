@@ -8,7 +8,7 @@ import subprocess
 import pytest
 
 from caves_bridge.bridge_config import parse_bridge_config
-from caves_control.config import parse_config
+from caves_common.config import parse_config
 
 from conftest import ROOT
 

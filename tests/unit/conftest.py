@@ -8,7 +8,7 @@ import pytest
 import yaml
 
 ROOT = Path(__file__).resolve().parents[2]
-for package in ("caves_control", "caves_sim", "caves_analysis", "caves_bridge",
+for package in ("caves_common", "caves_control", "caves_sim", "caves_analysis", "caves_bridge",
                 "caves_experiments"):
     sys.path.insert(0, str(ROOT / "src" / package / "src"))
 CONFIG_PATH = ROOT / "config" / "vet.yaml"
@@ -43,14 +43,14 @@ def scenario(name: str, **changes):
 
 @pytest.fixture(scope="session")
 def config(config_tree):
-    from caves_control.config import parse_config
+    from caves_common.config import parse_config
     return parse_config(config_tree)
 
 
 @pytest.fixture(scope="session")
 def paper_config(config_tree):
     """config/vet.yaml with recovery.enabled: false (the paper's Algorithm I only)."""
-    from caves_control.config import parse_config
+    from caves_common.config import parse_config
     tree = copy.deepcopy(config_tree)
     tree["recovery"]["enabled"] = False
     return parse_config(tree)
@@ -70,7 +70,7 @@ def edit_tree(tree, dotted: str, value) -> None:
 
 def assert_refused(parse, tree, key: str, value, message: str) -> None:
     """parse(tree) with ``key`` set to ``value`` raises a ConfigError containing ``message``."""
-    from caves_control.validation import ConfigError
+    from caves_common.validation import ConfigError
     edit_tree(tree, key, value)
     with pytest.raises(ConfigError) as error:
         parse(tree)

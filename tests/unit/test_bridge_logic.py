@@ -14,8 +14,8 @@ from caves_bridge.command_gate import CommandGate
 from caves_bridge.depth import DepthFromPressure
 from caves_bridge.fake_px4 import OffboardRules
 from caves_bridge.link_monitor import LinkMonitor
-from caves_control.frames import rotation_from_rpy
-from caves_control.validation import ConfigError
+from caves_common.frames import rotation_from_rpy
+from caves_common.validation import ConfigError
 
 from conftest import ROOT
 

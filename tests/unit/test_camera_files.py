@@ -3,7 +3,7 @@ describe the camera config/vet.yaml's tether law and connectivity check assume."
 import pytest
 import yaml
 
-from caves_control.config import parse_config
+from caves_common.config import parse_config
 
 from conftest import CONFIG_PATH, ROOT
 

@@ -1,7 +1,7 @@
 """Validation of config/vet.yaml: the shipped file passes; each bad edit is named by its key."""
 import pytest
 
-from caves_control.config import ConfigError, load_config, parse_config
+from caves_common.config import ConfigError, load_config, parse_config
 
 from conftest import CONFIG_PATH, assert_refused
 

@@ -7,14 +7,14 @@ import yaml
 from hypothesis import assume, given
 from hypothesis import strategies as st
 
-from caves_control.config import parse_config
+from caves_common.config import parse_config
+from caves_common.frames import Pose, rotation_from_rpy
 from caves_control.connectivity import (
     ConnectivityError,
     aligned_offset,
     check_connectivity,
     world_tether_command,
 )
-from caves_control.frames import Pose, rotation_from_rpy
 
 from conftest import CONFIG_PATH
 

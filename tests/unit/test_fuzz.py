@@ -13,10 +13,10 @@ from hypothesis import strategies as st
 from caves_bridge.bridge import FcuBridge
 from caves_bridge.bridge_config import parse_bridge_config
 from caves_bridge.command_gate import CommandGate
-from caves_control.config import parse_config
+from caves_common.config import parse_config
+from caves_common.validation import ConfigError
 from caves_control.controller import AsvController, AuvController
 from caves_control.tether import Detection
-from caves_control.validation import ConfigError
 from caves_sim.scenario import parse_scenario
 
 from conftest import ROOT

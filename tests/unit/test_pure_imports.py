@@ -1,5 +1,5 @@
-"""The control and bridge logic must import and run without ROS (no rospy below caves_control or
-caves_bridge, except their .ros shells)."""
+"""The shared core, the control and the bridge logic must import and run without ROS (no rospy in
+caves_common, nor in caves_control or caves_bridge except their .ros shells)."""
 import subprocess
 import sys
 from pathlib import Path
@@ -7,8 +7,9 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-PURE = {"caves_control": ["angles", "validation", "config", "connectivity", "controller", "frames",
-                          "rate", "subtask", "tag_geometry", "tether", "tether_law"],
+PURE = {"caves_common": ["angles", "validation", "config", "frames"],
+        "caves_control": ["connectivity", "controller", "planner", "rate", "recovery", "subtask",
+                          "tag_geometry", "tether", "tether_law"],
         "caves_bridge": ["ned", "px4", "depth", "command_gate", "link_monitor", "bridge_config",
                          "bridge", "fake_px4"]}
 
@@ -23,7 +24,7 @@ def test_pure_modules_import_without_rospy(package):
         "            raise ImportError('ROS module imported: ' + name)\n"
         "sys.meta_path.insert(0, Block())\n"
         + "".join("sys.path.insert(0, %r)\n" % str(ROOT / "src" / p / "src")
-                  for p in ("caves_control", package))
+                  for p in ("caves_common", "caves_control", package))
         + "".join("import %s.%s\n" % (package, m) for m in PURE[package])
     )
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)

@@ -4,7 +4,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from caves_control.angles import wrap_angle
+from caves_common.angles import wrap_angle
 from caves_control.rate import StampedRate
 
 

@@ -3,7 +3,7 @@
 import pytest
 import yaml
 
-from caves_control.validation import ConfigError
+from caves_common.validation import ConfigError
 from caves_sim.scenario import load_scenario, parse_scenario
 from caves_sim.sim_config import parse_sim_config
 

@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from caves_control.frames import rotation_from_rpy
+from caves_common.frames import rotation_from_rpy
 from caves_sim.vehicles import GRAVITY, WATER_DENSITY, Vehicle, allocation_matrix
 
 ZERO3 = (0.0, 0.0, 0.0)

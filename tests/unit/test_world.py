@@ -75,7 +75,7 @@ def test_sensor_noise_has_the_configured_spread(sim_config):
     ("auv", (0.1, 0.0, -5.0, 0.0, 0.0, 0.0), "z")])
 def test_a_robot_starting_outside_the_tank_is_refused_naming_the_key(sim_config, robot, initial,
                                                                       axis):
-    from caves_control.validation import ConfigError
+    from caves_common.validation import ConfigError
     bad = scenario("exp1_nominal", **{robot + "_initial": initial})
     with pytest.raises(ConfigError, match=r"%s\.initial: %s = .* is outside the tank, whose %s "
                                           r"range is \[" % (robot, axis, axis)):

@@ -10,7 +10,7 @@ from caves_analysis.figures import all_figures, field_overview, tether
 from caves_analysis.metrics import MetricParams, metrics_of
 from caves_analysis.pnp import reconstruct_auv, reconstruction_error
 from caves_analysis.run_data import RunData
-from caves_control.config import load_config
+from caves_common.config import load_config
 
 
 def analysis_of(run: RunData, out: Path, config_path: Path, break_m: float = 0.6,

@@ -12,7 +12,7 @@ from typing import Dict
 
 from caves_analysis.analysis import analyze, analyze_field
 from caves_analysis.bagio import BagError
-from caves_control.validation import ConfigError
+from caves_common.validation import ConfigError
 
 ROOT = Path(__file__).resolve().parents[4]
 

@@ -30,7 +30,7 @@ from caves_analysis.run_data import (
     goal_of,
     tether_of,
 )
-from caves_control.config import ROBOTS
+from caves_common.config import ROBOTS
 
 AUV_DEPTH = "/bluerov/depth"
 

@@ -14,7 +14,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from caves_analysis.run_data import RunData, intervals  # noqa: E402
-from caves_control.config import ROBOTS  # noqa: E402
+from caves_common.config import ROBOTS  # noqa: E402
 
 COLOURS = {"auv": "tab:blue", "asv": "tab:orange"}
 NAMES = {"auv": "U (BlueROV2)", "asv": "S (MallARD)"}

@@ -13,8 +13,8 @@ import numpy as np
 
 from caves_analysis.pairing import exact, nearest_sample
 from caves_analysis.run_data import RunData
-from caves_control.config import VetConfig
-from caves_control.frames import Pose, rotation_from_quaternion, tag_corners_in_tag_frame
+from caves_common.config import VetConfig
+from caves_common.frames import Pose, rotation_from_quaternion, tag_corners_in_tag_frame
 
 
 @dataclass

@@ -3,7 +3,7 @@ import re
 from dataclasses import dataclass
 from typing import Any, Dict, Mapping, Optional
 
-from caves_control.validation import ConfigError, integer, mapping, number
+from caves_common.validation import ConfigError, integer, mapping, number
 
 PRESSURE_MESSAGES = ("SCALED_PRESSURE", "SCALED_PRESSURE2")
 KEYS = ("setpoint_rate_hz", "heartbeat_rate_hz", "cmd_vel_timeout_s", "fcu_timeout_s",

@@ -23,7 +23,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from caves_bridge import ned, px4
 from caves_bridge.depth import DepthFromPressure
-from caves_control.angles import wrap_angle
+from caves_common.angles import wrap_angle
 
 Twist6 = Tuple[float, float, float, float, float, float]
 STILL: Twist6 = (0.0,) * 6

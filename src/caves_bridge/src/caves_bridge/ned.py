@@ -5,7 +5,7 @@ Both maps are their own inverses, so each function serves both directions.
 import math
 from typing import Tuple
 
-from caves_control.angles import wrap_angle
+from caves_common.angles import wrap_angle
 
 Vec3 = Tuple[float, float, float]
 

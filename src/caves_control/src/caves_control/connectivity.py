@@ -15,8 +15,8 @@ from typing import List, Optional, Tuple
 
 import numpy as np
 
-from caves_control.config import ConfigError, RobotConfig, VetConfig
-from caves_control.frames import Pose, project_tag, rotation_from_rpy
+from caves_common.config import ConfigError, RobotConfig, VetConfig
+from caves_common.frames import Pose, project_tag, rotation_from_rpy
 from caves_control.tag_geometry import tag_geometry
 from caves_control.tether import body_tether_term
 from caves_control.tether_law import TetherLaw

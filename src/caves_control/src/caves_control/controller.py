@@ -12,7 +12,7 @@ from typing import Dict, Optional, Sequence, Tuple
 
 import numpy as np
 
-from caves_control.config import AsvConfig, AuvConfig, VetConfig
+from caves_common.config import AsvConfig, AuvConfig, VetConfig
 from caves_control.recovery import Recovery
 from caves_control.subtask import DepthAttitudeHold, PathFollower, PathTracker, Pose2D
 from caves_control.tether import MAX_FUTURE_S, Detection, Mode, TetherEnd, TetherOutput, arrival

@@ -9,7 +9,7 @@ constant ``filter_tau_s`` (alpha = dt / (tau + dt)). Rules, documented in docs/t
 """
 from typing import Optional, Sequence, Tuple
 
-from caves_control.angles import wrap_angle
+from caves_common.angles import wrap_angle
 
 
 class StampedRate:

@@ -24,17 +24,11 @@ from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from caves_control.frames import PinholeCamera
+from caves_common.config import RecoveryConfig
+from caves_common.frames import PinholeCamera
 
 Vec2 = Tuple[float, float]
 SEARCH_RINGS = 2        # the spiral's legs grow to this many steps (covers +-(rings + 1) steps)
-
-
-@dataclass(frozen=True)
-class RecoveryConfig:
-    enabled: bool          # false: the paper's Algorithm I only (hold, then release)
-    drift_decay_s: float   # T: the other robot's relative velocity at loss decays with this
-    give_up_s: float       # after this long without the tag: hold station, with a warning
 
 
 @dataclass

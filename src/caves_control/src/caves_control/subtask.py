@@ -9,7 +9,7 @@ Angular errors are wrapped to [-pi, pi].
 import math
 from typing import List, Optional, Sequence, Tuple, cast
 
-from caves_control.angles import wrap_angle
+from caves_common.angles import wrap_angle
 from caves_control.rate import StampedRate
 
 Pose2D = Tuple[float, ...]   # (x, y, psi): m in the world, rad about world z

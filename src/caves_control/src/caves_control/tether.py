@@ -20,7 +20,7 @@ from typing import Optional, Sequence, Tuple
 
 import numpy as np
 
-from caves_control.config import TetherTiming
+from caves_common.config import TetherTiming
 from caves_control.rate import StampedRate
 from caves_control.recovery import Recovery
 from caves_control.tag_geometry import Point, TagGeometry, tag_geometry

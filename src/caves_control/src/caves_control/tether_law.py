@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from enum import IntEnum
 from typing import Sequence, Tuple
 
+from caves_common.config import TetherGains
 from caves_control.tag_geometry import TagGeometry
 
 
@@ -26,17 +27,6 @@ class Zone(IntEnum):
     ELASTIC = 1
     DANGER = 2
     LOST = 3
-
-
-@dataclass(frozen=True)
-class TetherGains:
-    k_safe_p: float      # K_s|p
-    k_elastic_p: float   # K_e|p
-    k_elastic_d: float   # K_e|d
-    k_yaw: float         # K_psi
-    u_max_x: float       # C_u_max|x, m/s
-    u_max_y: float       # C_u_max|y, m/s
-    u_max_yaw: float     # rad/s
 
 
 @dataclass(frozen=True)

@@ -26,8 +26,8 @@ import numpy as np
 import yaml
 
 from caves_analysis.metrics import MetricParams, metrics_of
-from caves_control.config import parse_config
-from caves_control.validation import ConfigError, load_yaml
+from caves_common.config import parse_config
+from caves_common.validation import ConfigError, load_yaml
 from caves_experiments.inprocess import run_data_of
 from caves_experiments.runner import ROOT, RunError, run
 from caves_sim import closed_loop

@@ -14,8 +14,8 @@ from pathlib import Path
 from typing import Any, Dict, List, Optional, Tuple
 
 from caves_analysis.report import gaps_text, write_report
+from caves_common.validation import ConfigError
 from caves_control.controller import CONTROLLERS
-from caves_control.validation import ConfigError
 from caves_experiments.campaign import run_campaign, summary_lines
 from caves_experiments.runner import ROOT, RunError, run
 from caves_sim.scenario import load_scenario

@@ -3,7 +3,7 @@ the same run would give (ground truth and tether states), for the same metrics c
 import numpy as np
 
 from caves_analysis.run_data import RunData, Tether
-from caves_control.config import ROBOTS
+from caves_common.config import ROBOTS
 from caves_sim.closed_loop import Trace
 
 

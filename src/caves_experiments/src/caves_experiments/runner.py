@@ -25,9 +25,9 @@ from caves_analysis.analysis import analysis_of
 from caves_analysis.metrics import MetricParams, metrics_of
 from caves_analysis.pairing import check_frames
 from caves_analysis.run_data import PER_FRAME, RunData
-from caves_control.config import load_config
+from caves_common.config import load_config
+from caves_common.validation import ConfigError
 from caves_control.controller import CONTROLLERS
-from caves_control.validation import ConfigError
 from caves_sim.scenario import load_scenario
 from caves_sim.sim_config import load_sim_config
 from caves_sim.world import check_in_tank

@@ -16,8 +16,8 @@ from typing import List, Optional, Sequence, Tuple
 import cv2
 import numpy as np
 
-from caves_control.config import RobotConfig, VetConfig
-from caves_control.frames import Pose, project_tag, rotation_from_rpy
+from caves_common.config import RobotConfig, VetConfig
+from caves_common.frames import Pose, project_tag, rotation_from_rpy
 from caves_control.tag_geometry import tag_geometry
 from caves_sim.scenario import Dropout
 from caves_sim.sim_config import CameraParams

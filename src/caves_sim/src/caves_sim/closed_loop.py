@@ -10,7 +10,7 @@ from typing import Dict, List, Optional, Tuple, cast
 
 import numpy as np
 
-from caves_control.config import ROBOTS, VetConfig
+from caves_common.config import ROBOTS, VetConfig
 from caves_control.controller import AsvController, AuvController, make_controller
 from caves_control.planner import mission_waypoints
 from caves_control.tether import Detection, zone_of

@@ -5,7 +5,7 @@ Runs in real time (the bridges keep wall-clock time)."""
 from typing import Dict, Mapping, Sequence
 
 from caves_bridge.fake_px4 import FakePx4, Telemetry
-from caves_control.config import ROBOTS
+from caves_common.config import ROBOTS
 from caves_sim.world import World
 
 SURFACE_HPA = 1013.25   # the bridges are told this surface pressure (U starts under water)

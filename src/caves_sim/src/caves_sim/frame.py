@@ -6,7 +6,7 @@ on with World.step_frame and the robots' commands."""
 from dataclasses import dataclass
 from typing import Dict, List, Optional, Tuple
 
-from caves_control.config import VIEWS
+from caves_common.config import VIEWS
 from caves_sim.cameras import Camera, View
 from caves_sim.world import Sensors, World
 

@@ -13,8 +13,8 @@ Optional: break_distance_m (0.6), description.
 from dataclasses import dataclass
 from typing import Any, Sequence, Tuple
 
-from caves_control.config import ROBOTS
-from caves_control.validation import ConfigError, load_yaml, mapping, number, vector
+from caves_common.config import ROBOTS
+from caves_common.validation import ConfigError, load_yaml, mapping, number, vector
 
 TRIGGERS = ("time", "y_above", "y_below", "x_above", "x_below")
 

@@ -2,7 +2,7 @@
 from dataclasses import dataclass
 from typing import Any, Tuple
 
-from caves_control.validation import ConfigError, load_yaml, mapping, number, vector
+from caves_common.validation import ConfigError, load_yaml, mapping, number, vector
 from caves_sim.vehicles import Thruster, VehicleParams
 
 AUV_DOF = (True,) * 6

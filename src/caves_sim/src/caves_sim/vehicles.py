@@ -76,7 +76,7 @@ class ThrustAllocator:
 
 
 def rotation(phi: float, theta: float, psi: float) -> Tuple[Tuple[float, ...], ...]:
-    """World <- body, R = Rz(psi) Ry(theta) Rx(phi), as caves_control.frames.rotation_from_rpy."""
+    """World <- body, R = Rz(psi) Ry(theta) Rx(phi), as caves_common.frames.rotation_from_rpy."""
     cr, sr, cp, sp, cy, sy = (math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta),
                               math.cos(psi), math.sin(psi))
     return ((cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr),

@@ -7,9 +7,9 @@ from typing import Dict, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 
-from caves_control.angles import wrap_angle
-from caves_control.config import ROBOTS
-from caves_control.validation import ConfigError
+from caves_common.angles import wrap_angle
+from caves_common.config import ROBOTS
+from caves_common.validation import ConfigError
 from caves_sim.scenario import Perturbation, Scenario, triggered
 from caves_sim.sim_config import SimConfig
 from caves_sim.vehicles import Vehicle

@@ -23,9 +23,8 @@ from std_srvs.srv import Trigger, TriggerResponse
 from caves_bridge.bridge import FcuBridge
 from caves_bridge.bridge_config import parse_bridge_config
 from caves_bridge.command_gate import CommandGate
-from caves_control.config import ConfigError, parse_config
-from caves_control.frames import quaternion_from_rotation, rotation_from_rpy
-from caves_control.ros.startup import BASE_LINK, frame
+from caves_common.config import BASE_LINK, ConfigError, parse_config
+from caves_common.frames import quaternion_from_rotation, rotation_from_rpy
 from caves_msgs.msg import Depth
 
 LEVELS = {"ok": DiagnosticStatus.OK, "warn": DiagnosticStatus.WARN, "error": DiagnosticStatus.ERROR}
@@ -48,7 +47,7 @@ class BridgeNode:
         except ConfigError as error:
             rospy.logfatal("configuration refused: %s", error)
             sys.exit(1)
-        self.base_link = frame(robot.namespace, BASE_LINK)
+        self.base_link = robot.frame(BASE_LINK)
         self.name = "%s: FCU link" % rospy.get_name().lstrip("/")
         self.gate = CommandGate(robot.u_max, config.cmd_vel_timeout_s)
         self.imu_pub = rospy.Publisher("imu/data", Imu, queue_size=10)

@@ -33,6 +33,8 @@ from geometry_msgs.msg import PoseStamped, Twist
 from nav_msgs.msg import Path
 from sensor_msgs.msg import Imu
 
+from caves_common.config import BASE_LINK, CAMERA_FRAME, frame
+from caves_common.frames import rotation_from_quaternion, rpy_from_rotation
 from caves_control.controller import (
     CONTROLLERS,
     AsvController,
@@ -40,8 +42,7 @@ from caves_control.controller import (
     ControlOutput,
     make_controller,
 )
-from caves_control.frames import rotation_from_quaternion, rpy_from_rotation
-from caves_control.ros.startup import BASE_LINK, CAMERA_FRAME, frame, load_validated_config
+from caves_control.ros.startup import load_validated_config
 from caves_control.tether import Detection, Mode, zone_of
 from caves_msgs.msg import Depth, TagDetectionArray, TetherState
 
@@ -125,7 +126,7 @@ class ControllerNode:
         queue = None if self.await_self_state > 0.0 else 10
         self.cmd_pub = rospy.Publisher("cmd_vel", Twist, queue_size=queue)
         self.state_pub = rospy.Publisher("tether_state", TetherState, queue_size=queue)
-        self.frame_id = frame(robot.namespace, BASE_LINK)
+        self.frame_id = robot.frame(BASE_LINK)
         subs = [rospy.Subscriber("tag_detections", TagDetectionArray, self.on_detections,
                                  queue_size=5, tcp_nodelay=True)]
         if isinstance(self.controller, AuvController):

@@ -4,15 +4,9 @@ import rospy
 import tf2_ros
 from geometry_msgs.msg import TransformStamped
 
-from caves_control.frames import Pose, quaternion_from_rotation
-from caves_control.ros.startup import (
-    BASE_LINK,
-    CAMERA_FRAME,
-    TAG_FRAME,
-    frame,
-    load_validated_config,
-    release_clock,
-)
+from caves_common.config import BASE_LINK, CAMERA_FRAME, TAG_FRAME
+from caves_common.frames import Pose, quaternion_from_rotation
+from caves_control.ros.startup import load_validated_config, release_clock
 
 
 def transform(parent: str, child: str, pose: Pose) -> TransformStamped:
@@ -31,11 +25,11 @@ def main() -> None:
     rospy.init_node("mounting_tf")
     config = load_validated_config()
     robot = config.robot(rospy.get_param("~robot"))
-    base = frame(robot.namespace, BASE_LINK)
+    base = robot.frame(BASE_LINK)
     broadcaster = tf2_ros.StaticTransformBroadcaster()
     broadcaster.sendTransform([
-        transform(base, frame(robot.namespace, CAMERA_FRAME), robot.camera_mount),
-        transform(base, frame(robot.namespace, TAG_FRAME), robot.tag_mount),
+        transform(base, robot.frame(CAMERA_FRAME), robot.camera_mount),
+        transform(base, robot.frame(TAG_FRAME), robot.tag_mount),
     ])
     rospy.loginfo("published the %s mountings under %s", robot.name, base)
     release_clock()   # static and latched: no time needed any more

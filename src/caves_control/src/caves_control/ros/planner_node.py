@@ -11,7 +11,7 @@ import yaml
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
 
-from caves_control.frames import quaternion_from_rotation, rotation_from_rpy
+from caves_common.frames import quaternion_from_rotation, rotation_from_rpy
 from caves_control.planner import mission_waypoints
 from caves_control.ros.startup import release_clock
 

@@ -4,18 +4,8 @@ import sys
 import rospy
 import rospy.impl.simtime
 
-from caves_control.config import ConfigError, VetConfig, parse_config
+from caves_common.config import ConfigError, VetConfig, parse_config
 from caves_control.connectivity import check_connectivity
-
-
-def frame(namespace: str, name: str) -> str:
-    """REP 105 frame names, one set per robot: bluerov/base_link, bluerov/camera_optical_frame..."""
-    return "%s/%s" % (namespace, name)
-
-
-BASE_LINK = "base_link"
-CAMERA_FRAME = "camera_optical_frame"
-TAG_FRAME = "tag"
 
 
 def load_validated_config() -> VetConfig:

@@ -7,9 +7,9 @@ from geometry_msgs.msg import Point, Pose
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
-from caves_control.config import ROBOTS
-from caves_control.frames import Pose as RigidPose
-from caves_control.frames import quaternion_from_rotation
+from caves_common.config import ROBOTS
+from caves_common.frames import Pose as RigidPose
+from caves_common.frames import quaternion_from_rotation
 from caves_msgs.msg import TetherState
 from caves_sim.cameras import body_pose
 from caves_sim.sim_config import Tank

@@ -34,8 +34,8 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, Imu
 from visualization_msgs.msg import MarkerArray
 
-from caves_control.config import ROBOTS, ConfigError, parse_config
-from caves_control.frames import quaternion_from_rotation, rotation_from_rpy
+from caves_common.config import ROBOTS, ConfigError, parse_config
+from caves_common.frames import quaternion_from_rotation, rotation_from_rpy
 from caves_control.ros.startup import release_clock
 from caves_msgs.msg import Depth, ImagePoint, TagDetection, TagDetectionArray, TetherState
 from caves_sim.cameras import Camera, Renderer

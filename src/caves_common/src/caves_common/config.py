@@ -6,10 +6,8 @@ Every error is a ConfigError naming the offending key by its dotted path, e.g.
 from dataclasses import dataclass
 from typing import Any, Dict, Mapping, Sequence, Tuple
 
-from caves_control.frames import PinholeCamera, Pose
-from caves_control.recovery import RecoveryConfig
-from caves_control.tether_law import TetherGains
-from caves_control.validation import (
+from caves_common.frames import PinholeCamera, Pose
+from caves_common.validation import (
     ConfigError,
     boolean,
     integer,
@@ -23,7 +21,34 @@ ROBOTS = ("auv", "asv")
 # each robot's camera and the robot whose tag it looks at
 VIEWS = (("auv", "asv"), ("asv", "auv"))
 AUV_AXES = ("x", "y", "z", "roll", "pitch", "yaw")
+BASE_LINK = "base_link"
+CAMERA_FRAME = "camera_optical_frame"
+TAG_FRAME = "tag"
+
+
+def frame(namespace: str, name: str) -> str:
+    """REP 105 frame names, one set per robot: bluerov/base_link, bluerov/camera_optical_frame..."""
+    return "%s/%s" % (namespace, name)
+
 ASV_AXES = ("x", "y", "yaw")
+
+
+@dataclass(frozen=True)
+class TetherGains:
+    k_safe_p: float      # K_s|p
+    k_elastic_p: float   # K_e|p
+    k_elastic_d: float   # K_e|d
+    k_yaw: float         # K_psi
+    u_max_x: float       # C_u_max|x, m/s
+    u_max_y: float       # C_u_max|y, m/s
+    u_max_yaw: float     # rad/s
+
+
+@dataclass(frozen=True)
+class RecoveryConfig:
+    enabled: bool          # false: the paper's Algorithm I only (hold, then release)
+    drift_decay_s: float   # T: the other robot's relative velocity at loss decays with this
+    give_up_s: float       # after this long without the tag: hold station, with a warning
 
 
 def _mounting(node: Any, path: str) -> Pose:
@@ -55,6 +80,8 @@ class TetherTiming:
 
 @dataclass(frozen=True)
 class RobotConfig:
+    """One robot's identity and limits: its namespace (topics and frames), its tag, mountings
+    and u_max. The one place these are read from (launch files through scripts/launch_value)."""
     name: str                  # "auv" (U, BlueROV2) or "asv" (S, MallARD)
     namespace: str
     tag_id: int                # the tag this robot carries
@@ -63,6 +90,14 @@ class RobotConfig:
     u_max: Dict[str, float]    # per body axis
     self_state_timeout_s: float
     self_state_rate_filter_tau_s: float   # low-pass time constant of the measured rates in E
+
+    def frame(self, name: str) -> str:
+        """REP 105 frame names, one set per robot: bluerov/base_link, bluerov/camera_optical_frame."""
+        return frame(self.namespace, name)
+
+    def topic(self, name: str) -> str:
+        """A topic of this robot's stack, e.g. topic("tether_state") = /bluerov/tether_state."""
+        return "/%s/%s" % (self.namespace, name)
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,6 @@
+cmake_minimum_required(VERSION 3.0.2)
+project(caves_common)
+
+find_package(catkin REQUIRED)
+catkin_python_setup()
+catkin_package()
