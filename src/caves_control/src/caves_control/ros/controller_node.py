@@ -66,7 +66,9 @@ def _twist(u) -> Twist:
 
 
 def _camera_rotation(namespace: str, expected: np.ndarray, timeout_s: float) -> np.ndarray:
-    """T_CB from tf2: base_link <- camera optical frame, checked against the validated config."""
+    """T_CB from tf2: base_link <- camera optical frame, checked against the validated config.
+    With mounting_tf the two agree by construction; the check is for a robot whose tf comes from
+    elsewhere (a URDF through robot_state_publisher), which the connectivity check never saw."""
     buffer = tf2_ros.Buffer()
     tf2_ros.TransformListener(buffer)
     base, camera = frame(namespace, BASE_LINK), frame(namespace, CAMERA_FRAME)
