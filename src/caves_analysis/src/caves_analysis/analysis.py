@@ -16,8 +16,9 @@ from caves_common.config import load_config
 def analysis_of(run: RunData, out: Path, config_path: Path, break_m: float = 0.6,
                 title: str = "") -> Dict:
     """Metrics, the PnP reconstruction of U and the figures (written to ``out``) of one run."""
-    metrics = metrics_of(run, MetricParams(break_distance_m=break_m))
-    rec = reconstruct_auv(run.asv_pose, run.asv_detections, load_config(str(config_path)))
+    config = load_config(str(config_path))
+    metrics = metrics_of(run, MetricParams.of(config, break_m))
+    rec = reconstruct_auv(run.asv_pose, run.asv_detections, config)
     metrics["pnp_reconstruction"] = {"samples": int(len(rec.t)), "error": reconstruction_error(run, rec)}
     figures = all_figures(run, out, break_m, title)
     metrics["figures"] = {k: str(v.name) for k, v in figures.items()}
@@ -33,8 +34,9 @@ def analyze(bag: Path, out: Path, config_path: Path, break_m: float = 0.6, title
 def analyze_field(bags, out: Path, config_path: Path, pose_topic: str, break_m: float = 0.6) -> Dict:
     """A run on the robots: PnP-estimated distance, line of sight, the mission (field_run)."""
     run = FieldRun.load(bags, pose_topic)
-    rec = reconstruct_auv(run.asv_pose, run.asv_detections, load_config(str(config_path)))
-    metrics = field_metrics(run, rec, MetricParams(break_distance_m=break_m))
+    config = load_config(str(config_path))
+    rec = reconstruct_auv(run.asv_pose, run.asv_detections, config)
+    metrics = field_metrics(run, rec, MetricParams.of(config, break_m))
     figures = {"overview": field_overview(run, rec, estimated_distance(run, rec),
                                           out / "field_overview.png", break_m),
                "tether": tether(run, out / "tether.png")}

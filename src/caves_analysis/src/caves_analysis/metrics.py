@@ -28,6 +28,7 @@ import numpy as np
 
 from caves_analysis.pairing import held_intervals, period
 from caves_analysis.run_data import RunData
+from caves_common.config import VetConfig
 
 PRE_WINDOW_S = 2.0
 RECOVERY_TOLERANCE_M = 0.05
@@ -38,8 +39,15 @@ class MetricParams:
     break_distance_m: float = 0.6
     lost_for_good_s: float = 5.0
     goal_radius_m: float = 0.1
-    u_max: float = 0.1
-    u_max_yaw: float = 0.2
+    u_max: float = 0.1       # planar, m/s: the settling threshold's scale (config/vet.yaml's)
+    u_max_yaw: float = 0.2   # rad/s
+
+    @classmethod
+    def of(cls, config: VetConfig, break_distance_m: float) -> "MetricParams":
+        """The robots' own limits from their configuration (S's planar limits equal U's: the
+        configuration refuses anything else)."""
+        u_max = config.auv.u_max
+        return cls(break_distance_m=break_distance_m, u_max=u_max["x"], u_max_yaw=u_max["yaw"])
 
 
 def lost_time(stamps: np.ndarray, los: np.ndarray) -> float:

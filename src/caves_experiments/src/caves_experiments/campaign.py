@@ -90,9 +90,9 @@ def inprocess_metrics(scenario_file: Union[Path, Dict], label: str) -> Dict:
     tree = vet_tree(label)
     scenario = parse_scenario(scenario_file) if isinstance(scenario_file, dict) \
         else load_scenario(str(scenario_file))
-    trace = closed_loop.run(parse_config(tree), load_sim_config(str(SIM_CONFIG)), scenario,
-                            LABELS[label][0])
-    return metrics_of(run_data_of(trace), MetricParams(break_distance_m=scenario.break_distance_m))
+    config = parse_config(tree)
+    trace = closed_loop.run(config, load_sim_config(str(SIM_CONFIG)), scenario, LABELS[label][0])
+    return metrics_of(run_data_of(trace), MetricParams.of(config, scenario.break_distance_m))
 
 
 def _run_one(path: Union[Path, Dict], label: str, out: Path, engine: str = "inprocess") -> Dict:

@@ -123,11 +123,11 @@ def run(scenario_path: Path, controller: str, out: Path, camera_mode: str = "",
         real_time: bool = False, figures_title: Optional[str] = None, fcu: str = "ros",
         vet_config: Path = ROOT / "config" / "vet.yaml") -> Dict:
     """One scenario run; metrics.json from its bag. With ``figures_title`` the bag's full analysis
-    (figures and PnP reconstruction, caves_analysis.cli) comes with it, from the same reading.
+    (figures and PnP reconstruction, caves_analysis.analysis) comes with it, from the same reading.
     With fcu="mavlink" the robots fly through their PX4 bridges and fake PX4s, in real time."""
     scenario = load_scenario(str(scenario_path))   # refuses a bad file before anything starts
     check_in_tank(scenario, load_sim_config(str(ROOT / "config" / "sim.yaml")))
-    load_config(str(vet_config))
+    config = load_config(str(vet_config))
     out.mkdir(parents=True, exist_ok=True)
     logs = out / "logs"
     logs.mkdir(exist_ok=True)
@@ -152,7 +152,7 @@ def run(scenario_path: Path, controller: str, out: Path, camera_mode: str = "",
     run_data = RunData.load(bag)
     verify_frames(run_data, bag, result["frames"], result["camera_rate_hz"])
     if figures_title is None:
-        metrics = metrics_of(run_data, MetricParams(break_distance_m=scenario.break_distance_m))
+        metrics = metrics_of(run_data, MetricParams.of(config, scenario.break_distance_m))
     else:
         metrics = analysis_of(run_data, out, Path(vet_config),
                               scenario.break_distance_m, figures_title)
