@@ -121,16 +121,18 @@ def test_a_bag_with_an_injected_gap_is_refused_by_the_run_check_and_paired_by_an
                                                                                       tmp_path):
     import numpy as np
 
-    from caves_analysis.run_data import RunData
+    from caves_analysis.run_data import RunData, Topics
+    from caves_common.config import load_config
     from caves_experiments.runner import RunError, verify_frames
 
     from bag_factory import copy_with_hole
     gapped = copy_with_hole(exp2_bag, tmp_path / "gapped.bag", "/sim/asv/ground_truth", 19.99, 22.89)
-    intact, holed = RunData.load(exp2_bag), RunData.load(gapped)
-    verify_frames(intact, exp2_bag, 1800, 30.0)            # the recorded run is complete
+    topics = Topics.of(load_config(str(ROOT / "config" / "vet.yaml")))
+    intact, holed = RunData.load(exp2_bag, topics), RunData.load(gapped, topics)
+    verify_frames(intact, topics, exp2_bag, 1800, 30.0)    # the recorded run is complete
     with pytest.raises(RunError, match=r"/sim/asv/ground_truth: 87 of 1800 frames missing, the "
                                        r"first gap at t = 20\.000 s \(87 frames\)"):
-        verify_frames(holed, gapped, 1800, 30.0)
+        verify_frames(holed, topics, gapped, 1800, 30.0)
     # analysis pairs U and S by stamp: the distances are those of the intact run at the instants
     # both robots still hold, never U now against S seconds later
     kept = ~((intact.t >= 19.99) & (intact.t < 22.89))                 # frames 600-686

@@ -4,16 +4,21 @@ import pytest
 
 from caves_analysis.bagio import BagError
 from caves_analysis.metrics import metrics_of
-from caves_analysis.run_data import RunData
+from caves_analysis.run_data import RunData, Topics
+from caves_common.config import load_config
 
 from bag_factory import write_run
+from conftest import ROOT
 
 DT = 0.1
 T = np.arange(0.0, 30.0, DT)
 
 
+TOPICS = Topics.of(load_config(str(ROOT / "config" / "vet.yaml")))
+
+
 def compute_metrics(bag):
-    return metrics_of(RunData.load(bag))
+    return metrics_of(RunData.load(bag, TOPICS))
 
 
 def run_bag(tmp_path, distance, los_auv=None, los_asv=None, force=None, cmd=None, goal=(0.0, 3.0),

@@ -9,7 +9,7 @@ from caves_analysis.field_run import FieldRun, estimated_distance, field_metrics
 from caves_analysis.figures import all_figures, field_overview, tether
 from caves_analysis.metrics import MetricParams, metrics_of
 from caves_analysis.pnp import reconstruct_auv, reconstruction_error
-from caves_analysis.run_data import RunData
+from caves_analysis.run_data import RunData, Topics
 from caves_common.config import load_config
 
 
@@ -26,15 +26,16 @@ def analysis_of(run: RunData, out: Path, config_path: Path, break_m: float = 0.6
 
 
 def analyze(bag: Path, out: Path, config_path: Path, break_m: float = 0.6, title: str = "") -> Dict:
-    metrics = analysis_of(RunData.load(bag), out, config_path, break_m, title)
+    run = RunData.load(bag, Topics.of(load_config(str(config_path))))
+    metrics = analysis_of(run, out, config_path, break_m, title)
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
     return metrics
 
 
 def analyze_field(bags, out: Path, config_path: Path, pose_topic: str, break_m: float = 0.6) -> Dict:
     """A run on the robots: PnP-estimated distance, line of sight, the mission (field_run)."""
-    run = FieldRun.load(bags, pose_topic)
     config = load_config(str(config_path))
+    run = FieldRun.load(bags, Topics.of(config, pose_topic))
     rec = reconstruct_auv(run.asv_pose, run.asv_detections, config)
     metrics = field_metrics(run, rec, MetricParams.of(config, break_m))
     figures = {"overview": field_overview(run, rec, estimated_distance(run, rec),

@@ -41,8 +41,9 @@ def parser() -> argparse.ArgumentParser:
     cli.add_argument("--break-distance", type=float, default=0.6)
     cli.add_argument("--robots", action="store_true",
                      help="the bags are one run on the robots (S's, and U's if given)")
-    cli.add_argument("--pose-topic", default="/mallard/pose",
-                     help="--robots: S's SLAM pose topic in its bag (asv.launch pose_topic)")
+    cli.add_argument("--pose-topic", default="",
+                     help="--robots: S's SLAM pose topic in its bag (asv.launch pose_topic; "
+                          "default: <S's namespace>/pose)")
     return cli
 
 

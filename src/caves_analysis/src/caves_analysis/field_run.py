@@ -22,17 +22,8 @@ from caves_analysis.bagio import BagError, Series, read_topics, record_times
 from caves_analysis.metrics import MetricParams, lost_for_good, lost_time
 from caves_analysis.pairing import Coverage, coverage, nearest_sample
 from caves_analysis.pnp import Reconstruction, Stamped
-from caves_analysis.run_data import (
-    ASV_DETECTIONS,
-    PATH,
-    TETHER,
-    Tether,
-    goal_of,
-    tether_of,
-)
+from caves_analysis.run_data import Tether, Topics, goal_of, tether_of
 from caves_common.config import ROBOTS
-
-AUV_DEPTH = "/bluerov/depth"
 
 
 @dataclass
@@ -45,32 +36,33 @@ class FieldRun:
     coverage: Dict[str, Coverage]        # every topic of every bag, by the recorder's times
 
     @classmethod
-    def load(cls, bags: Sequence[Path], pose_topic: str = "/mallard/pose") -> "FieldRun":
+    def load(cls, bags: Sequence[Path], topics: Topics) -> "FieldRun":
         tether: Dict[str, Tether] = {}
         found: Dict[str, Series] = {}
         cover: Dict[str, Coverage] = {}
         for bag in bags:
             for topic, times in record_times(bag).items():
                 cover[topic] = coverage(topic, times)
-            s = read_topics(bag, list(TETHER.values()) + [ASV_DETECTIONS, PATH, pose_topic, AUV_DEPTH])
-            held = [r for r in ROBOTS if s[TETHER[r]].messages]
+            others = [topics.asv_detections, topics.path, topics.asv_pose, topics.auv_depth]
+            s = read_topics(bag, list(topics.tether.values()) + others)
+            held = [r for r in ROBOTS if s[topics.tether[r]].messages]
             if not held:
                 raise BagError("%s holds neither robot's tether_state (%s)"
-                               % (bag, ", ".join(TETHER.values())))
+                               % (bag, ", ".join(topics.tether.values())))
             for r in held:
                 if r in tether:
-                    raise BagError("two bags hold %s" % TETHER[r])
-                tether[r] = tether_of(s[TETHER[r]])
-            for topic in (ASV_DETECTIONS, PATH, pose_topic, AUV_DEPTH):
+                    raise BagError("two bags hold %s" % topics.tether[r])
+                tether[r] = tether_of(s[topics.tether[r]])
+            for topic in others:
                 if s[topic].messages:
                     found[topic] = s[topic]
-        if "asv" not in tether or pose_topic not in found or ASV_DETECTIONS not in found:
+        if "asv" not in tether or topics.asv_pose not in found or topics.asv_detections not in found:
             raise BagError("S's bag is needed: %s, %s and %s (see --pose-topic)"
-                           % (TETHER["asv"], ASV_DETECTIONS, pose_topic))
-        pose, detections = found[pose_topic], found[ASV_DETECTIONS]
-        depth = found.get(AUV_DEPTH)
+                           % (topics.tether["asv"], topics.asv_detections, topics.asv_pose))
+        pose, detections = found[topics.asv_pose], found[topics.asv_detections]
+        depth = found.get(topics.auv_depth)
         return cls(tether, (pose.stamps, pose.messages), (detections.stamps, detections.messages),
-                   goal_of(found[PATH]) if PATH in found else None,
+                   goal_of(found[topics.path]) if topics.path in found else None,
                    (depth.stamps, np.array([m.z for m in depth.messages])) if depth else None,
                    cover)
 

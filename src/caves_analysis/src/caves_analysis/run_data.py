@@ -12,16 +12,36 @@ import numpy as np
 
 from caves_analysis.bagio import Series, read_topics
 from caves_analysis.pairing import Coverage, coverage, exact, period
+from caves_common.config import ROBOTS, SIM_DISTURBANCE_TOPIC, SIM_TRUTH_TOPIC, VetConfig
 
-TRUTH = {"auv": "/sim/auv/ground_truth", "asv": "/sim/asv/ground_truth"}
-DISTURBANCE = {"auv": "/sim/auv/disturbance", "asv": "/sim/asv/disturbance"}
-TETHER = {"auv": "/bluerov/tether_state", "asv": "/mallard/tether_state"}
-PATH = "/mallard/path"
-ASV_POSE = "/mallard/pose"
-ASV_DETECTIONS = "/mallard/tag_detections"
-# the analysed topics a simulated run stamps once per camera frame
-PER_FRAME = list(TRUTH.values()) + list(DISTURBANCE.values()) + list(TETHER.values()) + \
-    [ASV_POSE, ASV_DETECTIONS]
+
+@dataclass(frozen=True)
+class Topics:
+    """The analysed topics, named from the robots' identity in the run's configuration
+    (caves_common.config.RobotConfig.topic): e.g. tether["auv"] = /bluerov/tether_state."""
+    truth: Dict[str, str]
+    disturbance: Dict[str, str]
+    tether: Dict[str, str]
+    path: str
+    asv_pose: str
+    asv_detections: str
+    auv_depth: str
+
+    @classmethod
+    def of(cls, config: VetConfig, asv_pose: str = "") -> "Topics":
+        """asv_pose: S's SLAM pose topic if not <S's namespace>/pose (asv.launch pose_topic)."""
+        u, s = config.robot("auv"), config.robot("asv")
+        return cls({r: SIM_TRUTH_TOPIC % r for r in ROBOTS},
+                   {r: SIM_DISTURBANCE_TOPIC % r for r in ROBOTS},
+                   {r: config.robot(r).topic("tether_state") for r in ROBOTS},
+                   s.topic("path"), asv_pose or s.topic("pose"), s.topic("tag_detections"),
+                   u.topic("depth"))
+
+    @property
+    def per_frame(self) -> List[str]:
+        """The analysed topics a simulated run stamps once per camera frame."""
+        return list(self.truth.values()) + list(self.disturbance.values()) + \
+            list(self.tether.values()) + [self.asv_pose, self.asv_detections]
 
 
 @dataclass
@@ -44,7 +64,7 @@ class RunData:
     asv_pose: Tuple[np.ndarray, list]   # S's SLAM pose stamps and messages (for PnP)
     asv_detections: Tuple[np.ndarray, list]
     coverage: Dict[str, Coverage] = field(default_factory=dict)   # per analysed topic
-    stamps: Dict[str, np.ndarray] = field(default_factory=dict)   # of each PER_FRAME topic
+    stamps: Dict[str, np.ndarray] = field(default_factory=dict)   # of each per-frame topic
 
     @property
     def gaps(self) -> int:
@@ -67,29 +87,32 @@ class RunData:
         return float(self.t[idx[0]]), float(self.t[idx[-1]])
 
     @classmethod
-    def load(cls, bag: Path) -> "RunData":
-        s = read_topics(bag, PER_FRAME + [PATH], required=list(TRUTH.values()) + list(TETHER.values()))
-        iu, is_ = exact(s[TRUTH["auv"]].stamps, s[TRUTH["asv"]].stamps)
+    def load(cls, bag: Path, topics: Topics) -> "RunData":
+        per_frame = topics.per_frame
+        s = read_topics(bag, per_frame + [topics.path],
+                        required=list(topics.truth.values()) + list(topics.tether.values()))
+        truth = topics.truth
+        iu, is_ = exact(s[truth["auv"]].stamps, s[truth["asv"]].stamps)
         if len(iu) < 2:
             raise ValueError("%s holds fewer than two instants with both robots' ground truth" % bag)
-        t = s[TRUTH["auv"]].stamps[iu]
+        t = s[truth["auv"]].stamps[iu]
         frame = period(t)
         position, velocity, force, tether = {}, {}, {}, {}
         for r, index in (("auv", iu), ("asv", is_)):
-            msgs = [s[TRUTH[r]].messages[i] for i in index]
+            msgs = [s[truth[r]].messages[i] for i in index]
             position[r] = np.array([[m.pose.pose.position.x, m.pose.pose.position.y,
                                      m.pose.pose.position.z] for m in msgs])
             velocity[r] = np.array([[m.twist.twist.linear.x, m.twist.twist.linear.y,
                                      m.twist.twist.linear.z, m.twist.twist.angular.x,
                                      m.twist.twist.angular.y, m.twist.twist.angular.z] for m in msgs])
-            force[r] = disturbance_at(t, s[DISTURBANCE[r]])
-            tether[r] = tether_of(s[TETHER[r]])
-        cover = {topic: coverage(topic, s[topic].stamps, frame) for topic in PER_FRAME
+            force[r] = disturbance_at(t, s[topics.disturbance[r]])
+            tether[r] = tether_of(s[topics.tether[r]])
+        cover = {topic: coverage(topic, s[topic].stamps, frame) for topic in per_frame
                  if len(s[topic].stamps)}
-        return cls(t, position, velocity, force, tether, goal_of(s[PATH]),
-                   (s[ASV_POSE].stamps, s[ASV_POSE].messages),
-                   (s[ASV_DETECTIONS].stamps, s[ASV_DETECTIONS].messages), cover,
-                   {topic: s[topic].stamps for topic in PER_FRAME})
+        pose, detections = s[topics.asv_pose], s[topics.asv_detections]
+        return cls(t, position, velocity, force, tether, goal_of(s[topics.path]),
+                   (pose.stamps, pose.messages), (detections.stamps, detections.messages), cover,
+                   {topic: s[topic].stamps for topic in per_frame})
 
 
 def disturbance_at(t: np.ndarray, series: Series) -> np.ndarray:

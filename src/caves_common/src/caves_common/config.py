@@ -21,6 +21,10 @@ ROBOTS = ("auv", "asv")
 # each robot's camera and the robot whose tag it looks at
 VIEWS = (("auv", "asv"), ("asv", "auv"))
 AUV_AXES = ("x", "y", "z", "roll", "pitch", "yaw")
+# the simulator's ground truth and disturbances of each robot (published by the physics node,
+# read by the analysis)
+SIM_TRUTH_TOPIC = "/sim/%s/ground_truth"
+SIM_DISTURBANCE_TOPIC = "/sim/%s/disturbance"
 BASE_LINK = "base_link"
 CAMERA_FRAME = "camera_optical_frame"
 TAG_FRAME = "tag"

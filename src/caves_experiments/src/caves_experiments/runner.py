@@ -24,7 +24,7 @@ import rosgraph
 from caves_analysis.analysis import analysis_of
 from caves_analysis.metrics import MetricParams, metrics_of
 from caves_analysis.pairing import check_frames
-from caves_analysis.run_data import PER_FRAME, RunData
+from caves_analysis.run_data import RunData, Topics
 from caves_common.config import load_config
 from caves_common.validation import ConfigError
 from caves_control.controller import CONTROLLERS
@@ -110,10 +110,11 @@ def simulate(env: Dict[str, str], master: rosgraph.Master, logs: Path, args: Seq
         _stop(launch)
 
 
-def verify_frames(run_data: RunData, bag: Path, frames: int, rate_hz: float) -> None:
+def verify_frames(run_data: RunData, topics: Topics, bag: Path, frames: int, rate_hz: float
+                  ) -> None:
     """Every analysed topic has exactly one message per camera frame, or RunError."""
     bad = [c for c in (check_frames(topic, run_data.stamps.get(topic, np.zeros(0)), frames, rate_hz)
-                       for topic in PER_FRAME) if not c.complete]
+                       for topic in topics.per_frame) if not c.complete]
     if bad:
         raise RunError("%s is incomplete, no metrics written: %s"
                        % (bag, "; ".join(c.describe() for c in bad)))
@@ -149,8 +150,9 @@ def run(scenario_path: Path, controller: str, out: Path, camera_mode: str = "",
                           scenario.duration * (1.5 if real_time else 1.0) + 300.0)
     if not bag.exists():
         raise RunError("no bag was recorded (log: %s)" % (logs / "launch.log"))
-    run_data = RunData.load(bag)
-    verify_frames(run_data, bag, result["frames"], result["camera_rate_hz"])
+    topics = Topics.of(config)
+    run_data = RunData.load(bag, topics)
+    verify_frames(run_data, topics, bag, result["frames"], result["camera_rate_hz"])
     if figures_title is None:
         metrics = metrics_of(run_data, MetricParams.of(config, scenario.break_distance_m))
     else:

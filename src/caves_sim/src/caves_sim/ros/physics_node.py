@@ -34,7 +34,13 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, Imu
 from visualization_msgs.msg import MarkerArray
 
-from caves_common.config import ROBOTS, ConfigError, parse_config
+from caves_common.config import (
+    ROBOTS,
+    SIM_DISTURBANCE_TOPIC,
+    SIM_TRUTH_TOPIC,
+    ConfigError,
+    parse_config,
+)
 from caves_common.frames import quaternion_from_rotation, rotation_from_rpy
 from caves_control.ros.startup import release_clock
 from caves_msgs.msg import Depth, ImagePoint, TagDetection, TagDetectionArray, TetherState
@@ -92,9 +98,9 @@ class PhysicsNode:
             self.depth_pub = rospy.Publisher(ns["auv"] + "/depth", Depth, queue_size=None)
             self.imu_pub = rospy.Publisher(ns["auv"] + "/imu/data", Imu, queue_size=None)
         self.pose_pub = rospy.Publisher(ns["asv"] + "/pose", PoseStampedType, queue_size=None)
-        self.truth_pub = {r: rospy.Publisher("/sim/%s/ground_truth" % r, Odometry, queue_size=None)
+        self.truth_pub = {r: rospy.Publisher(SIM_TRUTH_TOPIC % r, Odometry, queue_size=None)
                           for r in ROBOTS}
-        self.force_pub = {r: rospy.Publisher("/sim/%s/disturbance" % r, WrenchStamped, queue_size=None)
+        self.force_pub = {r: rospy.Publisher(SIM_DISTURBANCE_TOPIC % r, WrenchStamped, queue_size=None)
                           for r in ROBOTS}
         if self.mode == "geometric":
             self.camera_pub = {r: rospy.Publisher(ns[r] + "/tag_detections", TagDetectionArray,
