@@ -216,8 +216,10 @@ class SerialFcu:
         self.received.extend(self.mav.parse_buffer(data) or [])
 
     def close(self) -> None:
-        os.close(self.master)
-        os.close(self.slave)
+        if self.master is not None:
+            os.close(self.master)
+            os.close(self.slave)
+            self.master = self.slave = None
 
 
 def test_the_bridge_speaks_mavlink_over_a_serial_line(rig_factory):
@@ -238,9 +240,18 @@ def test_the_bridge_speaks_mavlink_over_a_serial_line(rig_factory):
         assert (sp.coordinate_frame, sp.type_mask) == (BODY_NED, MASK)
         assert any(m.get_type() == "HEARTBEAT" and m.autopilot == mavlink.MAV_AUTOPILOT_INVALID
                    for m in fcu.received)
-        rig.close()   # before the pty goes: a bridge whose serial device vanished would not exit
-    finally:
+        # the device vanishes under the bridge (a USB-serial unplugged): an ERROR on diagnostics,
+        # and the bridge still exits on SIGINT by itself
+        gone = time.monotonic()
         fcu.close()
+        await_true(lambda: next((d for d in rig.diagnostics if d[0] > gone and d[1] == 2), None),
+                   20.0, "an ERROR on diagnostics once the serial device is gone")
+        os.killpg(rig.bridge.pid, signal.SIGINT)
+        rig.bridge.wait(15.0)
+        rig.close()
+    finally:
+        if fcu.master is not None:
+            fcu.close()
 
 
 def test_a_missing_serial_device_is_an_error_and_retried(rig_factory):

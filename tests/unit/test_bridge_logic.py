@@ -159,3 +159,37 @@ def test_bad_bridge_settings_are_refused_by_name(bridge_tree, key, value, messag
     bridge_tree[key] = value
     with pytest.raises(ConfigError, match=message):
         parse_bridge_config(bridge_tree, "udpin:0.0.0.0:14540")
+
+
+def test_a_serial_device_that_vanishes_is_dropped_said_once_and_reopened_at_the_period(bridge_tree):
+    # a USB-serial unplugged mid-run (here: a pty closed under the bridge): every read of the dead
+    # port fails at once; the bridge must not spin on it (it did: ~3700 loops and as many error
+    # logs a second until the reopen period) but drop it, say so once and reopen on its period
+    import os
+    import pty
+    import tty
+
+    from caves_bridge.bridge import FcuBridge
+    master, slave = pty.openpty()
+    tty.setraw(slave)
+    config = parse_bridge_config(bridge_tree, "%s:921600" % os.ttyname(slave))
+    logs = []
+    now = [0.0]
+    bridge = FcuBridge(config, CommandGate({"x": 0.1, "y": 0.1, "yaw": 0.2}, 0.5),
+                       lambda level, text: logs.append((level, text)), lambda *_: None,
+                       lambda _: None, clock=lambda: now[0])
+    bridge.spin_once(0.0)
+    assert bridge.conn is not None and not logs
+    os.close(master)
+    os.close(slave)
+    for _ in range(200):   # 200 loops within one reopen period (simulated clock)
+        now[0] += 0.001
+        bridge.spin_once(0.0)
+    read_errors = [text for level, text in logs if "read failed" in text]
+    assert len(read_errors) == 1 and "reopening every" in read_errors[0]
+    assert bridge.conn is None and bridge.reconnects == 1
+    now[0] += config.reconnect_period_s          # the next period: one reopen attempt, refused
+    bridge.spin_once(0.0)
+    bridge.spin_once(0.0)
+    opens = [text for level, text in logs if "cannot open the FCU link" in text]
+    assert len(opens) == 1 and bridge.conn is None

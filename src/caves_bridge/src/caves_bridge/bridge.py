@@ -47,12 +47,19 @@ class FcuBridge:
         self._fcu_address = None                       # udpin: where the FCU's datagrams come from
 
     # -- connection --------------------------------------------------------------------------
-    def _open(self, now: float) -> None:
-        self._next_open = now + self.config.reconnect_period_s
+    def _drop(self) -> None:
+        """Close the link (to reopen it): a reconnect."""
         if self.conn is not None:
-            self.conn.close()
+            try:
+                self.conn.close()
+            except OSError:   # the device is already gone
+                pass
             self.conn = None
             self.reconnects += 1
+
+    def _open(self, now: float) -> None:
+        self._next_open = now + self.config.reconnect_period_s
+        self._drop()
         try:
             self.conn = px4.connect(self.config.fcu_url, self.config.baud, self.config.system_id,
                                     self.config.component_id, self.config.signing_key)
@@ -80,9 +87,16 @@ class FcuBridge:
         wait = max(0.0, min(timeout_s, self._next_setpoint - now))
         try:
             msg = self.conn.recv_match(blocking=True, timeout=wait)
-        except OSError as error:    # the device went away: reopen on the next period
-            self.log("error", "FCU link read failed: %s" % error)
-            msg, self.open_error = None, str(error)
+        except OSError as error:
+            # The device went away (a USB-serial unplugged): a dead port fails every read at
+            # once, so keeping it spun the loop flat out, logging each time. Drop it, say so
+            # once, and reopen on the next period.
+            if str(error) != self.open_error:
+                self.log("error", "FCU link read failed: %s (reopening every %.1f s)"
+                         % (error, self.config.reconnect_period_s))
+            self.open_error = str(error)
+            self._drop()
+            return
         now = self.clock()
         if msg is not None and msg.get_type() == "BAD_DATA":
             if "signature" in str(getattr(msg, "reason", "")):
