@@ -5,7 +5,7 @@
 #  2. ../shared/bench/detector_bench.py: the TagDetector nodelet measured from outside, as a user
 #     sees it (recall, latency, CPU per frame of the manager), for the configurations below;
 #  3. the simulator's real-time factor on exp3 (the lawnmower) in both camera modes, through ROS
-#     and in process (the campaigns' engine, bench_inprocess.py);
+#     (the median of three runs) and in process (the campaigns' engine, bench_inprocess.py);
 #  4. the PX4 bridge: cmd_vel to setpoint latency, setpoint rate and jitter, CPU (bench_bridge.py).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -31,10 +31,23 @@ for config in "roi 2.0 1 true" "full 2.0 1 false" "roi 1.0 1 true" "full 2.0 2 f
     --corners-field corners --out "out/bench/$label.json" > /dev/null
 done
 echo "== simulation real-time factor: exp3_lawnmower, both camera modes (out/bench/sim_*.json)"
+# three runs each (a VM's timing varies run to run by up to a quarter): the median one is kept,
+# with every run's factor beside it (real_time_factors)
 for mode in geometric render; do
-  ./caves run config/scenarios/exp3_lawnmower.yaml --controller vet --camera-mode "$mode" \
-    --out "out/bench/sim_$mode" > /dev/null
-  cp "out/bench/sim_$mode/metrics.json" "out/bench/sim_$mode.json"
+  for run in 1 2 3; do
+    ./caves run config/scenarios/exp3_lawnmower.yaml --controller vet --camera-mode "$mode" \
+      --out "out/bench/sim_${mode}_$run" > /dev/null
+  done
+  python - "$mode" <<'PY'
+import json
+import sys
+from pathlib import Path
+mode = sys.argv[1]
+runs = sorted((json.loads(Path("out/bench/sim_%s_%d/metrics.json" % (mode, i)).read_text())
+               for i in (1, 2, 3)), key=lambda m: m["real_time_factor"])
+median = dict(runs[1], real_time_factors=[m["real_time_factor"] for m in runs])
+Path("out/bench/sim_%s.json" % mode).write_text(json.dumps(median, indent=2) + "\n")
+PY
 done
 echo "== in-process loop, real-time factor per core (out/bench/inprocess.json)"
 python scripts/bench_inprocess.py out/bench/inprocess.json > /dev/null

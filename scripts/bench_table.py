@@ -26,15 +26,18 @@ def main(directory: str) -> None:
             r["cpu_s_per_frame"] * 1e3, r["peak_rss_mb"]))
 
 
-    print("\nSimulation, exp3_lawnmower with VET (./caves run)\n")
-    print("| camera mode | simulated s | physics loop wall s | real-time factor | whole run wall s |")
-    print("|---|---|---|---|---|")
+    print("\nSimulation, exp3_lawnmower with VET (./caves run, the median of three runs)\n")
+    print("| camera mode | simulated s | physics loop wall s | real-time factor | the three runs "
+          "| whole run wall s |")
+    print("|---|---|---|---|---|---|")
     for mode in ("geometric", "render"):
         path = root / ("sim_%s.json" % mode)
         if path.exists():
             r = json.loads(path.read_text())
-            print("| %s | %.0f | %.1f | %.1fx | %.1f |" % (mode, r["sim_time_s"], r["wall_time_s"],
-                                                         r["real_time_factor"], r["run_wall_time_s"]))
+            runs = ", ".join("%.1fx" % f for f in r.get("real_time_factors", [r["real_time_factor"]]))
+            print("| %s | %.0f | %.1f | %.1fx | %s | %.1f |" % (
+                mode, r["sim_time_s"], r["wall_time_s"], r["real_time_factor"], runs,
+                r["run_wall_time_s"]))
     path = root / "inprocess.json"
     if path.exists():
         print("\nIn-process loop (caves_sim.closed_loop, the campaigns' engine), VET\n")
