@@ -1,6 +1,7 @@
 """Helpers for the rostest nodes: collect messages and await conditions (no sleep-and-hope)."""
 import math
 import threading
+import time
 from typing import Callable, List, Optional, Sequence, Tuple
 
 import rospy
@@ -25,10 +26,11 @@ class Collector:
             self._cond.notify_all()
 
     def wait_for(self, predicate: Callable[[List], bool], timeout: float = 10.0) -> bool:
-        deadline = rospy.get_time() + timeout
+        # wall seconds: under simulated time the clock may be the test's own to move
+        deadline = time.monotonic() + timeout
         with self._cond:
             while not predicate(self.messages):
-                left = deadline - rospy.get_time()
+                left = deadline - time.monotonic()
                 if left <= 0 or rospy.is_shutdown():
                     return False
                 self._cond.wait(min(left, 0.1))

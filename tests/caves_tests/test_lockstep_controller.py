@@ -2,7 +2,6 @@
 """rostest node: in the lockstep, U's controller answers an image only once its own clock and its
 self-state have reached the image's stamp, whatever order they arrive in (this node plays the
 physics node and sends them out of order)."""
-import threading
 import time
 import unittest
 
@@ -13,33 +12,9 @@ from sensor_msgs.msg import Imu
 
 from caves_msgs.msg import Depth, TagDetectionArray, TetherState
 
-from ros_helpers import detection_array, square
+from ros_helpers import Collector, detection_array, square
 
 S_TAG = 0   # the tag S carries (config/vet.yaml asv.tag_id)
-
-
-class Messages:
-    """Every message of a topic; awaited on the wall clock (simulated time is ours to move)."""
-
-    def __init__(self, topic: str, msg_type) -> None:
-        self.messages = []
-        self.cond = threading.Condition()
-        self.sub = rospy.Subscriber(topic, msg_type, self._on, queue_size=1000)
-
-    def _on(self, msg) -> None:
-        with self.cond:
-            self.messages.append(msg)
-            self.cond.notify_all()
-
-    def wait_for(self, predicate, timeout_s: float) -> bool:
-        deadline = time.monotonic() + timeout_s
-        with self.cond:
-            while not predicate(self.messages):
-                left = deadline - time.monotonic()
-                if left <= 0.0:
-                    return False
-                self.cond.wait(left)
-            return True
 
 
 def at(messages, stamp):
@@ -54,10 +29,11 @@ class LockstepControllerTest(unittest.TestCase):
         cls.det = rospy.Publisher("/bluerov/tag_detections", TagDetectionArray, queue_size=None)
         cls.depth = rospy.Publisher("/bluerov/depth", Depth, queue_size=None)
         cls.imu = rospy.Publisher("/bluerov/imu/data", Imu, queue_size=None)
-        cls.states = Messages("/bluerov/tether_state", TetherState)
+        cls.states = Collector("/bluerov/tether_state", TetherState)
         deadline = time.monotonic() + 30.0
         while not all(p.get_num_connections() > 0
-                      for p in (cls.clock, cls.det, cls.depth, cls.imu, cls.states.sub)):
+                      for p in (cls.clock, cls.det, cls.depth, cls.imu)) \
+                or cls.states.publishers() == 0:
             assert time.monotonic() < deadline, "vet_controller did not subscribe"
             time.sleep(0.02)
 
@@ -80,7 +56,7 @@ class LockstepControllerTest(unittest.TestCase):
         self.self_state(t0)
         self.image(t0)
         self.assertTrue(self.states.wait_for(lambda m: at(m, t0), 20.0), "frame t0 not answered")
-        before = at(self.states.messages, t0)[0].rejected_inputs
+        before = at(self.states.snapshot(), t0)[0].rejected_inputs
         # the next image 2 s ahead of the node's clock (beyond the 1 s a stamp may lead it), its
         # self-state before it: not answered while the clock lags ...
         t1 = rospy.Time(12)
@@ -92,7 +68,7 @@ class LockstepControllerTest(unittest.TestCase):
         # would have published a STALE state at t1 as well and reset the tether)
         self.set_clock(t1)
         self.assertTrue(self.states.wait_for(lambda m: at(m, t1), 10.0), "frame t1 not answered")
-        states = at(self.states.messages, t1)
+        states = at(self.states.snapshot(), t1)
         self.assertEqual(len(states), 1, [(s.mode, s.last_rejection) for s in states])
         self.assertEqual(states[0].rejected_inputs, before, states[0].last_rejection)
         self.assertEqual(states[0].mode, TetherState.TRACKING)
@@ -106,7 +82,7 @@ class LockstepControllerTest(unittest.TestCase):
                          "answered before the self-state of the image's instant")
         self.self_state(t2)
         self.assertTrue(self.states.wait_for(lambda m: at(m, t2), 10.0), "frame t2 not answered")
-        states = at(self.states.messages, t2)
+        states = at(self.states.snapshot(), t2)
         self.assertEqual(len(states), 1)
         self.assertEqual(states[0].mode, TetherState.TRACKING, states[0].last_rejection)
 
