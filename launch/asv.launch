@@ -3,34 +3,38 @@
      bridge, and a bag of what the analysis needs. Bring-up and checks: docs/robots.md.
      roslaunch launch/asv.launch fcu_url:=/dev/ttyAMA0:921600 pose_topic:=/slam/pose -->
 <launch>
+  <arg name="namespace" default="mallard"
+       doc="S's namespace: asv.namespace of vet_config (roslaunch refuses any other)"/>
   <arg name="fcu_url" default="/dev/ttyAMA0:921600"
        doc="PX4 link: /dev/tty...[:BAUD], udpin:HOST:PORT (e.g. udpin:0.0.0.0:14540), tcp:HOST:PORT"/>
   <arg name="parameter_set" default="tank" doc="sim | tank: the paper's two gain sets"/>
   <arg name="controller" default="vet" doc="vet | baseline"/>
   <arg name="camera_device" default="/dev/video0" doc="downward camera: V4L2 device or a video file"/>
-  <arg name="pose_topic" default="/mallard/pose"
+  <arg name="pose_topic" default="/$(arg namespace)/pose"
        doc="S's SLAM pose (geometry_msgs/PoseStamped, map frame) from your SLAM node"/>
   <arg name="mission" default="$(dirname)/../config/mission.yaml" doc="the planner's mission and area"/>
   <arg name="record" default="true" doc="record the analysis topics"/>
-  <arg name="bag_prefix" default="$(env HOME)/caves_mallard" doc="bag name prefix (a timestamp follows)"/>
+  <arg name="bag_prefix" default="$(env HOME)/caves_$(arg namespace)" doc="bag name prefix (a timestamp follows)"/>
   <arg name="respawn" default="true" doc="restart the camera, detector and bridge if they die"/>
   <arg name="vet_config" default="$(dirname)/../config/vet.yaml"/>
 
   <include file="$(dirname)/camera.launch">
     <arg name="robot" value="asv"/>
+    <arg name="namespace" value="$(arg namespace)"/>
     <arg name="device" value="$(arg camera_device)"/>
     <arg name="vet_config" value="$(arg vet_config)"/>   <!-- the detector reports U's tag -->
     <arg name="respawn" value="$(arg respawn)"/>
   </include>
   <include file="$(dirname)/controller.launch">
     <arg name="robot" value="asv"/>
+    <arg name="namespace" value="$(arg namespace)"/>
     <arg name="parameter_set" value="$(arg parameter_set)"/>
     <arg name="controller" value="$(arg controller)"/>
     <arg name="config" value="$(arg vet_config)"/>
     <arg name="pose_topic" value="$(arg pose_topic)"/>
     <arg name="area_command" value="$(dirname)/../scripts/launch_value mission-area $(arg mission)"/>
   </include>
-  <group ns="mallard">
+  <group ns="$(arg namespace)">
     <node pkg="caves_control" type="mission_planner" name="mission_planner" required="true"
           clear_params="true">
       <rosparam command="load" file="$(arg mission)"/>
@@ -39,14 +43,17 @@
   </group>
   <include file="$(dirname)/bridge.launch">
     <arg name="robot" value="asv"/>
+    <arg name="namespace" value="$(arg namespace)"/>
     <arg name="fcu_url" value="$(arg fcu_url)"/>
     <arg name="config" value="$(arg vet_config)"/>
     <arg name="respawn" value="$(arg respawn)"/>
   </include>
   <include if="$(arg record)" file="$(dirname)/record.launch">
-    <arg name="namespace" value="mallard"/>
+    <arg name="namespace" value="$(arg namespace)"/>
     <arg name="bag_prefix" value="$(arg bag_prefix)"/>
     <arg name="respawn" value="$(arg respawn)"/>
-    <arg name="topics" value="/mallard/tether_state /mallard/cmd_vel /mallard/tag_detections $(arg pose_topic) /mallard/path /mallard/imu/data /diagnostics"/>
+    <arg name="topics" value="/$(arg namespace)/tether_state /$(arg namespace)/cmd_vel
+         /$(arg namespace)/tag_detections
+         $(arg pose_topic) /$(arg namespace)/path /$(arg namespace)/imu/data /diagnostics"/>
   </include>
 </launch>

@@ -1,15 +1,20 @@
 <!-- One robot's bridge to its PX4 (caves_bridge/fcu_bridge), in the robot's namespace.
-     roslaunch launch/bridge.launch robot:=auv fcu_url:=/dev/ttyAMA0:921600 -->
+     roslaunch launch/bridge.launch robot:=auv namespace:=bluerov fcu_url:=/dev/ttyAMA0:921600 -->
 <launch>
   <arg name="robot" doc="auv (U, BlueROV2) or asv (S, MallARD)"/>
   <arg name="fcu_url" doc="udpin:HOST:PORT, udpout:HOST:PORT, tcp:HOST:PORT or /dev/tty...[:BAUD]"/>
   <arg name="baud" default="921600" doc="serial baud rate when fcu_url has none"/>
-  <arg name="namespace" default="$(eval {'auv': 'bluerov', 'asv': 'mallard'}.get(robot, robot))"/>
+  <arg name="namespace" doc="the robot's namespace, as the configuration gives it (checked)"/>
   <arg name="config" default="$(dirname)/../config/vet.yaml" doc="VET configuration (u_max)"/>
   <arg name="bridge_config" default="$(dirname)/../config/bridge.yaml"/>
   <arg name="respawn" default="false" doc="restart the bridge if it dies (true on the robots)"/>
   <arg name="surface_pressure_hpa" default="" doc="'' = the configuration's (0: calibrate at start)"/>
 
+  <include file="$(dirname)/check_config.launch">
+    <arg name="robot" value="$(arg robot)"/>
+    <arg name="namespace" value="$(arg namespace)"/>
+    <arg name="config" value="$(arg config)"/>
+  </include>
   <group ns="$(arg namespace)">
     <node pkg="caves_bridge" type="fcu_bridge" name="fcu_bridge" output="screen" clear_params="true"
           respawn="$(arg respawn)" respawn_delay="2">

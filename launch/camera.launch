@@ -1,8 +1,8 @@
 <!-- One robot's camera and tag detector in one nodelet manager: frames pass as shared pointers.
-     roslaunch launch/camera.launch robot:=auv device:=/dev/video0 -->
+     roslaunch launch/camera.launch robot:=auv namespace:=bluerov device:=/dev/video0 -->
 <launch>
   <arg name="robot" doc="auv (U, BlueROV2) or asv (S, MallARD)"/>
-  <arg name="namespace" default="$(eval {'auv': 'bluerov', 'asv': 'mallard'}.get(robot, robot))"/>
+  <arg name="namespace" doc="the robot's namespace, as vet_config gives it (checked)"/>
   <arg name="device" default="/dev/video0" doc="V4L2 device, index, or a video file (replay, tests)"/>
   <arg name="camera_info_url" default="file://$(dirname)/../config/cameras/$(arg namespace).yaml"/>
   <arg name="rate_hz" default="30.0"/>
@@ -12,6 +12,11 @@
   <arg name="detector_config" default="$(dirname)/../config/detector.yaml"/>
   <arg name="respawn" default="false" doc="restart the manager if it dies (true on the robots)"/>
 
+  <include file="$(dirname)/check_config.launch">
+    <arg name="robot" value="$(arg robot)"/>
+    <arg name="namespace" value="$(arg namespace)"/>
+    <arg name="config" value="$(arg vet_config)"/>
+  </include>
   <group ns="$(arg namespace)">
     <node pkg="nodelet" type="nodelet" name="vision_manager" args="manager" output="screen"
           respawn="$(arg respawn)" respawn_delay="2"/>

@@ -1,12 +1,11 @@
 <!-- One robot's VET controller and its camera/tag mountings, in the robot's namespace.
-     roslaunch launch/controller.launch robot:=auv parameter_set:=tank -->
+     roslaunch launch/controller.launch robot:=auv namespace:=bluerov parameter_set:=tank -->
 <launch>
   <arg name="robot" doc="auv (U, BlueROV2) or asv (S, MallARD)"/>
+  <arg name="namespace" doc="the robot's namespace, as the configuration gives it (checked)"/>
   <arg name="parameter_set" default="sim" doc="sim | tank: the paper's two gain sets"/>
   <arg name="controller" default="vet" doc="vet | baseline (Yao et al. 2023 one-way IBVS)"/>
   <arg name="config" default="$(dirname)/../config/vet.yaml" doc="VET configuration file"/>
-  <arg name="namespace" default="$(eval {'auv': 'bluerov', 'asv': 'mallard'}.get(robot, robot))"
-       doc="must match the robot's namespace in the configuration"/>
   <arg name="await_self_state_s" default="0.0" doc="lockstep simulation only (see the node)"/>
   <arg name="pose_topic" default="pose" doc="S's SLAM pose (geometry_msgs/PoseStamped) topic"/>
   <arg name="parameter_set_command" default=""
@@ -14,10 +13,11 @@
   <arg name="area_command" default=""
        doc="S: a command printing the planner's area, which the recovery's search keeps to"/>
 
-  <!-- refused here, a configuration makes roslaunch exit non-zero before any node starts (the
-       nodes check it again themselves) -->
-  <param name="$(arg namespace)/checked_config"
-         command="$(dirname)/../scripts/launch_value check-vet $(arg config) $(arg robot) $(arg namespace)"/>
+  <include file="$(dirname)/check_config.launch">
+    <arg name="robot" value="$(arg robot)"/>
+    <arg name="namespace" value="$(arg namespace)"/>
+    <arg name="config" value="$(arg config)"/>
+  </include>
   <group ns="$(arg namespace)">
     <!-- each robot has its own tf tree, as on its own master: no robot reads the other's -->
     <remap from="/tf" to="tf"/>

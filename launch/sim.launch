@@ -23,6 +23,8 @@
   <arg name="sim_config" default="$(dirname)/../config/sim.yaml"/>
   <arg name="detector_config" default="$(dirname)/../config/detector.yaml"/>
   <arg name="value" default="$(dirname)/../scripts/launch_value"/>
+  <arg name="auv_namespace" default="bluerov" doc="auv.namespace of vet_config (checked)"/>
+  <arg name="asv_namespace" default="mallard" doc="asv.namespace of vet_config (checked)"/>
 
   <param name="/use_sim_time" value="true"/>
 
@@ -43,12 +45,13 @@
   <!-- U: BlueROV2 -->
   <include file="$(dirname)/controller.launch">
     <arg name="robot" value="auv"/>
+    <arg name="namespace" value="$(arg auv_namespace)"/>
     <arg name="controller" value="$(arg controller)"/>
     <arg name="config" value="$(arg vet_config)"/>
     <arg name="await_self_state_s" value="$(eval 0.0 if mavlink else 5.0)"/>
     <arg name="parameter_set_command" value="$(arg value) scenario $(arg scenario) parameters"/>
   </include>
-  <group ns="bluerov" if="$(eval camera_mode != 'geometric')">
+  <group ns="$(arg auv_namespace)" if="$(eval camera_mode != 'geometric')">
     <include file="$(dirname)/detector.launch">
       <arg name="image" value="camera/image_raw"/>
       <arg name="id_whitelist_command" value="$(arg value) tag-whitelist $(arg vet_config) auv"/>
@@ -59,20 +62,21 @@
   <!-- S: MallARD -->
   <include file="$(dirname)/controller.launch">
     <arg name="robot" value="asv"/>
+    <arg name="namespace" value="$(arg asv_namespace)"/>
     <arg name="controller" value="$(arg controller)"/>
     <arg name="config" value="$(arg vet_config)"/>
     <arg name="await_self_state_s" value="$(eval 0.0 if mavlink else 5.0)"/>
     <arg name="parameter_set_command" value="$(arg value) scenario $(arg scenario) parameters"/>
     <arg name="area_command" value="$(arg value) planner-area $(arg sim_config)"/>
   </include>
-  <group ns="mallard" if="$(eval camera_mode != 'geometric')">
+  <group ns="$(arg asv_namespace)" if="$(eval camera_mode != 'geometric')">
     <include file="$(dirname)/detector.launch">
       <arg name="image" value="camera/image_raw"/>
       <arg name="id_whitelist_command" value="$(arg value) tag-whitelist $(arg vet_config) asv"/>
       <arg name="config" value="$(arg detector_config)"/>
     </include>
   </group>
-  <group ns="mallard">
+  <group ns="$(arg asv_namespace)">
     <node pkg="caves_control" type="mission_planner" name="mission_planner" required="true"
           clear_params="true">
       <param name="mission" command="$(arg value) scenario $(arg scenario) mission"/>
@@ -84,17 +88,19 @@
   <group if="$(arg mavlink)">
     <include file="$(dirname)/bridge.launch">
       <arg name="robot" value="auv"/>
+      <arg name="namespace" value="$(arg auv_namespace)"/>
       <arg name="fcu_url" value="udpin:127.0.0.1:$(arg auv_fcu_port)"/>
       <arg name="config" value="$(arg vet_config)"/>
       <arg name="surface_pressure_hpa" value="1013.25"/>   <!-- U starts under water -->
     </include>
     <include file="$(dirname)/bridge.launch">
       <arg name="robot" value="asv"/>
+      <arg name="namespace" value="$(arg asv_namespace)"/>
       <arg name="fcu_url" value="udpin:127.0.0.1:$(arg asv_fcu_port)"/>
       <arg name="config" value="$(arg vet_config)"/>
     </include>
-    <node ns="bluerov" pkg="caves_bridge" type="engage" name="engage" output="screen"/>
-    <node ns="mallard" pkg="caves_bridge" type="engage" name="engage" output="screen"/>
+    <node ns="$(arg auv_namespace)" pkg="caves_bridge" type="engage" name="engage" output="screen"/>
+    <node ns="$(arg asv_namespace)" pkg="caves_bridge" type="engage" name="engage" output="screen"/>
   </group>
 
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(dirname)/../config/caves.rviz"/>

@@ -70,7 +70,7 @@ def main(out: Path) -> int:
         try:
             with open(logs / "bridge.log", "w") as log:
                 bridge = subprocess.Popen(
-                    ["roslaunch", str(ROOT / "launch" / "bridge.launch"), "robot:=auv",
+                    ["roslaunch", str(ROOT / "launch" / "bridge.launch"), "robot:=auv", "namespace:=bluerov",
                      "fcu_url:=udpin:127.0.0.1:%d" % port], stdout=log, stderr=subprocess.STDOUT,
                     env=env, start_new_session=True)
             rospy.init_node("bench_bridge", disable_signals=True)

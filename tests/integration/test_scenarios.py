@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from caves_analysis.bagio import read_topics
+from caves_analysis.bagio import read_topics, record_times
 
 from conftest import ROOT, busy_processes, stop_busy
 
@@ -166,3 +166,29 @@ def test_a_run_on_a_fully_loaded_machine_is_the_same_run(runs, tmp_path):
     timing = {"wall_time_s", "real_time_factor", "run_wall_time_s"}
     assert {k: v for k, v in loaded.items() if k not in timing} == \
         {k: v for k, v in idle.items() if k not in timing}
+
+
+def test_robots_in_other_namespaces_are_the_same_run(runs, tmp_path):
+    """Namespaces come from the configuration: renamed in vet.yaml, `./caves run --config` puts
+    both stacks there, the analysis reads the bag there, and nothing else changes."""
+    import yaml
+    tree = yaml.safe_load((ROOT / "config" / "vet.yaml").read_text())
+    renamed = {tree["auv"]["namespace"]: "rov7", tree["asv"]["namespace"]: "boat3"}
+    for robot in ("auv", "asv"):
+        tree[robot]["namespace"] = renamed[tree[robot]["namespace"]]
+    config = tmp_path / "renamed.yaml"
+    config.write_text(yaml.safe_dump(tree))
+    moved = caves_run(tmp_path / "run", "exp1_nominal", "vet", "--config", str(config))
+    _, idle = runs["exp1_nominal", "vet"]
+
+    def rename(topic: str) -> str:
+        head, _, rest = topic[1:].partition("/")
+        return "/%s/%s" % (renamed.get(head, head), rest)
+
+    timing = {"wall_time_s", "real_time_factor", "run_wall_time_s"}
+    assert {k: v for k, v in moved.items() if k not in timing | {"topics"}} == \
+        {k: v for k, v in idle.items() if k not in timing | {"topics"}}
+    assert moved["topics"] == {rename(t): v for t, v in idle["topics"].items()}
+    recorded = set(record_times(tmp_path / "run" / "run.bag"))
+    assert {"/rov7/tether_state", "/boat3/tether_state", "/boat3/path"} <= recorded
+    assert not [t for t in recorded if t.split("/")[1] in renamed], sorted(recorded)

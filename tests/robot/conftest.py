@@ -102,7 +102,7 @@ class Rig:
         self._commander.start()
         if not fcu_url:
             self.start_fake()
-        args = ["roslaunch", str(ROOT / "launch" / "bridge.launch"), "robot:=auv",
+        args = ["roslaunch", str(ROOT / "launch" / "bridge.launch"), "robot:=auv", "namespace:=bluerov",
                 "fcu_url:=%s" % (fcu_url or "udpin:127.0.0.1:%d" % self.port)]
         if bridge_config:
             args.append("bridge_config:=%s" % bridge_config)

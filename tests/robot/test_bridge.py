@@ -175,7 +175,7 @@ def test_a_given_surface_pressure_is_used_without_calibration(rig_factory, tmp_p
 def test_a_bad_fcu_url_is_refused_at_start_naming_the_key(ros, tmp_path):
     log = tmp_path / "bridge.log"
     with open(log, "w") as out:
-        launch = subprocess.Popen(["roslaunch", str(ROOT / "launch" / "bridge.launch"), "robot:=auv",
+        launch = subprocess.Popen(["roslaunch", str(ROOT / "launch" / "bridge.launch"), "robot:=auv", "namespace:=bluerov",
                                    "fcu_url:=fcu.log"], stdout=out, stderr=subprocess.STDOUT,
                                   env=ros, start_new_session=True)
     try:

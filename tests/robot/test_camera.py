@@ -31,7 +31,7 @@ def video(tmp_path):
 
 def launch_camera(env, tmp_path, device):
     with open(tmp_path / "camera.log", "w") as log:
-        return subprocess.Popen(["roslaunch", str(ROOT / "launch" / "camera.launch"), "robot:=auv",
+        return subprocess.Popen(["roslaunch", str(ROOT / "launch" / "camera.launch"), "robot:=auv", "namespace:=bluerov",
                                  "device:=%s" % device, "loop:=true", "id_whitelist:=[0]"],
                                 stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
 

@@ -7,8 +7,9 @@ import subprocess
 
 import pytest
 
+from caves_analysis.run_data import Topics
 from caves_bridge.bridge_config import parse_bridge_config
-from caves_common.config import parse_config
+from caves_common.config import load_config, parse_config
 
 from conftest import ROOT
 
@@ -137,3 +138,64 @@ def test_a_refused_configuration_makes_roslaunch_exit_non_zero_naming_the_key(ro
                             capture_output=True, text=True, timeout=120, env=ros)
     assert result.returncode != 0
     assert "tether.surprise: unknown key" in result.stdout + result.stderr
+
+
+def renamed_config(tmp_path):
+    """vet.yaml with both robots in other namespaces."""
+    import yaml
+    tree = yaml.safe_load((ROOT / "config" / "vet.yaml").read_text())
+    tree["auv"]["namespace"], tree["asv"]["namespace"] = "rov7", "boat3"
+    path = tmp_path / "renamed.yaml"
+    path.write_text(yaml.safe_dump(tree))
+    return path, parse_config(tree)
+
+
+@pytest.mark.parametrize("robot", sorted(ROBOTS))
+def test_the_stack_follows_the_namespace_the_configuration_gives(robot, tmp_path):
+    """Every node in the renamed namespace, and the bag records what the analysis reads there."""
+    import roslaunch.config
+    path = str(ROOT / "launch" / ("%s.launch" % robot))
+    renamed, vet = renamed_config(tmp_path)
+    ns = vet.robot(robot).namespace
+    config = roslaunch.config.load_config_default(
+        [(path, launch_args(robot) + ["vet_config:=%s" % renamed, "namespace:=%s" % ns])], None)
+    assert {n.name for n in config.nodes} == ROBOTS[robot]["nodes"]
+    assert {n.namespace for n in config.nodes} == {"/%s/" % ns}
+    record = set(next(n for n in config.nodes if n.name == "record").args.split())
+    topics = Topics.of(vet, asv_pose="/slam/pose")
+    analysed = {"auv": {topics.tether["auv"], topics.auv_depth},
+                "asv": {topics.tether["asv"], topics.path, topics.asv_pose, topics.asv_detections}}
+    assert analysed[robot] <= record
+    assert not any(t.startswith("/" + ROBOTS[robot]["ns"].strip("/")) for t in record)
+
+
+@pytest.mark.parametrize("robot", sorted(ROBOTS))
+def test_a_namespace_other_than_the_configurations_is_refused_before_any_node(robot, tmp_path):
+    renamed, _ = renamed_config(tmp_path)
+    result = subprocess.run(["roslaunch", "--nodes", str(ROOT / "launch" / ("%s.launch" % robot))]
+                            + launch_args(robot) + ["vet_config:=%s" % renamed],
+                            capture_output=True, text=True, timeout=60)
+    assert result.returncode != 0
+    assert "%s.namespace: the launch puts it in %r" % (robot, ROBOTS[robot]["ns"].strip("/")) \
+        in result.stdout + result.stderr
+
+
+def test_the_simulation_puts_each_robot_where_the_configuration_says(tmp_path):
+    import roslaunch.config
+    renamed, vet = renamed_config(tmp_path)
+    path = str(ROOT / "launch" / "sim.launch")
+    scenario = ROOT / "config" / "scenarios" / "exp2_perturbation.yaml"
+    for config_file, namespaces in ((ROOT / "config" / "vet.yaml", []),
+                                    (renamed, ["%s_namespace:=%s" % (r, vet.robot(r).namespace)
+                                               for r in ("auv", "asv")])):
+        expected = load_config(str(config_file))
+        config = roslaunch.config.load_config_default(
+            [(path, ["scenario:=%s" % scenario, "fcu:=mavlink", "camera_mode:=render",
+                     "vet_config:=%s" % config_file] + namespaces)], None)
+        robot_nodes = [n for n in config.nodes if n.name != "physics"]
+        assert {n.namespace for n in robot_nodes} == \
+            {"/%s/" % expected.robot(r).namespace for r in ("auv", "asv")}
+        for node in robot_nodes:
+            robot = next(r for r in ("auv", "asv") if node.namespace == "/%s/" % expected.robot(r).namespace)
+            param = config.params.get("%s%s/robot" % (node.namespace, node.name))
+            assert param is None or param.value == robot, node.name

@@ -25,7 +25,7 @@ from caves_analysis.analysis import analysis_of
 from caves_analysis.metrics import MetricParams, metrics_of
 from caves_analysis.pairing import check_frames
 from caves_analysis.run_data import RunData, Topics
-from caves_common.config import load_config
+from caves_common.config import ROBOTS, load_config
 from caves_common.validation import ConfigError
 from caves_control.controller import CONTROLLERS
 from caves_sim.scenario import load_scenario
@@ -141,6 +141,7 @@ def run(scenario_path: Path, controller: str, out: Path, camera_mode: str = "",
             "camera_mode:=%s" % mode, "bag:=%s" % bag.resolve(),
             "real_time:=%s" % ("true" if real_time else "false"), "fcu:=%s" % fcu,
             "vet_config:=%s" % Path(vet_config).resolve()]
+    args += ["%s_namespace:=%s" % (r, config.robot(r).namespace) for r in ROBOTS]
     if fcu == "mavlink":
         real_time = True
         args += ["auv_fcu_port:=%d" % free_port(socket.SOCK_DGRAM),
