@@ -70,15 +70,16 @@ def main(out: Path) -> int:
         try:
             with open(logs / "bridge.log", "w") as log:
                 bridge = subprocess.Popen(
-                    ["roslaunch", str(ROOT / "launch" / "bridge.launch"), "robot:=auv", "namespace:=bluerov",
-                     "fcu_url:=udpin:127.0.0.1:%d" % port], stdout=log, stderr=subprocess.STDOUT,
-                    env=env, start_new_session=True)
+                    ["roslaunch", str(ROOT / "launch" / "bridge.launch"), "robot:=auv",
+                     "namespace:=bluerov", "fcu_url:=udpin:127.0.0.1:%d" % port],
+                    stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
             rospy.init_node("bench_bridge", disable_signals=True)
             pub = rospy.Publisher("/bluerov/cmd_vel", Twist, queue_size=10, tcp_nodelay=True)
             deadline = time.monotonic() + 30.0
             while not arrivals.setpoints or pub.get_num_connections() == 0:
                 if time.monotonic() > deadline:
-                    print("bench_bridge: the bridge did not come up (log: %s)" % (logs / "bridge.log"))
+                    print("bench_bridge: the bridge did not come up (log: %s)"
+                          % (logs / "bridge.log"))
                     return 1
                 time.sleep(0.05)
             uri = rospy.get_master().lookupNode("/bluerov/fcu_bridge")[2]
@@ -109,7 +110,8 @@ def main(out: Path) -> int:
     intervals = np.diff(times) * 1e3
     result = {
         "commands": COMMANDS, "sent_on": len(latency), "superseded": COMMANDS - len(latency),
-        "latency_ms": {"median": float(np.median(latency)), "p95": float(np.percentile(latency, 95)),
+        "latency_ms": {"median": float(np.median(latency)),
+                       "p95": float(np.percentile(latency, 95)),
                        "max": float(np.max(latency))},
         "setpoint_rate_hz": float((len(times) - 1) / (times[-1] - times[0])),
         "setpoint_interval_ms": {"mean": float(np.mean(intervals)), "std": float(np.std(intervals)),

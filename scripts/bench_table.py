@@ -9,14 +9,16 @@ def main(directory: str) -> None:
     root = Path(directory)
     core = json.loads((root / "detector_core.json").read_text())
     print("Detector core, ms per frame (bench_detector)\n")
-    print("| sequence | mode | decimate | threads | min white-black | median ms | p99 ms | CPU ms | core share at 30 Hz | recall |")
+    print("| sequence | mode | decimate | threads | min white-black | median ms | p99 ms | CPU ms "
+          "| core share at 30 Hz | recall |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     for r in core["results"]:
         print("| %s | %s | %g | %d | %d | %.2f | %.2f | %.2f | %.3f | %.2f |" % (
             r["sequence"], r["mode"], r["decimate"], r["threads"], r["min_white_black_diff"],
             r["median_ms"], r["p99_ms"],
             r["cpu_ms_per_frame"], r["core_share_at_30hz"], r["recall"]))
-    print("\nTagDetector nodelet from outside (../shared/bench/detector_bench.py, 900 frames at 30 Hz)\n")
+    print("\nTagDetector nodelet from outside (../shared/bench/detector_bench.py, 900 frames at "
+          "30 Hz)\n")
     print("| config | recall | latency p50 ms | latency p99 ms | CPU ms/frame | peak RSS MB |")
     print("|---|---|---|---|---|---|")
     for path in sorted(root.glob("caves_nodelet_*.json")):
@@ -34,7 +36,8 @@ def main(directory: str) -> None:
         path = root / ("sim_%s.json" % mode)
         if path.exists():
             r = json.loads(path.read_text())
-            runs = ", ".join("%.1fx" % f for f in r.get("real_time_factors", [r["real_time_factor"]]))
+            runs = ", ".join("%.1fx" % f for f in r.get("real_time_factors",
+                                                        [r["real_time_factor"]]))
             print("| %s | %.0f | %.1f | %.1fx | %s | %.1f |" % (
                 mode, r["sim_time_s"], r["wall_time_s"], r["real_time_factor"], runs,
                 r["run_wall_time_s"]))
@@ -44,18 +47,20 @@ def main(directory: str) -> None:
         print("| scenario | simulated s | CPU s | real-time factor per core | CPU ms per frame |")
         print("|---|---|---|---|---|")
         for r in json.loads(path.read_text()):
-            print("| %s | %.0f | %.2f | %.1fx | %.2f |" % (r["scenario"], r["sim_time_s"], r["cpu_s"],
-                                                        r["real_time_factor_per_core"],
-                                                        r["cpu_ms_per_frame"]))
+            print("| %s | %.0f | %.2f | %.1fx | %.2f |" % (
+                r["scenario"], r["sim_time_s"], r["cpu_s"], r["real_time_factor_per_core"],
+                r["cpu_ms_per_frame"]))
     path = root / "bridge.json"
     if path.exists():
         r = json.loads(path.read_text())
         print("\nPX4 bridge, cmd_vel at 23 Hz to a fake PX4 over UDP (scripts/bench_bridge.py)\n")
-        print("| latency p50 ms | p95 ms | max ms | setpoints Hz | interval std ms | max ms | bridge CPU % |")
+        print("| latency p50 ms | p95 ms | max ms | setpoints Hz | interval std ms | max ms "
+              "| bridge CPU % |")
         print("|---|---|---|---|---|---|---|")
         print("| %.1f | %.1f | %.1f | %.2f | %.2f | %.1f | %.1f |" % (
             r["latency_ms"]["median"], r["latency_ms"]["p95"], r["latency_ms"]["max"],
-            r["setpoint_rate_hz"], r["setpoint_interval_ms"]["std"], r["setpoint_interval_ms"]["max"],
+            r["setpoint_rate_hz"], r["setpoint_interval_ms"]["std"],
+            r["setpoint_interval_ms"]["max"],
             r["bridge_cpu_percent"]))
 
 

@@ -116,8 +116,10 @@ class AuvControllerTest(unittest.TestCase):
         good = self.send([(S_TAG, square(CX, CY, 40.0))])
         self.reply(good)
         n = len(self.states.snapshot())
-        self.det_pub.publish(detection_array(good - rospy.Duration(1.0), [(S_TAG, square(CX, CY, 40))]))
-        self.assertTrue(self.states.wait_for(lambda m: len(m) > n and "backwards" in m[-1].last_rejection))
+        self.det_pub.publish(detection_array(good - rospy.Duration(1.0),
+                                             [(S_TAG, square(CX, CY, 40))]))
+        self.assertTrue(self.states.wait_for(
+            lambda m: len(m) > n and "backwards" in m[-1].last_rejection))
         self.assertTrue(all(finite_twist(c) for c in self.cmds.snapshot()))
 
     def test_4_stale_detections_give_the_safe_command(self) -> None:
@@ -137,8 +139,10 @@ class AuvControllerTest(unittest.TestCase):
 
 
     def test_6_a_future_stamped_array_is_refused_and_does_not_latch(self) -> None:
-        """One array stamped 5 s ahead (or at 4e9 s): refused itself; the arrays after it are used."""
-        for future_of in (lambda now: now + rospy.Duration(5.0), lambda _now: rospy.Time(4000000000)):
+        """One array stamped 5 s ahead (or at 4e9 s): refused itself; the arrays after it are
+        used."""
+        for future_of in (lambda now: now + rospy.Duration(5.0),
+                          lambda _now: rospy.Time(4000000000)):
             self.reply(self.send([(S_TAG, square(CX, CY - 200.0, 40.0))]))   # full speed right
             n = len(self.states.snapshot())
             future = future_of(rospy.Time.now())

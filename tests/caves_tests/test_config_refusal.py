@@ -67,7 +67,8 @@ class ConfigRefusalTest(unittest.TestCase):
         with open(path, "w", encoding="utf-8") as stream:
             yaml.safe_dump(config_tree, stream)
         env = dict(os.environ, ROS_MASTER_URI=rosgraph.get_master_uri())
-        launch = subprocess.Popen(["roslaunch", LAUNCH, "robot:=auv", "namespace:=bluerov", "config:=" + path],
+        launch = subprocess.Popen(["roslaunch", LAUNCH, "robot:=auv", "namespace:=bluerov",
+                                   "config:=" + path],
                                   stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                                   env=env, start_new_session=True)
         output = []

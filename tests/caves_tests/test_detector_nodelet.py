@@ -120,7 +120,8 @@ class DetectorNodeletTest(unittest.TestCase):
                        if kv.key == "frames too small for a tag")
         n = len(self.diagnostics.snapshot())
         empty = Image()
-        empty.header.stamp, empty.encoding, empty.width, empty.height = rospy.Time.now(), "rgb8", 0, 480
+        empty.header.stamp, empty.encoding = rospy.Time.now(), "rgb8"
+        empty.width, empty.height = 0, 480
         self.pub.publish(empty)
         for shape in ((1, 1), (1, 640), (3, 3), (4, 4)):
             self.pub.publish(image_msg(np.full(shape, 128, np.uint8), rospy.Time.now()))

@@ -25,7 +25,8 @@ class LockstepControllerTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls) -> None:
         rospy.init_node("lockstep_controller_test")
-        cls.clock = rospy.Publisher("/clock", Clock, queue_size=None, latch=True)  # for late joiners
+        # latched, for late joiners
+        cls.clock = rospy.Publisher("/clock", Clock, queue_size=None, latch=True)
         cls.det = rospy.Publisher("/bluerov/tag_detections", TagDetectionArray, queue_size=None)
         cls.depth = rospy.Publisher("/bluerov/depth", Depth, queue_size=None)
         cls.imu = rospy.Publisher("/bluerov/imu/data", Imu, queue_size=None)

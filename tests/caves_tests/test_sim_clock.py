@@ -66,9 +66,9 @@ class SimClockTest(unittest.TestCase):
         self.assertIn(rospy.get_name(), clock_subscribers())   # the master's list is read right
         # a subscriber that comes later still gets the latched mountings and path
         mountings = Collector("/tf_static", TFMessage)
-        self.assertTrue(mountings.wait_for(lambda m: {t.child_frame_id for msg in m for t in msg.transforms}
-                                           >= {"mallard/camera_optical_frame", "mallard/tag"},
-                                           timeout=10.0))
+        self.assertTrue(mountings.wait_for(
+            lambda m: {t.child_frame_id for msg in m for t in msg.transforms}
+            >= {"mallard/camera_optical_frame", "mallard/tag"}, timeout=10.0))
         late_paths = Collector("/mallard/path", Path)
         self.assertTrue(late_paths.wait_for(lambda m: len(m) > 0, timeout=10.0))
 

@@ -126,7 +126,8 @@ def test_a_bag_with_an_injected_gap_is_refused_by_the_run_check_and_paired_by_an
     from caves_experiments.runner import RunError, verify_frames
 
     from bag_factory import copy_with_hole
-    gapped = copy_with_hole(exp2_bag, tmp_path / "gapped.bag", "/sim/asv/ground_truth", 19.99, 22.89)
+    gapped = copy_with_hole(exp2_bag, tmp_path / "gapped.bag", "/sim/asv/ground_truth", 19.99,
+                            22.89)
     topics = Topics.of(load_config(str(ROOT / "config" / "vet.yaml")))
     intact, holed = RunData.load(exp2_bag, topics), RunData.load(gapped, topics)
     verify_frames(intact, topics, exp2_bag, 1800, 30.0)    # the recorded run is complete

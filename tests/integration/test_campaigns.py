@@ -48,7 +48,8 @@ def dask_cluster(tmp_path):
         for args in (["scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
                      ["worker", address, "--nworkers", "2", "--nthreads", "1", "--no-dashboard"]):
             with open(tmp_path / ("dask-%s.log" % args[0]), "w") as log:
-                started.append(subprocess.Popen(["dask"] + args, stdout=log, stderr=subprocess.STDOUT,
+                started.append(subprocess.Popen(["dask"] + args, stdout=log,
+                                                stderr=subprocess.STDOUT,
                                                 start_new_session=True))
         yield address
     finally:
@@ -63,7 +64,8 @@ def dask_cluster(tmp_path):
                 p.wait()
 
 
-def test_a_dask_cluster_gives_the_same_csv_as_the_local_pool(short_scenario, dask_cluster, tmp_path):
+def test_a_dask_cluster_gives_the_same_csv_as_the_local_pool(short_scenario, dask_cluster,
+                                                             tmp_path):
     campaign(short_scenario, tmp_path / "local", "--jobs", "2")
     out = campaign(short_scenario, tmp_path / "cluster", "--cluster", dask_cluster)
     assert "formation kept in" in out

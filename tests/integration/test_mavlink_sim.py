@@ -25,11 +25,13 @@ def test_the_vet_mission_completes_through_mavlink(mavlink_run):
 
 def test_the_robots_reach_the_goal_and_u_holds_its_depth(mavlink_run):
     out, _ = mavlink_run
-    s = read_topics(out / "run.bag", ["/sim/auv/ground_truth", "/sim/asv/ground_truth", "/bluerov/depth"])
+    s = read_topics(out / "run.bag",
+                    ["/sim/auv/ground_truth", "/sim/asv/ground_truth", "/bluerov/depth"])
     for topic in ("/sim/auv/ground_truth", "/sim/asv/ground_truth"):
         p = s[topic].messages[-1].pose.pose.position
         assert [p.x, p.y] == pytest.approx([1.0, 1.0], abs=0.1), topic
-    assert s["/sim/auv/ground_truth"].messages[-1].pose.pose.position.z == pytest.approx(-1.0, abs=0.05)
+    final = s["/sim/auv/ground_truth"].messages[-1].pose.pose.position
+    assert final.z == pytest.approx(-1.0, abs=0.05)
 
 
 def test_u_depth_comes_from_pressure_over_mavlink_and_matches_the_truth(mavlink_run):
@@ -56,7 +58,8 @@ def split_by_robot(bag, out_dir):
             bags[ns] = out_dir / ("%s.bag" % ns)
             mine = [c for c in reader.connections if c.topic.startswith("/%s/" % ns)]
             with Writer(bags[ns]) as writer:
-                conns = {c.id: writer.add_connection(c.topic, c.msgtype, typestore=store) for c in mine}
+                conns = {c.id: writer.add_connection(c.topic, c.msgtype, typestore=store)
+                         for c in mine}
                 for c, t, raw in reader.messages(connections=mine):
                     writer.write(conns[c.id], t, raw)
     return bags
@@ -77,7 +80,8 @@ def test_the_robots_bags_analyse_like_the_ground_truth(mavlink_run, tmp_path):
     assert result.returncode == 0, result.stdout + result.stderr
     m = json.loads((tmp_path / "field" / "metrics.json").read_text())
     # the maximum over ~1200 images of PnP (9 mm RMS, docs/analysis.md) and S's noisy SLAM pose
-    assert m["max_estimated_distance_m"] == pytest.approx(truth["max_projected_distance_m"], abs=0.03)
+    assert m["max_estimated_distance_m"] == pytest.approx(truth["max_projected_distance_m"],
+                                                          abs=0.03)
     assert m["mission_completed"] and not m["formation_broken"]
     assert m["los_lost_s"] == {"auv": 0.0, "asv": 0.0}
     assert m["auv_depth_m"]["mean"] == pytest.approx(-1.0, abs=0.05)
@@ -113,4 +117,5 @@ def test_a_hole_in_the_robots_bag_is_reported_and_left_out(mavlink_run, tmp_path
     seen = sum(1 for msg in read_topics(holed, ["/mallard/tag_detections"])[
         "/mallard/tag_detections"].messages if msg.detections)
     assert m["reconstructed_images"] == m["paired_images"] == seen - 15
-    assert m["max_estimated_distance_m"] == pytest.approx(truth["max_projected_distance_m"], abs=0.03)
+    assert m["max_estimated_distance_m"] == pytest.approx(truth["max_projected_distance_m"],
+                                                          abs=0.03)

@@ -27,7 +27,8 @@ def caves_run(out: Path, scenario, controller: str, *extra: str) -> dict:
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
-    cases = [("exp1_nominal", "vet"), ("exp2_perturbation", "vet"), ("exp2_perturbation", "baseline"),
+    cases = [("exp1_nominal", "vet"), ("exp2_perturbation", "vet"),
+             ("exp2_perturbation", "baseline"),
              ("exp3_lawnmower", "vet"), ("dropout", "vet"), ("dropout", "baseline"),
              ("exp2_sideways", "vet"), ("exp2_sideways", "baseline")]
     out = {}
@@ -40,7 +41,8 @@ def runs(tmp_path_factory):
 def final_positions(bag: Path):
     s = read_topics(bag, ["/sim/auv/ground_truth", "/sim/asv/ground_truth"])
     return [np.array([[m.pose.pose.position.x, m.pose.pose.position.y, m.pose.pose.position.z]
-                      for m in s[t].messages]) for t in ("/sim/auv/ground_truth", "/sim/asv/ground_truth")]
+                      for m in s[t].messages])
+            for t in ("/sim/auv/ground_truth", "/sim/asv/ground_truth")]
 
 
 def test_every_frame_was_answered_and_the_bag_is_complete(runs):
@@ -61,7 +63,8 @@ def test_exp1_both_robots_converge_and_settle(runs):
     assert m["mission_completed"] and not m["formation_broken"]
     assert m["settling_time_s"] < 35.0   # the paper: by 20 s; ours about 30 (docs/simulation.md)
     tether = read_topics(d / "run.bag", ["/bluerov/tether_state"])["/bluerov/tether_state"]
-    late = [abs(s.error_x) + abs(s.error_y) for t, s in zip(tether.stamps, tether.messages) if t > 30]
+    late = [abs(s.error_x) + abs(s.error_y)
+            for t, s in zip(tether.stamps, tether.messages) if t > 30]
     assert max(late) < 0.05                     # tether state settled near xi_d = 0
 
 

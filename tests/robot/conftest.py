@@ -29,7 +29,8 @@ def await_true(condition: Callable[[], object], timeout_s: float, what: str):
         value = condition()
         if value:
             return value
-        assert time.monotonic() < deadline, "timed out after %.1f s waiting for %s" % (timeout_s, what)
+        assert time.monotonic() < deadline, \
+            "timed out after %.1f s waiting for %s" % (timeout_s, what)
         time.sleep(0.02)
 
 
@@ -102,7 +103,8 @@ class Rig:
         self._commander.start()
         if not fcu_url:
             self.start_fake()
-        args = ["roslaunch", str(ROOT / "launch" / "bridge.launch"), "robot:=auv", "namespace:=bluerov",
+        args = ["roslaunch", str(ROOT / "launch" / "bridge.launch"), "robot:=auv",
+                "namespace:=bluerov",
                 "fcu_url:=%s" % (fcu_url or "udpin:127.0.0.1:%d" % self.port)]
         if bridge_config:
             args.append("bridge_config:=%s" % bridge_config)
@@ -206,4 +208,5 @@ def rig(rig_factory) -> Rig:
 
 def pytest_configure(config):
     # rospy's own (Debian 12): threading's notifyAll is deprecated since Python 3.10
-    config.addinivalue_line("filterwarnings", "ignore:notifyAll\\(\\) is deprecated:DeprecationWarning")
+    config.addinivalue_line("filterwarnings",
+                            "ignore:notifyAll\\(\\) is deprecated:DeprecationWarning")

@@ -19,7 +19,8 @@ MASK, BODY_NED = 1479, 8   # velocity + yaw rate; MAV_FRAME_BODY_NED
 
 def near(values, expected, tolerance=1e-6) -> bool:
     """MAVLink carries float32: 0.1 arrives as 0.10000000149."""
-    return len(values) == len(expected) and all(abs(a - b) < tolerance for a, b in zip(values, expected))
+    return len(values) == len(expected) and \
+        all(abs(a - b) < tolerance for a, b in zip(values, expected))
 
 
 def test_the_constants_are_the_mavlink_ones():
@@ -35,7 +36,8 @@ def test_setpoints_have_the_frame_mask_and_signs_of_each_axis(rig):
     for linear, angular, (v, yaw_rate) in cases:
         rig.command(linear, angular)
         rig.await_setpoint(lambda e: near(e["v"], v) and near([e["yaw_rate"]], [yaw_rate]),
-                           "setpoint v=%s yaw_rate=%s for cmd_vel %s %s" % (v, yaw_rate, linear, angular))
+                           "setpoint v=%s yaw_rate=%s for cmd_vel %s %s"
+                           % (v, yaw_rate, linear, angular))
     setpoints = await_true(lambda: (lambda s: s if s[-1]["t"] - s[0]["t"] > 2.1 else None)(
         rig.record.events("setpoint")), 5.0, "2 s of setpoints")
     assert {(e["frame"], e["type_mask"]) for e in setpoints} == {(BODY_NED, MASK)}
@@ -53,7 +55,8 @@ def test_out_of_range_commands_are_clamped_and_malformed_ones_zeroed_and_counted
                        "zero velocity for a NaN command", after=since)
     await_true(lambda: int(rig.diagnostic()[3]["cmd_vel_clamped"]) >= 1
                and int(rig.diagnostic()[3]["cmd_vel_malformed"]) >= 1, 5.0, "the counters")
-    assert all(math.isfinite(x) for e in rig.record.events("setpoint") for x in e["v"] + [e["yaw_rate"]])
+    assert all(math.isfinite(x)
+               for e in rig.record.events("setpoint") for x in e["v"] + [e["yaw_rate"]])
 
 
 def test_no_cmd_vel_for_half_a_second_streams_zero_velocity(rig):
@@ -68,7 +71,8 @@ def test_no_cmd_vel_for_half_a_second_streams_zero_velocity(rig):
     # the stream goes on (PX4 would leave OFFBOARD otherwise)
     rig.await_setpoint(lambda e: e["v"] == [0.0, 0.0, 0.0], "the stream to continue",
                        after=zero["t"] + 1.0)
-    assert all(e["v"] == [0.0, 0.0, 0.0] for e in rig.record.events("setpoint") if e["t"] > zero["t"])
+    assert all(e["v"] == [0.0, 0.0, 0.0]
+               for e in rig.record.events("setpoint") if e["t"] > zero["t"])
 
 
 def test_offboard_handshake_arming_and_the_loss_of_the_stream(rig):
@@ -95,9 +99,11 @@ def test_offboard_handshake_arming_and_the_loss_of_the_stream(rig):
 
 
 def test_the_bridge_asks_px4_for_its_telemetry_rates(rig):
-    """SET_MESSAGE_INTERVAL for ATTITUDE (50 Hz) and SCALED_PRESSURE2 (20 Hz) when the link is up."""
-    intervals = await_true(lambda: (lambda e: e if len(e) >= 2 else None)(rig.record.events("interval")),
-                           5.0, "two SET_MESSAGE_INTERVAL requests")
+    """SET_MESSAGE_INTERVAL for ATTITUDE (50 Hz) and SCALED_PRESSURE2 (20 Hz) when the link is
+    up."""
+    intervals = await_true(
+        lambda: (lambda e: e if len(e) >= 2 else None)(rig.record.events("interval")),
+        5.0, "two SET_MESSAGE_INTERVAL requests")
     assert {(e["message"], round(e["period_s"], 6)) for e in intervals} == \
         {(mavlink.MAVLINK_MSG_ID_ATTITUDE, 0.02), (mavlink.MAVLINK_MSG_ID_SCALED_PRESSURE2, 0.05)}
 
@@ -175,7 +181,8 @@ def test_a_given_surface_pressure_is_used_without_calibration(rig_factory, tmp_p
 def test_a_bad_fcu_url_is_refused_at_start_naming_the_key(ros, tmp_path):
     log = tmp_path / "bridge.log"
     with open(log, "w") as out:
-        launch = subprocess.Popen(["roslaunch", str(ROOT / "launch" / "bridge.launch"), "robot:=auv", "namespace:=bluerov",
+        launch = subprocess.Popen(["roslaunch", str(ROOT / "launch" / "bridge.launch"),
+                                   "robot:=auv", "namespace:=bluerov",
                                    "fcu_url:=fcu.log"], stdout=out, stderr=subprocess.STDOUT,
                                   env=ros, start_new_session=True)
     try:
@@ -319,7 +326,8 @@ def signed_bridge_config(tmp_path):
 def test_mavlink_2_signing_links_signed_peers_and_refuses_the_unsigned(rig_factory, tmp_path):
     """With signing_key set, a fake PX4 with the same key links up and gets setpoints; one
     without it is refused: no link, its messages counted as unsigned."""
-    signed = rig_factory(fake_args=["--signing-key", KEY], bridge_config=signed_bridge_config(tmp_path))
+    signed = rig_factory(fake_args=["--signing-key", KEY],
+                         bridge_config=signed_bridge_config(tmp_path))
     signed.await_link()
     signed.command((0.05, 0.0, 0.0))
     signed.await_setpoint(lambda e: near(e["v"][:1], [0.05]), "a signed setpoint arriving")

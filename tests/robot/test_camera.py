@@ -31,9 +31,11 @@ def video(tmp_path):
 
 def launch_camera(env, tmp_path, device):
     with open(tmp_path / "camera.log", "w") as log:
-        return subprocess.Popen(["roslaunch", str(ROOT / "launch" / "camera.launch"), "robot:=auv", "namespace:=bluerov",
-                                 "device:=%s" % device, "loop:=true", "id_whitelist:=[0]"],
-                                stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
+        return subprocess.Popen(["roslaunch", str(ROOT / "launch" / "camera.launch"), "robot:=auv",
+                                 "namespace:=bluerov", "device:=%s" % device, "loop:=true",
+                                 "id_whitelist:=[0]"],
+                                stdout=log, stderr=subprocess.STDOUT, env=env,
+                                start_new_session=True)
 
 
 def test_frames_from_the_driver_are_detected_in_the_same_manager(ros, tmp_path, video):
@@ -45,7 +47,8 @@ def test_frames_from_the_driver_are_detected_in_the_same_manager(ros, tmp_path, 
     got = {"detections": [], "info": []}
     subs = [rospy.Subscriber("/bluerov/tag_detections", TagDetectionArray,
                              lambda m: got["detections"].append((rospy.get_time(), m))),
-            rospy.Subscriber("/bluerov/camera/camera_info", CameraInfo, lambda m: got["info"].append(m))]
+            rospy.Subscriber("/bluerov/camera/camera_info", CameraInfo,
+                             lambda m: got["info"].append(m))]
     launch = launch_camera(ros, tmp_path, video)
     try:
         await_true(lambda: len(got["detections"]) >= 60, 30.0,

@@ -21,7 +21,8 @@ ROBOTS = {
                           "/bluerov/depth", "/bluerov/imu/data"}),
     "asv": dict(ns="/mallard/", other="bluerov", nodes={"vision_manager", "camera", "tag_detector",
                                                           "mounting_tf", "vet_controller",
-                                                          "mission_planner", "fcu_bridge", "record"},
+                                                          "mission_planner", "fcu_bridge",
+                                                          "record"},
                 recorded={"/mallard/tether_state", "/mallard/cmd_vel", "/mallard/tag_detections",
                           "/slam/pose", "/mallard/path"}),
 }
@@ -72,7 +73,8 @@ def test_the_launch_configuration(robot):
     # what the nodes will read passes their own start-up validation
     vet = parse_config(params_under(params, ns + "vet_controller/vet/"))
     assert vet.robot(robot).namespace == ns.strip("/")
-    parse_bridge_config(params_under(params, ns + "fcu_bridge/bridge/"), params[ns + "fcu_bridge/fcu_url"])
+    parse_bridge_config(params_under(params, ns + "fcu_bridge/bridge/"),
+                        params[ns + "fcu_bridge/fcu_url"])
     assert params[ns + "camera/camera_info_url"].startswith("file://")
     assert os.path.exists(params[ns + "camera/camera_info_url"][len("file://"):])
     record = nodes["record"].args.split()
@@ -195,7 +197,8 @@ def test_the_simulation_puts_each_robot_where_the_configuration_says(tmp_path):
         robot_nodes = [n for n in config.nodes if n.name != "physics"]
         assert {n.namespace for n in robot_nodes} == \
             {"/%s/" % expected.robot(r).namespace for r in ("auv", "asv")}
+        robot_of = {"/%s/" % expected.robot(r).namespace: r for r in ("auv", "asv")}
         for node in robot_nodes:
-            robot = next(r for r in ("auv", "asv") if node.namespace == "/%s/" % expected.robot(r).namespace)
+            robot = robot_of[node.namespace]
             param = config.params.get("%s%s/robot" % (node.namespace, node.name))
             assert param is None or param.value == robot, node.name

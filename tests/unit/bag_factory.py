@@ -69,11 +69,13 @@ def write_run(bag: Path, t: Sequence[float], auv_xy: np.ndarray, asv_xy: np.ndar
               skip: Sequence[str] = (), holes: Optional[Dict[str, np.ndarray]] = None) -> Path:
     """holes: topic -> boolean mask over t of the samples that topic loses."""
     topics = {
-        "/sim/auv/ground_truth": "nav_msgs/msg/Odometry", "/sim/asv/ground_truth": "nav_msgs/msg/Odometry",
+        "/sim/auv/ground_truth": "nav_msgs/msg/Odometry",
+        "/sim/asv/ground_truth": "nav_msgs/msg/Odometry",
         "/sim/auv/disturbance": "geometry_msgs/msg/WrenchStamped",
         "/bluerov/tether_state": "caves_msgs/msg/TetherState",
         "/mallard/tether_state": "caves_msgs/msg/TetherState",
-        "/bluerov/cmd_vel": "geometry_msgs/msg/Twist", "/mallard/cmd_vel": "geometry_msgs/msg/Twist",
+        "/bluerov/cmd_vel": "geometry_msgs/msg/Twist",
+        "/mallard/cmd_vel": "geometry_msgs/msg/Twist",
         "/mallard/path": "nav_msgs/msg/Path"}
     with Writer(bag) as writer:
         conns = {topic: writer.add_connection(topic, kind, typestore=STORE)

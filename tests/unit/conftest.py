@@ -83,7 +83,8 @@ def square(cx: float, cy: float, side: float, yaw: float = 0.0):
     import math
     c, s = math.cos(yaw), math.sin(yaw)
     h = side / 2.0
-    return [(cx + c * x - s * y, cy + s * x + c * y) for x, y in ((-h, -h), (h, -h), (h, h), (-h, h))]
+    return [(cx + c * x - s * y, cy + s * x + c * y)
+            for x, y in ((-h, -h), (h, -h), (h, h), (-h, h))]
 
 
 os.environ.setdefault("HYPOTHESIS_PROFILE", "ci")

@@ -12,7 +12,8 @@ from conftest import CONFIG_PATH, ROOT
 def test_calibration_file_matches_the_vet_camera(robot):
     camera = parse_config(yaml.safe_load(CONFIG_PATH.read_text())).camera
     calibration = yaml.safe_load((ROOT / "config" / "cameras" / ("%s.yaml" % robot)).read_text())
-    assert (calibration["image_width"], calibration["image_height"]) == (camera.width, camera.height)
+    size = (calibration["image_width"], calibration["image_height"])
+    assert size == (camera.width, camera.height)
     fx, _, cx, _, fy, cy, *_ = calibration["camera_matrix"]["data"]
     assert (fx, fy, cx, cy) == (camera.fx, camera.fy, camera.cx, camera.cy)
     assert calibration["projection_matrix"]["data"][0] == camera.fx

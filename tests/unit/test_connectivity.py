@@ -1,4 +1,5 @@
-"""eq:image_connectivity and eq:connectivity_1 on the shipped mountings, and refusals of bad ones."""
+"""eq:image_connectivity and eq:connectivity_1 on the shipped mountings, and refusals of bad
+ones."""
 import math
 
 import numpy as np

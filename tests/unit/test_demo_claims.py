@@ -56,10 +56,13 @@ def test_the_claims_are_checked_literally():
                    break_distance_m=0.6)
     slow = dict(fast, recovery_time_s=8.8)
     base = metrics(formation_broken=True, final_projected_distance_m=1.8)
-    within = "exp2: VET keeps the formation and recovers to the pre-perturbation distance within 5 s (abstract)"
+    within = ("exp2: VET keeps the formation and recovers to the pre-perturbation distance "
+              "within 5 s (abstract)")
     below = "exp2: VET is back below 0.6 m within 5 s"
-    assert judged({("exp2_perturbation", "vet"): fast, ("exp2_perturbation", "baseline"): base})[within]
-    slow_claims = judged({("exp2_perturbation", "vet"): slow, ("exp2_perturbation", "baseline"): base})
+    assert judged({("exp2_perturbation", "vet"): fast,
+                   ("exp2_perturbation", "baseline"): base})[within]
+    slow_claims = judged({("exp2_perturbation", "vet"): slow,
+                          ("exp2_perturbation", "baseline"): base})
     assert slow_claims[within] is False               # recovered, but not within the 5 s claimed
     assert slow_claims[below] is None                 # never above 0.6 m: not tested, not "yes"
     text = table({("exp2_perturbation", "vet"): slow, ("exp2_perturbation", "baseline"): base}, {})
@@ -77,7 +80,8 @@ def test_campaign_summary_wilson_interval_and_its_claims():
     assert (low, high) == pytest.approx((0.3520, 0.6480), abs=1e-4)
     rows = [{"controller": "vet", "status": "ok", "formation_broken": False, "recovery_time_s": r}
             for r in (4.0, 5.0, 6.0, 9.0, "")] + \
-        [{"controller": "vet_paper", "status": "ok", "formation_broken": True, "recovery_time_s": ""},
+        [{"controller": "vet_paper", "status": "ok", "formation_broken": True,
+          "recovery_time_s": ""},
          {"controller": "baseline", "status": "failed: x", "formation_broken": "",
           "recovery_time_s": ""}]
     s = summary(rows)

@@ -59,7 +59,8 @@ def test_a_hole_in_s_pose_is_left_out_not_bridged():
     t = np.arange(0.0, 10.0, 0.1)
     hole = (t >= 5.0) & (t < 8.0)
     x = np.sin(t)
-    tether = Tether(t, np.zeros(len(t), dtype=int), np.ones(len(t), dtype=bool), np.zeros((len(t), 2)))
+    tether = Tether(t, np.zeros(len(t), dtype=int), np.ones(len(t), dtype=bool),
+                    np.zeros((len(t), 2)))
     run = FieldRun({"asv": tether}, (t[~hole], [pose(v, 0.0) for v in x[~hole]]), (t, []),
                    None, None, {})
     rec = Reconstruction(t, np.stack([x, np.full(len(t), 0.3), np.full(len(t), -1.0)], axis=1))

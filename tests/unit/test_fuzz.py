@@ -34,7 +34,8 @@ event = st.tuples(st.sampled_from(["detections", "depth", "attitude", "pose", "p
 
 def bounded(command, u_max) -> bool:
     axes = ("x", "y", "z", "roll", "pitch", "yaw")
-    return all(math.isfinite(v) and abs(v) <= u_max.get(a, 0.0) + 1e-12 for a, v in zip(axes, command))
+    return all(math.isfinite(v) and abs(v) <= u_max.get(a, 0.0) + 1e-12
+               for a, v in zip(axes, command))
 
 
 @FUZZ
@@ -42,7 +43,8 @@ def bounded(command, u_max) -> bool:
        st.lists(event, min_size=1, max_size=40))
 def test_controllers_never_raise_nor_command_nan_or_beyond_u_max(config, robot, mode, script):
     cls = AuvController if robot == "auv" else AsvController
-    ctrl = cls(config, "sim", config.robot(robot).camera_mount.rotation, baseline=mode == "baseline")
+    ctrl = cls(config, "sim", config.robot(robot).camera_mount.rotation,
+               baseline=mode == "baseline")
     u_max = config.robot(robot).u_max
     for kind, stamp, received, dets, values, w, h in script:
         if kind == "detections":
@@ -101,10 +103,12 @@ def mavlink_frames(rng: random.Random, n: int):
             lambda: mavlink.MAVLink_heartbeat_message(rng.randint(0, 40), rng.randint(0, 20),
                                                       rng.randint(0, 255), rng.getrandbits(32),
                                                       rng.randint(0, 8), 3),
-            lambda: mavlink.MAVLink_attitude_message(rng.getrandbits(32), *(f(-1e9, 1e9) if
-                                                     rng.random() < 0.2 else f(-4, 4) for _ in range(6))),
+            lambda: mavlink.MAVLink_attitude_message(
+                rng.getrandbits(32),
+                *(f(-1e9, 1e9) if rng.random() < 0.2 else f(-4, 4) for _ in range(6))),
             lambda: mavlink.MAVLink_scaled_pressure2_message(rng.getrandbits(32), f(-1e6, 1e6),
-                                                             f(-10, 10), rng.randint(-32768, 32767)),
+                                                             f(-10, 10),
+                                                             rng.randint(-32768, 32767)),
             lambda: mavlink.MAVLink_command_ack_message(rng.randint(0, 600), rng.randint(0, 9)),
         ])()
         frame = bytearray(msg.pack(sender))
@@ -141,7 +145,8 @@ def trees():
     leaf = st.one_of(st.none(), st.booleans(), st.integers(-10, 10 ** 6), wild,
                      st.text(max_size=8))
     return st.recursive(leaf, lambda children: st.one_of(
-        st.lists(children, max_size=6), st.dictionaries(st.text(max_size=10), children, max_size=6)),
+        st.lists(children, max_size=6),
+        st.dictionaries(st.text(max_size=10), children, max_size=6)),
         max_leaves=30)
 
 

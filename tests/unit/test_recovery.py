@@ -174,7 +174,8 @@ def test_commands_are_bounded_finite_and_phases_move_forward(config, script):
             out = lose(s, t)
         u = out.command
         assert all(math.isfinite(v) for v in u)
-        assert abs(u[0]) <= config.asv.u_max["x"] + 1e-12 and abs(u[1]) <= config.asv.u_max["y"] + 1e-12
+        assert abs(u[0]) <= config.asv.u_max["x"] + 1e-12
+        assert abs(u[1]) <= config.asv.u_max["y"] + 1e-12
         mode = out.tether.mode
         if mode == Mode.TRACKING:
             last = None

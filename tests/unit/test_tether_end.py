@@ -133,7 +133,8 @@ def test_a_stream_that_keeps_going_backwards_is_followed_after_the_grace_period(
     outs = []
     for k in range(1, 40):                     # stamps from 5 s on, received on the node's clock
         t = 100.0 + k / 30.0
-        outs.append(auv_end.update(5.0 + k / 30.0, t, W, H, [Detection(0, square(329.5, 239.5, 40.0))]))
+        outs.append(auv_end.update(5.0 + k / 30.0, t, W, H,
+                                   [Detection(0, square(329.5, 239.5, 40.0))]))
     refused = [o for o in outs if o.mode != Mode.TRACKING]
     assert 0 < len(refused) <= int(grace * 30) + 2
     assert all(o.body[0] == 0.0 or o.mode == Mode.HOLDING for o in refused)

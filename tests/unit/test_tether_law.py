@@ -36,7 +36,7 @@ def test_image_centre_is_the_middle_of_the_pixel_grid():
 
 @pytest.mark.parametrize("offset,zone", [
     (0.0, Zone.SAFE), (19.9, Zone.SAFE), (-19.9, Zone.SAFE),          # |d| < l/2 = 20
-    (20.0, Zone.ELASTIC), (-20.0, Zone.ELASTIC),                        # boundary belongs to elastic
+    (20.0, Zone.ELASTIC), (-20.0, Zone.ELASTIC),                       # the boundary: elastic
     (320 - 56.6 - 0.1, Zone.ELASTIC),                                  # |d| < W/2 - h
     (320 - 56.5, Zone.DANGER), (-(320 - 56.5), Zone.DANGER), (400.0, Zone.DANGER),
 ])

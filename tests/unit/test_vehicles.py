@@ -93,8 +93,9 @@ def skew(a):
 
 
 def fossen_matrix_form(p, eta, nu, tau, current, force):
-    """eq:sys_dynamic written with Fossen's (2011) matrices, in numpy: the oracle for src/fossen.cpp.
-    nu_dot = M^-1 (tau + g + f - C_RB(nu) nu - C_A(nu_r) nu_r - D(nu_r) nu_r), eta_dot = J(eta) nu."""
+    """eq:sys_dynamic written with Fossen's (2011) matrices, in numpy: the oracle for
+    src/fossen.cpp. nu_dot = M^-1 (tau + g + f - C_RB(nu) nu - C_A(nu_r) nu_r - D(nu_r) nu_r),
+    eta_dot = J(eta) nu."""
     r = rotation_from_rpy(*eta[3:])
     nu, v, w = np.array(nu), np.array(nu[:3]), np.array(nu[3:])
     nu_r = nu - np.concatenate([r.T @ np.array(current), np.zeros(3)])

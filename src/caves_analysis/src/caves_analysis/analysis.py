@@ -19,7 +19,8 @@ def analysis_of(run: RunData, out: Path, config_path: Path, break_m: float = 0.6
     config = load_config(str(config_path))
     metrics = metrics_of(run, MetricParams.of(config, break_m))
     rec = reconstruct_auv(run.asv_pose, run.asv_detections, config)
-    metrics["pnp_reconstruction"] = {"samples": int(len(rec.t)), "error": reconstruction_error(run, rec)}
+    metrics["pnp_reconstruction"] = {"samples": int(len(rec.t)),
+                                     "error": reconstruction_error(run, rec)}
     figures = all_figures(run, out, break_m, title)
     metrics["figures"] = {k: str(v.name) for k, v in figures.items()}
     return metrics
@@ -32,7 +33,8 @@ def analyze(bag: Path, out: Path, config_path: Path, break_m: float = 0.6, title
     return metrics
 
 
-def analyze_field(bags, out: Path, config_path: Path, pose_topic: str, break_m: float = 0.6) -> Dict:
+def analyze_field(bags, out: Path, config_path: Path, pose_topic: str,
+                  break_m: float = 0.6) -> Dict:
     """A run on the robots: PnP-estimated distance, line of sight, the mission (field_run)."""
     config = load_config(str(config_path))
     run = FieldRun.load(bags, Topics.of(config, pose_topic))

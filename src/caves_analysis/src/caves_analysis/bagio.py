@@ -58,7 +58,8 @@ def _reader(bag: Path) -> Iterator[AnyReader]:
                                                                type(error).__name__)) from error
 
 
-def read_topics(bag: Path, topics: Sequence[str], required: Iterable[str] = ()) -> Dict[str, Series]:
+def read_topics(bag: Path, topics: Sequence[str],
+                required: Iterable[str] = ()) -> Dict[str, Series]:
     """Every message of ``topics``; a topic in ``required`` that the bag lacks is a BagError."""
     out: Dict[str, Tuple[list, list]] = {t: ([], []) for t in topics}
     with _reader(bag) as reader:
@@ -66,7 +67,8 @@ def read_topics(bag: Path, topics: Sequence[str], required: Iterable[str] = ()) 
         missing = sorted(set(required) - present)
         if missing:
             raise BagError("%s lacks the topic%s %s (has: %s)" % (
-                bag, "s" if len(missing) > 1 else "", ", ".join(missing), ", ".join(sorted(present))))
+                bag, "s" if len(missing) > 1 else "", ", ".join(missing),
+                ", ".join(sorted(present))))
         connections = [c for c in reader.connections if c.topic in out]
         for connection, _, raw in reader.messages(connections=connections):
             msg = reader.deserialize(raw, connection.msgtype)

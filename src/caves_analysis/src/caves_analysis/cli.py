@@ -52,14 +52,16 @@ def main(argv=None) -> int:
     if args.robots:
         args.out.mkdir(parents=True, exist_ok=True)
         try:
-            m = analyze_field(args.bags, args.out, args.config, args.pose_topic, args.break_distance)
+            m = analyze_field(args.bags, args.out, args.config, args.pose_topic,
+                              args.break_distance)
         except (BagError, ConfigError, ValueError) as error:
             print("caves analyze: %s" % error, file=sys.stderr)
             return 1
         print("run on the robots: %.1f s, estimated max distance %s, formation %s, S lost U for "
               "%.1f s -> %s" % (m["duration_s"], "-" if m["max_estimated_distance_m"] is None else
                                 "%.3f m" % m["max_estimated_distance_m"],
-                                "BROKEN" if m["formation_broken"] else "kept", m["los_lost_s"]["asv"],
+                                "BROKEN" if m["formation_broken"] else "kept",
+                                m["los_lost_s"]["asv"],
                                 args.out))
         print_gaps(m)
         return 0

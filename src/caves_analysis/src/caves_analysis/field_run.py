@@ -56,7 +56,8 @@ class FieldRun:
             for topic in others:
                 if s[topic].messages:
                     found[topic] = s[topic]
-        if "asv" not in tether or topics.asv_pose not in found or topics.asv_detections not in found:
+        if "asv" not in tether or topics.asv_pose not in found \
+                or topics.asv_detections not in found:
             raise BagError("S's bag is needed: %s, %s and %s (see --pose-topic)"
                            % (topics.tether["asv"], topics.asv_detections, topics.asv_pose))
         pose, detections = found[topics.asv_pose], found[topics.asv_detections]
@@ -67,7 +68,8 @@ class FieldRun:
                    cover)
 
     def asv_xy(self) -> np.ndarray:
-        return np.array([[m.pose.position.x, m.pose.position.y] for m in self.asv_pose[1]]).reshape(-1, 2)
+        xy = [[m.pose.position.x, m.pose.position.y] for m in self.asv_pose[1]]
+        return np.array(xy).reshape(-1, 2)
 
 
 def estimated_distance(run: FieldRun, rec: Reconstruction) -> np.ndarray:
@@ -84,7 +86,8 @@ def estimated_distance(run: FieldRun, rec: Reconstruction) -> np.ndarray:
     return d
 
 
-def field_metrics(run: FieldRun, rec: Reconstruction, params: MetricParams = MetricParams()) -> Dict:
+def field_metrics(run: FieldRun, rec: Reconstruction,
+                  params: MetricParams = MetricParams()) -> Dict:
     paired = estimated_distance(run, rec)
     d = paired[np.isfinite(paired)]
     dt = np.diff(rec.t) if len(rec.t) > 1 else np.zeros(0)
@@ -111,5 +114,6 @@ def field_metrics(run: FieldRun, rec: Reconstruction, params: MetricParams = Met
     }
     if run.auv_depth is not None and len(run.auv_depth[1]):
         z = run.auv_depth[1]
-        out["auv_depth_m"] = {"min": float(np.min(z)), "max": float(np.max(z)), "mean": float(np.mean(z))}
+        out["auv_depth_m"] = {"min": float(np.min(z)), "max": float(np.max(z)),
+                              "mean": float(np.mean(z))}
     return out

@@ -67,12 +67,14 @@ def distance(run: RunData, path: Path, break_m: float = 0.6, title: str = "") ->
 def tether(run, path: Path, title: str = "") -> Path:
     """Of a RunData or FieldRun: the robots whose tether states it holds."""
     robots = [r for r in ROBOTS if r in run.tether]
-    fig, axes = plt.subplots(len(robots), 1, figsize=(7, 2 * len(robots)), sharex=True, squeeze=False)
+    fig, axes = plt.subplots(len(robots), 1, figsize=(7, 2 * len(robots)), sharex=True,
+                             squeeze=False)
     axes = axes[:, 0]
     for ax, r in zip(axes, robots):
         s = run.tether[r]
         for i, (a, b) in enumerate(intervals(s.t, ~s.los)):
-            ax.axvspan(a, b, color="tab:red", alpha=0.2, label="line of sight lost" if i == 0 else None)
+            ax.axvspan(a, b, color="tab:red", alpha=0.2,
+                       label="line of sight lost" if i == 0 else None)
         for mode, (name, colour) in RECOVERY_PHASES.items():
             if s.mode is None:
                 break
@@ -122,7 +124,8 @@ def all_figures(run: RunData, directory: Path, break_m: float = 0.6,
     prefix = "%s: " % title if title else ""
     return {
         "trajectories": trajectories(run, directory / "trajectories.png", prefix + "trajectories"),
-        "distance": distance(run, directory / "distance.png", break_m, prefix + "projected distance"),
+        "distance": distance(run, directory / "distance.png", break_m,
+                             prefix + "projected distance"),
         "tether": tether(run, directory / "tether.png", prefix + "tether zone and line of sight"),
         "velocities": velocities(run, directory / "velocities.png", prefix + "velocities"),
     }

@@ -138,7 +138,7 @@ class FrameCheck:
     frames: int
     missing: int
     duplicated: int
-    first_gap: Optional[Tuple[float, int]]   # (instant of the first missing frame, its length in frames)
+    first_gap: Optional[Tuple[float, int]]   # (the first missing frame's instant, its frames)
 
     @property
     def complete(self) -> bool:

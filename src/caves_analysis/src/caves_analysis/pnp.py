@@ -31,7 +31,8 @@ def _slam_pose(msg) -> Pose:
 Stamped = Tuple[np.ndarray, List]   # stamps and messages of one topic
 
 
-def reconstruct_auv(asv_pose: Stamped, asv_detections: Stamped, config: VetConfig) -> Reconstruction:
+def reconstruct_auv(asv_pose: Stamped, asv_detections: Stamped,
+                    config: VetConfig) -> Reconstruction:
     """U's body origin in the world for each of S's images that saw U's tag and has a SLAM pose
     of its instant (the nearest within pairing.tolerance; images in a hole of the pose are
     left out)."""

@@ -8,9 +8,12 @@ from typing import Dict, List, Optional, Sequence, Tuple
 Key = Tuple[str, str]   # (scenario, controller)
 
 STYLE = """body{font-family:sans-serif;max-width:1200px;margin:2em auto;color:#222}
-table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:4px 8px;text-align:right}
-th{background:#eef}td:first-child,th:first-child{text-align:left}.yes{color:#070}.no{color:#b00;font-weight:bold}.na{color:#777}
-.pair{display:grid;grid-template-columns:1fr 1fr;gap:12px}.pair img{width:100%}h2{border-bottom:2px solid #ccd}"""
+table{border-collapse:collapse;margin:1em 0}
+td,th{border:1px solid #bbb;padding:4px 8px;text-align:right}
+th{background:#eef}td:first-child,th:first-child{text-align:left}
+.yes{color:#070}.no{color:#b00;font-weight:bold}.na{color:#777}
+.pair{display:grid;grid-template-columns:1fr 1fr;gap:12px}.pair img{width:100%}
+h2{border-bottom:2px solid #ccd}"""
 
 FIGURES = ("trajectories", "distance", "tether")
 
@@ -41,7 +44,8 @@ def _metrics_rows(rows: Sequence[Tuple[str, Optional[dict]]]) -> str:
     body = []
     for name, m in rows:
         if m is None:
-            body.append('<tr><td>%s</td><td colspan="9" class="no">failed</td></tr>' % html.escape(name))
+            body.append('<tr><td>%s</td><td colspan="9" class="no">failed</td></tr>'
+                        % html.escape(name))
             continue
         pnp = (m.get("pnp_reconstruction") or {}).get("error")
         body.append("<tr><td>%s</td><td>%.3f</td><td>%.3f</td><td>%s</td><td>%s</td><td>%s</td>"
@@ -57,7 +61,8 @@ def _metrics_rows(rows: Sequence[Tuple[str, Optional[dict]]]) -> str:
     return "<table>%s%s</table>" % (head, "".join(body))
 
 
-def write_report(path: Path, scenarios: Dict[str, str], runs: Dict[Key, Tuple[Path, Optional[dict]]],
+def write_report(path: Path, scenarios: Dict[str, str],
+                 runs: Dict[Key, Tuple[Path, Optional[dict]]],
                  claims: List[Tuple[str, Optional[bool], str]], failures: Dict[Key, str],
                  campaign: Optional[Tuple[Path, List[str], Dict]] = None) -> Path:
     """scenarios: name -> description; runs: (scenario, controller) -> (run directory, metrics);
@@ -83,8 +88,8 @@ def write_report(path: Path, scenarios: Dict[str, str], runs: Dict[Key, Tuple[Pa
             for c in controllers:
                 directory, metrics = runs[scenario, c]
                 png = directory / ("%s.png" % figure)
-                cells.append("<div><b>%s</b><br>%s</div>" % (c, _img(png) if metrics and png.exists()
-                                                             else "no figure"))
+                figure_html = _img(png) if metrics and png.exists() else "no figure"
+                cells.append("<div><b>%s</b><br>%s</div>" % (c, figure_html))
             parts.append('<div class="pair">%s</div>' % "".join(cells))
     if campaign is not None:
         png, lines, settings = campaign

@@ -94,7 +94,8 @@ class RunData:
         truth = topics.truth
         iu, is_ = exact(s[truth["auv"]].stamps, s[truth["asv"]].stamps)
         if len(iu) < 2:
-            raise ValueError("%s holds fewer than two instants with both robots' ground truth" % bag)
+            raise ValueError("%s holds fewer than two instants with both robots' ground truth"
+                             % bag)
         t = s[truth["auv"]].stamps[iu]
         frame = period(t)
         position, velocity, force, tether = {}, {}, {}, {}
@@ -104,7 +105,8 @@ class RunData:
                                      m.pose.pose.position.z] for m in msgs])
             velocity[r] = np.array([[m.twist.twist.linear.x, m.twist.twist.linear.y,
                                      m.twist.twist.linear.z, m.twist.twist.angular.x,
-                                     m.twist.twist.angular.y, m.twist.twist.angular.z] for m in msgs])
+                                     m.twist.twist.angular.y,
+                                     m.twist.twist.angular.z] for m in msgs])
             force[r] = disturbance_at(t, s[topics.disturbance[r]])
             tether[r] = tether_of(s[topics.tether[r]])
         cover = {topic: coverage(topic, s[topic].stamps, frame) for topic in per_frame

@@ -78,7 +78,8 @@ class FcuBridge:
     # -- the loop ----------------------------------------------------------------------------
     def spin_once(self, timeout_s: float = 0.01) -> None:
         now = self.clock()
-        if (self.conn is None or self.open_error or self.link.state == LOST) and now >= self._next_open:
+        closed = self.conn is None or self.open_error or self.link.state == LOST
+        if closed and now >= self._next_open:
             self._open(now)
         if self.conn is None:
             time.sleep(timeout_s)
@@ -173,7 +174,8 @@ class FcuBridge:
             if msg.autopilot == mavlink.MAV_AUTOPILOT_INVALID:   # a GCS or another computer
                 return
             with self._changed:
-                self.fcu_mode, self.armed = px4.mode_name(msg.custom_mode), px4.is_armed(msg.base_mode)
+                self.fcu_mode = px4.mode_name(msg.custom_mode)
+                self.armed = px4.is_armed(msg.base_mode)
                 was_up = self.link.state == UP
                 if self.link.beat(now) == "recovered":
                     self.log("info", "FCU heartbeat back on %s after %d reconnect(s)"
@@ -238,7 +240,8 @@ class FcuBridge:
     def offboard(self) -> Tuple[bool, str]:
         """OFFBOARD once the setpoints have streamed for over offboard_stream_s (PX4's rule)."""
         if self.link.state != UP:
-            return False, "cannot enter OFFBOARD: no heartbeat from the FCU on %s" % self.config.fcu_url
+            return False, ("cannot enter OFFBOARD: no heartbeat from the FCU on %s"
+                           % self.config.fcu_url)
         # PX4 counts from the first setpoint it received: a margin of a few periods for the link
         needed = self.config.offboard_stream_s + 4.0 / self.config.setpoint_rate_hz
         deadline = self.clock() + needed + self.config.command_timeout_s
@@ -246,7 +249,8 @@ class FcuBridge:
             if self.clock() > deadline:
                 return False, "cannot enter OFFBOARD: the setpoint stream did not start"
             time.sleep(0.02)
-        result = self._command(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+        result = self._command(mavlink.MAV_CMD_DO_SET_MODE,
+                               mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
                                px4.MAIN_MODE_OFFBOARD, 0.0)
         if result != mavlink.MAV_RESULT_ACCEPTED:
             return False, "PX4 refused OFFBOARD: %s" % _result(result)

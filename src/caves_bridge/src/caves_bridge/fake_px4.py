@@ -1,4 +1,4 @@
-"""A fake PX4 vehicle on pymavlink, for tests and the MAVLink simulation: the other end of the bridge.
+"""A fake PX4 vehicle on pymavlink, for tests and the MAVLink simulation: the bridge's other end.
 
 It speaks what CAVES uses of PX4 over a real MAVLink link: HEARTBEAT (mode, armed) at 1 Hz,
 ATTITUDE, SCALED_PRESSURE (the hull's barometer) and SCALED_PRESSURE2 (the Bar30 in the water)
@@ -29,7 +29,8 @@ Twist6 = Tuple[float, float, float, float, float, float]
 STILL: Twist6 = (0.0,) * 6
 VEHICLE_TYPES = {"auv": mavlink.MAV_TYPE_SUBMARINE, "asv": mavlink.MAV_TYPE_SURFACE_BOAT}
 HOLD = px4.custom_mode(px4.MAIN_MODE_AUTO, px4.SUB_MODE_AUTO_LOITER)
-STREAMS = {mavlink.MAVLINK_MSG_ID_ATTITUDE: "attitude", mavlink.MAVLINK_MSG_ID_SCALED_PRESSURE: "pressure",
+STREAMS = {mavlink.MAVLINK_MSG_ID_ATTITUDE: "attitude",
+           mavlink.MAVLINK_MSG_ID_SCALED_PRESSURE: "pressure",
            mavlink.MAVLINK_MSG_ID_SCALED_PRESSURE2: "pressure"}   # SET_MESSAGE_INTERVAL targets
 
 
@@ -124,8 +125,8 @@ class FakePx4:
         if now >= self.due["heartbeat"]:
             base = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (
                 mavlink.MAV_MODE_FLAG_SAFETY_ARMED if self.armed else 0)
-            mav.heartbeat_send(self.vehicle_type, mavlink.MAV_AUTOPILOT_PX4, base, self.mode,
-                               mavlink.MAV_STATE_ACTIVE if self.armed else mavlink.MAV_STATE_STANDBY)
+            state = mavlink.MAV_STATE_ACTIVE if self.armed else mavlink.MAV_STATE_STANDBY
+            mav.heartbeat_send(self.vehicle_type, mavlink.MAV_AUTOPILOT_PX4, base, self.mode, state)
         if now >= self.due["attitude"]:
             roll, pitch, yaw = ned.attitude_enu_ned(state.roll, state.pitch, state.yaw)
             p, q, r = ned.body_rates_flu_frd(state.p, state.q, state.r)
@@ -146,7 +147,8 @@ class FakePx4:
             self._log("setpoint", frame=msg.coordinate_frame, type_mask=msg.type_mask,
                       v=[msg.vx, msg.vy, msg.vz], yaw_rate=msg.yaw_rate)
             values = (msg.vx, msg.vy, msg.vz, msg.yaw_rate)
-            if msg.coordinate_frame != px4.SETPOINT_FRAME or msg.type_mask != px4.VELOCITY_YAW_RATE_MASK \
+            if msg.coordinate_frame != px4.SETPOINT_FRAME \
+                    or msg.type_mask != px4.VELOCITY_YAW_RATE_MASK \
                     or not all(math.isfinite(v) for v in values):
                 self.ignored_setpoints += 1
                 return

@@ -19,7 +19,8 @@ class LinkMonitor:
 
     def update(self, now: float) -> Optional[str]:
         """Returns 'lost' once, when the heartbeats stop for over timeout_s."""
-        if self.state == UP and self.last_beat is not None and now - self.last_beat > self.timeout_s:
+        if self.state == UP and self.last_beat is not None \
+                and now - self.last_beat > self.timeout_s:
             self.state = LOST
             self.losses += 1
             return "lost"

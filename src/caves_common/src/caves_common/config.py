@@ -96,7 +96,8 @@ class RobotConfig:
     self_state_rate_filter_tau_s: float   # low-pass time constant of the measured rates in E
 
     def frame(self, name: str) -> str:
-        """REP 105 frame names, one set per robot: bluerov/base_link, bluerov/camera_optical_frame."""
+        """REP 105 frame names, one set per robot: bluerov/base_link,
+        bluerov/camera_optical_frame."""
         return frame(self.namespace, name)
 
     def topic(self, name: str) -> str:
@@ -147,13 +148,15 @@ class VetConfig:
 
 def _camera(node: Any) -> PinholeCamera:
     node = mapping(node, "camera", ("width", "height", "fx", "fy", "cx", "cy"))
+    intrinsics = (number(node, k, "camera", positive=True) for k in ("fx", "fy", "cx", "cy"))
     return PinholeCamera(integer(node, "width", "camera", 1), integer(node, "height", "camera", 1),
-                         *(number(node, k, "camera", positive=True) for k in ("fx", "fy", "cx", "cy")))
+                         *intrinsics)
 
 
 def _gains(node: Any, path: str) -> Gains:
     node = mapping(node, path, ("tether", "auv", "asv"))
-    t = mapping(node["tether"], path + ".tether", ("k_safe_p", "k_elastic_p", "k_elastic_d", "k_yaw"))
+    t = mapping(node["tether"], path + ".tether",
+                ("k_safe_p", "k_elastic_p", "k_elastic_d", "k_yaw"))
     tp = path + ".tether"
     values = {k: number(t, k, tp, positive=(k != "k_elastic_d"), minimum=0.0) for k in t}
     if not values["k_safe_p"] < values["k_elastic_p"]:
@@ -198,7 +201,8 @@ def _robot_common(node: Mapping[str, Any], name: str, axes: Sequence[str]) -> Di
                 tag_mount=_mounting(node["tag_mount"], name + ".tag_mount"),
                 u_max={a: number(u_max, a, name + ".u_max", positive=True) for a in axes},
                 self_state_timeout_s=number(node, "self_state_timeout_s", name, positive=True),
-                self_state_rate_filter_tau_s=number(node, "self_state_rate_filter_tau_s", name, 0.0))
+                self_state_rate_filter_tau_s=number(node, "self_state_rate_filter_tau_s", name,
+                                                    0.0))
 
 
 def _auv(node: Any) -> AuvConfig:

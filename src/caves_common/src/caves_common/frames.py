@@ -44,15 +44,19 @@ def rpy_from_rotation(r: np.ndarray) -> Tuple[float, float, float]:
 def quaternion_from_rotation(r: np.ndarray) -> Tuple[float, float, float, float]:
     """(x, y, z, w) of a rotation matrix."""
     w = math.sqrt(max(0.0, 1.0 + r[0, 0] + r[1, 1] + r[2, 2])) / 2.0
-    x = math.copysign(math.sqrt(max(0.0, 1.0 + r[0, 0] - r[1, 1] - r[2, 2])) / 2.0, r[2, 1] - r[1, 2])
-    y = math.copysign(math.sqrt(max(0.0, 1.0 - r[0, 0] + r[1, 1] - r[2, 2])) / 2.0, r[0, 2] - r[2, 0])
-    z = math.copysign(math.sqrt(max(0.0, 1.0 - r[0, 0] - r[1, 1] + r[2, 2])) / 2.0, r[1, 0] - r[0, 1])
+    x = math.copysign(math.sqrt(max(0.0, 1.0 + r[0, 0] - r[1, 1] - r[2, 2])) / 2.0,
+                      r[2, 1] - r[1, 2])
+    y = math.copysign(math.sqrt(max(0.0, 1.0 - r[0, 0] + r[1, 1] - r[2, 2])) / 2.0,
+                      r[0, 2] - r[2, 0])
+    z = math.copysign(math.sqrt(max(0.0, 1.0 - r[0, 0] - r[1, 1] + r[2, 2])) / 2.0,
+                      r[1, 0] - r[0, 1])
     return x, y, z, w
 
 
 @dataclass(frozen=True)
 class Pose:
-    """A rigid transform: a point p in the child frame is rotation @ p + translation in the parent."""
+    """A rigid transform: a point p of the child frame is rotation @ p + translation in the
+    parent."""
     rotation: np.ndarray
     translation: np.ndarray
 
@@ -64,7 +68,8 @@ class Pose:
         return points @ self.rotation.T + self.translation
 
     def compose(self, child: "Pose") -> "Pose":
-        return Pose(self.rotation @ child.rotation, self.rotation @ child.translation + self.translation)
+        return Pose(self.rotation @ child.rotation,
+                    self.rotation @ child.translation + self.translation)
 
     def inverse(self) -> "Pose":
         rt = self.rotation.T

@@ -34,8 +34,9 @@ def _world_pose(x: float, y: float, z: float, yaw: float) -> Pose:
     return Pose(rotation_from_rpy(0.0, 0.0, yaw), np.array([x, y, z]))
 
 
-def world_tether_command(config: VetConfig, parameter_set: str, viewer: RobotConfig, viewer_pose: Pose,
-                   target: RobotConfig, target_pose: Pose) -> Optional[np.ndarray]:
+def world_tether_command(config: VetConfig, parameter_set: str, viewer: RobotConfig,
+                         viewer_pose: Pose, target: RobotConfig,
+                         target_pose: Pose) -> Optional[np.ndarray]:
     """World-frame [v_x, v_y, yaw rate] of the viewer's tether term, None if the tag is unseen."""
     camera = viewer_pose.compose(viewer.camera_mount)
     corners = project_tag(config.camera, camera, target_pose.compose(target.tag_mount),
@@ -66,7 +67,8 @@ def check_connectivity(config: VetConfig, parameter_set: str) -> None:
         raise ConnectivityError(
             "asv.camera_mount: eq:image_connectivity needs S's camera-minus-tag offset to be minus "
             "U's: U has (%.3f, %.3f) m, so S needs (%.3f, %.3f) m but has (%.3f, %.3f) m; the two "
-            "tethers would never relax together" % (tuple(offset_u) + tuple(-offset_u) + tuple(offset_s)))
+            "tethers would never relax together"
+            % (tuple(offset_u) + tuple(-offset_u) + tuple(offset_s)))
     depth = config.auv.setpoint[0]
     base = aligned_offset(config)
     u_pose = _world_pose(0.0, 0.0, depth, 0.0)

@@ -201,8 +201,8 @@ class AuvController(_RobotController):
     def _subtask(self, tether: TetherOutput, now: float) -> Vector6:
         depth = self._fresh("depth", self._depth, now)
         attitude = self._fresh("attitude", self._attitude, now)
-        return self.hold.update(None if depth is None else (depth.stamp,) + depth.value,
-                                None if attitude is None else (attitude.stamp,) + attitude.value[:2])
+        rp = None if attitude is None else (attitude.stamp,) + attitude.value[:2]
+        return self.hold.update(None if depth is None else (depth.stamp,) + depth.value, rp)
 
 
 class AsvController(_RobotController):

@@ -161,7 +161,8 @@ class Recovery:
             outside = not self._in_view(relative, loss)
             loss.left_view |= outside
             t = self.config.drift_decay_s
-            reach = float(np.linalg.norm(loss.offset + loss.velocity * t)) / float(np.max(self.u_max))
+            reach = float(np.linalg.norm(loss.offset + loss.velocity * t)) \
+                / float(np.max(self.u_max))
             if outside and tau < 2.0 * (t + reach):
                 return self.PREDICTING, self._toward(target, gain)
             if not loss.left_view:

@@ -16,7 +16,8 @@ Pose2D = Tuple[float, ...]   # (x, y, psi): m in the world, rad about world z
 
 
 class DepthAttitudeHold:
-    """E^U: [0, 0, u_z, u_phi, u_theta, 0] = K_p e + K_d e_dot, e = [z_d - z, phi_d - phi, theta_d - theta].
+    """E^U: [0, 0, u_z, u_phi, u_theta, 0] = K_p e + K_d e_dot,
+    e = [z_d - z, phi_d - phi, theta_d - theta].
 
     Depth and attitude come from different sensors with their own stamps, so each has its own rate;
     ``None`` for a part whose input is missing or stale gives zero on its axes."""
@@ -47,7 +48,8 @@ class DepthAttitudeHold:
 
 
 class PathFollower:
-    """E^S: body-frame [u_x, u_y, u_psi] from the world-frame PD on [x_d - x, y_d - y, psi_d - psi]."""
+    """E^S: body-frame [u_x, u_y, u_psi] from the world-frame PD on
+    [x_d - x, y_d - y, psi_d - psi]."""
 
     def __init__(self, kp: float, kd: float, filter_tau_s: float, max_gap_s: float) -> None:
         self.kp, self.kd = kp, kd

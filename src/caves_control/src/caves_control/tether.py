@@ -69,7 +69,8 @@ class TetherOutput:
         return self.mode == Mode.TRACKING
 
 
-def body_tether_term(rotation_body_camera: np.ndarray, command: Sequence[float]) -> Tuple[float, ...]:
+def body_tether_term(rotation_body_camera: np.ndarray,
+                     command: Sequence[float]) -> Tuple[float, ...]:
     """eq:Xi: [u_x, u_y, 0, 0, 0, u_psi] = T_CB C_u, the camera-frame (u_x, u_y) lying in the
     optical x-y plane and u_psi about optical z; z, roll and pitch are left to the sub-task."""
     linear = rotation_body_camera @ np.array([command[0], command[1], 0.0])
@@ -121,7 +122,8 @@ class TetherEnd:
             return None
         geometry = tag_geometry(corners)
         if geometry.area_px2 < self.timing.min_tag_area_px2:
-            self.reject("degenerate tag: area %.1f px^2 (corners %r)" % (geometry.area_px2, corners))
+            self.reject("degenerate tag: area %.1f px^2 (corners %r)"
+                        % (geometry.area_px2, corners))
             return None
         return geometry
 
@@ -194,7 +196,8 @@ class TetherEnd:
 
     def stale(self, now: float) -> Optional[TetherOutput]:
         """The watchdog: a STALE output if no detection array arrived for stale_timeout_s."""
-        if self._last_received is not None and now - self._last_received <= self.timing.stale_timeout_s:
+        if self._last_received is not None \
+                and now - self._last_received <= self.timing.stale_timeout_s:
             return None
         self._rate.reset()
         self._held = None

@@ -92,8 +92,10 @@ class TetherLaw:
 
     def zones(self, geometry: TagGeometry) -> Tuple[Zone, Zone]:
         cx, cy = image_centre(self.width, self.height)
-        return (los_zone(geometry.centre[0] - cx, self.width, geometry.side_px, geometry.diagonal_px),
-                los_zone(geometry.centre[1] - cy, self.height, geometry.side_px, geometry.diagonal_px))
+        return (los_zone(geometry.centre[0] - cx, self.width, geometry.side_px,
+                         geometry.diagonal_px),
+                los_zone(geometry.centre[1] - cy, self.height, geometry.side_px,
+                         geometry.diagonal_px))
 
     def axis_command(self, zone: Zone, error: float, rate: float, limit: float) -> float:
         return _axis_command(zone, error, rate, limit, self.gains)

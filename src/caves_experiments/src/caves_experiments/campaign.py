@@ -1,4 +1,5 @@
-"""./caves campaign SCENARIO.yaml --trials N --jobs J --out DIR [--seed S] [--engine E] [--cluster A]
+"""./caves campaign SCENARIO.yaml --trials N --jobs J --out DIR [--seed S] [--engine E]
+                   [--cluster A]
 
 The evidence the paper's single runs lack: N randomised variants of a scenario (perturbation
 magnitude, direction and timing; a camera-dropout burst on U in half of them; the world's seed),
@@ -55,13 +56,15 @@ def variants(base: Dict, trials: int, seed: int) -> List[Dict]:
         force = float(rng.uniform(*FORCE_RANGE_N))
         direction = float(rng.uniform(-math.pi, math.pi))
         start = float(rng.uniform(0.2, 0.4) * duration)
-        tree = dict(base, name="%s_trial%03d" % (base["name"], i), seed=int(rng.integers(0, 2 ** 31)))
+        tree = dict(base, name="%s_trial%03d" % (base["name"], i),
+                    seed=int(rng.integers(0, 2 ** 31)))
         tree["perturbations"] = [{"robot": "auv", "when": {"time": round(start, 3)},
                                   "force": [round(force * math.cos(direction), 3),
                                             round(force * math.sin(direction), 3), 0.0],
                                   "duration": 2.0}]
         dropout = float(rng.uniform(1.0, 5.0)) if rng.random() < 0.5 else 0.0
-        tree["dropouts"] = ([{"camera": "auv", "start": round(float(rng.uniform(0.1, 0.6) * duration), 3),
+        tree["dropouts"] = ([{"camera": "auv",
+                              "start": round(float(rng.uniform(0.1, 0.6) * duration), 3),
                               "duration": round(dropout, 3)}] if dropout else [])
         parse_scenario(tree)                      # every variant is a valid scenario
         out.append(tree)
@@ -170,6 +173,10 @@ def summary(rows: List[Dict]) -> Dict[str, Dict]:
     return out
 
 
+def _seconds(value: Optional[float]) -> str:
+    return "-" if value is None else "%.1f s" % value
+
+
 def summary_lines(s: Dict[str, Dict]) -> List[str]:
     lines = []
     for controller, v in s.items():
@@ -178,8 +185,7 @@ def summary_lines(s: Dict[str, Dict]) -> List[str]:
                          controller, v["kept"], v["runs"],
                          "-" if v["survival"] is None else "%.0f %%" % (100 * v["survival"]),
                          100 * v["survival_ci95"][0], 100 * v["survival_ci95"][1],
-                         "-" if v["recovery_median_s"] is None else "%.1f s" % v["recovery_median_s"],
-                         "-" if v["recovery_p90_s"] is None else "%.1f s" % v["recovery_p90_s"]))
+                         _seconds(v["recovery_median_s"]), _seconds(v["recovery_p90_s"])))
     return lines
 
 

@@ -2,9 +2,9 @@
 
 Runs exp1-3 and the dropout scenario for both controllers with ./caves run's machinery (each on
 its own master), and exp1 with VET once more through MAVLink (each robot's PX4 bridge and a fake
-PX4, in real time, as on the robots), shows progress with an ETA, keeps going when a run fails (reporting its log),
-analyses each bag (figures, PnP reconstruction) and writes OUT/summary.md, OUT/summary.json and
-the self-contained report OUT/../report.html (out/report.html by default).
+PX4, in real time, as on the robots), shows progress with an ETA, keeps going when a run fails
+(reporting its log), analyses each bag (figures, PnP reconstruction) and writes OUT/summary.md,
+OUT/summary.json and the self-contained report OUT/../report.html (out/report.html by default).
 """
 import argparse
 import json
@@ -80,7 +80,8 @@ def claims(results: Dict[Tuple[str, str], Optional[dict]], campaign: Optional[Di
     if vet and base:
         out.append(("dropout: VET holds the formation while U's camera is blind",
                     not vet["formation_broken"],
-                    "U blind %.1f s, max %.2f m" % (vet["los_lost_s"]["auv"], vet["max_projected_distance_m"])))
+                    "U blind %.1f s, max %.2f m" % (vet["los_lost_s"]["auv"],
+                                                    vet["max_projected_distance_m"])))
         out.append(("dropout: the baseline breaks", base["formation_broken"],
                     "final %.2f m" % base["final_projected_distance_m"]))
     exp1 = get("exp1_nominal", "vet")
@@ -89,11 +90,13 @@ def claims(results: Dict[Tuple[str, str], Optional[dict]], campaign: Optional[Di
                     "settled at %.1f s" % exp1["settling_time_s"]))
     if campaign:
         v, p = campaign["vet"], campaign["vet_paper"]
-        out.append(("ours: with the recovery VET keeps the formation in >= %.0f %% of %d randomised "
-                    "pushes" % (100 * SURVIVAL_AIM, v["runs"]),
+        out.append(("ours: with the recovery VET keeps the formation in >= %.0f %% of %d "
+                    "randomised pushes" % (100 * SURVIVAL_AIM, v["runs"]),
                     v["survival"] is not None and v["survival"] >= SURVIVAL_AIM,
-                    "%d of %d (95 %% CI %.0f-%.0f %%); the paper's VET %d of %d, the baseline %d of %d"
-                    % (v["kept"], v["runs"], 100 * v["survival_ci95"][0], 100 * v["survival_ci95"][1],
+                    "%d of %d (95 %% CI %.0f-%.0f %%); the paper's VET %d of %d, "
+                    "the baseline %d of %d"
+                    % (v["kept"], v["runs"], 100 * v["survival_ci95"][0],
+                       100 * v["survival_ci95"][1],
                        p["kept"], p["runs"], campaign["baseline"]["kept"],
                        campaign["baseline"]["runs"])))
         out.append(("ours: recovery time p90 <= %.0f s over those pushes" % RECOVERY_P90_AIM_S,
@@ -150,7 +153,8 @@ def main(argv=None) -> int:
     started, done_sim = time.monotonic(), 0.0
     for i, (s, c) in enumerate(cases, start=1):
         elapsed = time.monotonic() - started
-        eta = "" if done_sim == 0 else ", ETA %.0f s" % (elapsed / done_sim * (total_sim - done_sim))
+        eta = "" if done_sim == 0 else \
+            ", ETA %.0f s" % (elapsed / done_sim * (total_sim - done_sim))
         print("[%d/%d] %s with %s (%.0f s simulated)%s" % (i, len(cases), s, c, durations[s], eta),
               flush=True)
         directory = args.out / directory_name(s, c)

@@ -80,7 +80,8 @@ def ros_master(logs: Path, extra_env: Optional[Dict[str, str]] = None
         deadline = time.monotonic() + 30.0
         while not master.is_online():
             if roscore.poll() is not None or time.monotonic() > deadline:
-                raise RunError("roscore did not start on port %d (log: %s)" % (port, logs / "roscore.log"))
+                raise RunError("roscore did not start on port %d (log: %s)"
+                               % (port, logs / "roscore.log"))
             time.sleep(0.05)
         yield env, master
     finally:
@@ -94,8 +95,8 @@ def simulate(env: Dict[str, str], master: rosgraph.Master, logs: Path, args: Seq
     launch = None
     try:
         with open(logs / "launch.log", "w") as log:
-            launch = subprocess.Popen(["roslaunch", str(ROOT / "launch" / "sim.launch")] + list(args),
-                                      stdout=log, stderr=subprocess.STDOUT, env=env,
+            command = ["roslaunch", str(ROOT / "launch" / "sim.launch")] + list(args)
+            launch = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=env,
                                       start_new_session=True)
         try:
             launch.wait(limit_s)
@@ -199,10 +200,10 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("caves run: interrupted; every process it started was stopped", file=sys.stderr)
         return 130
+    recovery = "-" if m["recovery_time_s"] is None else "%.1f s" % m["recovery_time_s"]
     print("%s %s: max distance %.3f m, formation %s, recovery %s, %.1f s simulated at %.1fx "
           "real time -> %s" % (m["scenario"], m["controller"], m["max_projected_distance_m"],
-                               "BROKEN" if m["formation_broken"] else "kept",
-                               "-" if m["recovery_time_s"] is None else "%.1f s" % m["recovery_time_s"],
+                               "BROKEN" if m["formation_broken"] else "kept", recovery,
                                m["sim_time_s"], m["real_time_factor"], args.out / "metrics.json"))
     return 0
 

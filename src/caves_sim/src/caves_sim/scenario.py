@@ -157,7 +157,8 @@ def parse_scenario(tree: Any) -> Scenario:
         perturbations=tuple(_perturbation(p, "perturbations[%d]" % i)
                             for i, p in enumerate(_list(tree, "perturbations"))),
         currents=tuple(currents),
-        dropouts=tuple(_dropout(d, "dropouts[%d]" % i) for i, d in enumerate(_list(tree, "dropouts"))),
+        dropouts=tuple(_dropout(d, "dropouts[%d]" % i)
+                       for i, d in enumerate(_list(tree, "dropouts"))),
         break_distance_m=number(tree, "break_distance_m", "", positive=True)
         if "break_distance_m" in tree else 0.6,
         description=str(tree.get("description", "")),

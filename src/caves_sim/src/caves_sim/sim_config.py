@@ -60,7 +60,8 @@ class SimConfig:
 def _interval(node, key: str, path: str) -> Tuple[float, float]:
     lo, hi = vector(node, key, path, 2)
     if not lo < hi:
-        raise ConfigError("%s.%s: expected [low, high] with low < high, got %r" % (path, key, [lo, hi]))
+        raise ConfigError("%s.%s: expected [low, high] with low < high, got %r"
+                          % (path, key, [lo, hi]))
     return lo, hi
 
 
@@ -98,11 +99,13 @@ def _vehicle(node: Any, path: str, dof: Tuple[bool, ...]) -> VehicleParams:
 
 
 def parse_sim_config(tree: Any) -> SimConfig:
-    tree = mapping(tree, "", ("step_s", "camera_rate_hz", "tank", "auv", "asv", "sensors", "cameras"))
+    tree = mapping(tree, "",
+                   ("step_s", "camera_rate_hz", "tank", "auv", "asv", "sensors", "cameras"))
     tank = mapping(tree["tank"], "tank", ("x", "y", "depth", "wall_margin"))
     sensors = mapping(tree["sensors"], "sensors",
                       ("depth_noise_m", "attitude_noise_rad", "pose_noise_m", "pose_noise_rad"))
-    cams = mapping(tree["cameras"], "cameras", ("corner_noise_px", "min_side_px", "border_px", "render"))
+    cams = mapping(tree["cameras"], "cameras",
+                   ("corner_noise_px", "min_side_px", "border_px", "render"))
     render = mapping(cams["render"], "cameras.render",
                      ("visibility_m", "veil_grey", "blur_px", "noise_grey", "washout"))
     config = SimConfig(
@@ -114,9 +117,11 @@ def parse_sim_config(tree: Any) -> SimConfig:
         auv=_vehicle(tree["auv"], "auv", AUV_DOF),
         asv=_vehicle(tree["asv"], "asv", ASV_DOF),
         sensors=SensorNoise(*(number(sensors, k, "sensors", 0.0) for k in
-                              ("depth_noise_m", "attitude_noise_rad", "pose_noise_m", "pose_noise_rad"))),
+                              ("depth_noise_m", "attitude_noise_rad", "pose_noise_m",
+                               "pose_noise_rad"))),
         cameras=CameraParams(
-            number(cams, "corner_noise_px", "cameras", 0.0), number(cams, "min_side_px", "cameras", 1.0),
+            number(cams, "corner_noise_px", "cameras", 0.0),
+            number(cams, "min_side_px", "cameras", 1.0),
             number(cams, "border_px", "cameras", 0.0),
             RenderParams(number(render, "visibility_m", "cameras.render", positive=True),
                          number(render, "veil_grey", "cameras.render", 0.0),
@@ -125,11 +130,13 @@ def parse_sim_config(tree: Any) -> SimConfig:
                          number(render, "washout", "cameras.render", 0.0))),
     )
     if config.step_s * config.camera_rate_hz > 1.0:
-        raise ConfigError("step_s: must not exceed one camera frame (%g s)" % (1.0 / config.camera_rate_hz))
+        raise ConfigError("step_s: must not exceed one camera frame (%g s)"
+                          % (1.0 / config.camera_rate_hz))
     if config.cameras.render.washout > 1.0:
         raise ConfigError("cameras.render.washout: must be in [0, 1]")
     margin = 2 * config.tank.wall_margin
-    if config.tank.x[1] - config.tank.x[0] <= margin or config.tank.y[1] - config.tank.y[0] <= margin:
+    x, y = config.tank.x, config.tank.y
+    if x[1] - x[0] <= margin or y[1] - y[0] <= margin:
         raise ConfigError("tank.wall_margin: leaves no room in the tank")
     return config
 

@@ -124,7 +124,8 @@ def _load_fossen() -> ctypes.CDLL:
     double6, double12 = ctypes.c_double * 6, ctypes.c_double * 12
     params = ctypes.POINTER(_FossenParams)
     lib.caves_fossen_derivative.argtypes = [params, double6, double6, double6,
-                                            ctypes.c_double * 3, ctypes.c_double * 3, double6, double6]
+                                            ctypes.c_double * 3, ctypes.c_double * 3, double6,
+                                            double6]
     lib.caves_fossen_derivative.restype = None
     lib.caves_fossen_rk4.argtypes = [params, ctypes.c_double, double12, double12]
     lib.caves_fossen_rk4.restype = None
@@ -158,7 +159,8 @@ class Vehicle:
         self.allocator = ThrustAllocator(params)
 
     def accelerations(self, eta: Sequence[float], nu: Sequence[float], tau: Sequence[float],
-                      current_world: Sequence[float], force_world: Sequence[float]) -> Tuple[Vec, Vec]:
+                      current_world: Sequence[float],
+                      force_world: Sequence[float]) -> Tuple[Vec, Vec]:
         """(eta_dot, nu_dot) at (eta, nu) with tau (body) and the disturbances (world)."""
         d6, d3 = ctypes.c_double * 6, ctypes.c_double * 3
         eta_dot, nu_dot = d6(), d6()

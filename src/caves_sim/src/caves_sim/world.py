@@ -110,7 +110,8 @@ class World:
                 if velocity is None:   # clamping moves the position only, not the attitude
                     velocity = vehicle.world_velocity()
                 vehicle.eta[i] = min(hi, max(lo, vehicle.eta[i]))
-                if (vehicle.eta[i] == lo and velocity[i] < 0) or (vehicle.eta[i] == hi and velocity[i] > 0):
+                if (vehicle.eta[i] == lo and velocity[i] < 0) \
+                        or (vehicle.eta[i] == hi and velocity[i] > 0):
                     velocity[i] = 0.0
         if velocity is not None:
             vehicle.set_world_velocity(velocity)
@@ -136,7 +137,9 @@ class World:
         eta_u, eta_s = self.auv.eta, self.asv.eta
         return Sensors(
             auv_depth=eta_u[2] + r.normal(0.0, n.depth_noise_m),
-            auv_attitude=tuple(eta_u[3 + i] + r.normal(0.0, n.attitude_noise_rad) for i in range(3)),
-            asv_pose=(eta_s[0] + r.normal(0.0, n.pose_noise_m), eta_s[1] + r.normal(0.0, n.pose_noise_m),
+            auv_attitude=tuple(eta_u[3 + i] + r.normal(0.0, n.attitude_noise_rad)
+                               for i in range(3)),
+            asv_pose=(eta_s[0] + r.normal(0.0, n.pose_noise_m),
+                      eta_s[1] + r.normal(0.0, n.pose_noise_m),
                       wrap_angle(eta_s[5] + r.normal(0.0, n.pose_noise_rad))),
         )

@@ -46,7 +46,8 @@ def tag_bitmap(tag_id: int) -> Tuple[np.ndarray, int]:
     if not 0 <= tag_id < family.contents.ncodes:
         raise ValueError("tag36h11 has ids 0..%d, got %d" % (family.contents.ncodes - 1, tag_id))
     image = lib.apriltag_to_image(family, tag_id).contents
-    bitmap = np.ctypeslib.as_array(image.buf, shape=(image.height, image.stride))[:, :image.width].copy()
+    bitmap = np.ctypeslib.as_array(image.buf,
+                                   shape=(image.height, image.stride))[:, :image.width].copy()
     border = (family.contents.total_width - family.contents.width_at_border) // 2
     libc = ctypes.CDLL(ctypes.util.find_library("c"))
     libc.free(image.buf)     # plain calloc memory (3.3 exports no image_u8_destroy)
@@ -54,7 +55,8 @@ def tag_bitmap(tag_id: int) -> Tuple[np.ndarray, int]:
     return bitmap, border
 
 
-def tag_homography(tag_id: int, corners: Sequence[Tuple[float, float]], scale: float = 1.0) -> np.ndarray:
+def tag_homography(tag_id: int, corners: Sequence[Tuple[float, float]],
+                   scale: float = 1.0) -> np.ndarray:
     """Homography from the bitmap to an image (``scale`` times finer) putting the black square's
     corners a, b, c, d on ``corners``."""
     bitmap, border = tag_bitmap(tag_id)
@@ -78,7 +80,8 @@ def draw_tag(image: np.ndarray, tag_id: int, corners: Sequence[Tuple[float, floa
     if x1 <= x0 or y1 <= y0:
         return
     patch = image[y0:y1, x0:x1]
-    big = cv2.resize(patch, (patch.shape[1] * k, patch.shape[0] * k), interpolation=cv2.INTER_NEAREST)
+    big = cv2.resize(patch, (patch.shape[1] * k, patch.shape[0] * k),
+                     interpolation=cv2.INTER_NEAREST)
     local = [(x - x0, y - y0) for x, y in corners]
     cv2.warpPerspective(bitmap, tag_homography(tag_id, local, k), (big.shape[1], big.shape[0]), big,
                         flags=cv2.INTER_NEAREST, borderMode=cv2.BORDER_TRANSPARENT)
@@ -91,4 +94,5 @@ def square(cx: float, cy: float, side: float, yaw: float = 0.0):
     about the optical axis (clockwise on the screen for yaw > 0)."""
     c, s = np.cos(yaw), np.sin(yaw)
     h = side / 2.0
-    return [(cx + c * x - s * y, cy + s * x + c * y) for x, y in ((-h, -h), (h, -h), (h, h), (-h, h))]
+    return [(cx + c * x - s * y, cy + s * x + c * y)
+            for x, y in ((-h, -h), (h, -h), (h, h), (-h, h))]

@@ -37,13 +37,16 @@ class BridgeNode:
             if not rospy.has_param("~vet") or not rospy.has_param("~bridge"):
                 raise ConfigError("~vet and ~bridge: load config/vet.yaml and config/bridge.yaml")
             if not rospy.has_param("~fcu_url"):
-                raise ConfigError("~fcu_url: missing (e.g. udpin:0.0.0.0:14540 or /dev/ttyAMA0:921600)")
+                raise ConfigError("~fcu_url: missing "
+                                  "(e.g. udpin:0.0.0.0:14540 or /dev/ttyAMA0:921600)")
             config = parse_bridge_config(rospy.get_param("~bridge"), rospy.get_param("~fcu_url"),
                                          rospy.get_param("~baud", 921600))
             robot = parse_config(rospy.get_param("~vet")).robot(rospy.get_param("~robot", ""))
             if rospy.get_namespace().strip("/") != robot.namespace:
-                raise ConfigError("%s.namespace: the bridge runs in %r but the configuration says %r"
-                                  % (rospy.get_param("~robot"), rospy.get_namespace(), robot.namespace))
+                raise ConfigError("%s.namespace: the bridge runs in %r but the configuration "
+                                  "says %r"
+                                  % (rospy.get_param("~robot"), rospy.get_namespace(),
+                                     robot.namespace))
         except ConfigError as error:
             rospy.logfatal("configuration refused: %s", error)
             sys.exit(1)
@@ -59,7 +62,8 @@ class BridgeNode:
         rospy.Service("arm", Trigger, lambda _r: TriggerResponse(*self.bridge.set_armed(True)))
         rospy.Service("disarm", Trigger, lambda _r: TriggerResponse(*self.bridge.set_armed(False)))
         rospy.Service("offboard", Trigger, lambda _r: TriggerResponse(*self.bridge.offboard()))
-        rospy.loginfo("fcu_bridge: %s, setpoints at %.0f Hz", config.fcu_url, config.setpoint_rate_hz)
+        rospy.loginfo("fcu_bridge: %s, setpoints at %.0f Hz", config.fcu_url,
+                      config.setpoint_rate_hz)
 
     def log(self, level: str, message: str) -> None:
         LOG[level]("fcu_bridge: %s", message)

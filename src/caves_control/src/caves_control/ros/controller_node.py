@@ -85,8 +85,8 @@ def _camera_rotation(namespace: str, expected: np.ndarray, timeout_s: float) -> 
     q = t.transform.rotation
     rotation = rotation_from_quaternion(q.x, q.y, q.z, q.w)
     if np.max(np.abs(rotation - expected)) > ROTATION_TOLERANCE:
-        rospy.logfatal("tf gives a camera mounting %s <- %s that differs from the configuration the "
-                       "connectivity check approved; publish the mountings with mounting_tf",
+        rospy.logfatal("tf gives a camera mounting %s <- %s that differs from the configuration "
+                       "the connectivity check approved; publish the mountings with mounting_tf",
                        base, camera)
         sys.exit(1)
     return rotation
@@ -99,7 +99,8 @@ class ControllerNode:
         parameter_set = rospy.get_param("~parameter_set", "sim")
         mode = rospy.get_param("~controller", "vet")
         if mode not in CONTROLLERS:
-            rospy.logfatal("configuration refused: ~controller: expected vet or baseline, got %r", mode)
+            rospy.logfatal("configuration refused: ~controller: expected vet or baseline, got %r",
+                           mode)
             sys.exit(1)
         robot = config.robot(robot_name)
         rotation = _camera_rotation(robot.namespace, robot.camera_mount.rotation,

@@ -29,8 +29,10 @@ def main() -> None:
     start = (first.pose.position.x, first.pose.position.y)
     try:
         waypoints = mission_waypoints(mission.get("type", ""),
-                                      mission.get("points", [mission["goal"]] if "goal" in mission else []),
-                                      float(mission.get("spacing", 0.0)), float(mission.get("margin", 0.0)),
+                                      mission.get("points",
+                                                  [mission["goal"]] if "goal" in mission else []),
+                                      float(mission.get("spacing", 0.0)),
+                                      float(mission.get("margin", 0.0)),
                                       area, start)
     except (ValueError, TypeError) as error:
         rospy.logfatal("mission_planner: mission refused: %s", error)

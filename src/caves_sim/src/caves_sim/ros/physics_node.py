@@ -80,12 +80,14 @@ class PhysicsNode:
         if fcu == "mavlink":
             urls = rospy.get_param("~fcu_urls", {})
             if not isinstance(urls, dict) or set(urls) != set(ROBOTS):
-                rospy.logfatal("physics: ~fcu_urls must map auv and asv to MAVLink URLs, got %r", urls)
+                rospy.logfatal("physics: ~fcu_urls must map auv and asv to MAVLink URLs, got %r",
+                               urls)
                 sys.exit(1)
             self.fcus = SimulatedFcus(urls)
         self.real_time = rospy.get_param("~real_time", False) or self.fcus is not None
         self.timeout = rospy.get_param("~answer_timeout_s", 10.0)
-        self.cameras = {r: Camera(self.vet, self.sim.cameras, r, self.scenario.dropouts) for r in ROBOTS}
+        self.cameras = {r: Camera(self.vet, self.sim.cameras, r,
+                                  self.scenario.dropouts) for r in ROBOTS}
         self.renderers = ({r: Renderer(self.cameras[r], self.scenario.seed + i)
                            for i, r in enumerate(ROBOTS)} if self.mode == "render" else {})
         ns = {r: "/" + self.vet.robot(r).namespace for r in ROBOTS}
@@ -100,13 +102,15 @@ class PhysicsNode:
         self.pose_pub = rospy.Publisher(ns["asv"] + "/pose", PoseStampedType, queue_size=None)
         self.truth_pub = {r: rospy.Publisher(SIM_TRUTH_TOPIC % r, Odometry, queue_size=None)
                           for r in ROBOTS}
-        self.force_pub = {r: rospy.Publisher(SIM_DISTURBANCE_TOPIC % r, WrenchStamped, queue_size=None)
+        self.force_pub = {r: rospy.Publisher(SIM_DISTURBANCE_TOPIC % r, WrenchStamped,
+                                             queue_size=None)
                           for r in ROBOTS}
         if self.mode == "geometric":
             self.camera_pub = {r: rospy.Publisher(ns[r] + "/tag_detections", TagDetectionArray,
                                                   queue_size=None) for r in ROBOTS}
         else:
-            self.camera_pub = {r: rospy.Publisher(ns[r] + "/camera/image_raw", Image, queue_size=None)
+            self.camera_pub = {r: rospy.Publisher(ns[r] + "/camera/image_raw", Image,
+                                                  queue_size=None)
                                for r in ROBOTS}
             self.info_pub = {r: rospy.Publisher(ns[r] + "/camera/camera_info", CameraInfo,
                                                 queue_size=None) for r in ROBOTS}
@@ -135,8 +139,8 @@ class PhysicsNode:
             if self.fcus is None:
                 self.subs.append(rospy.Subscriber(ns[r] + "/cmd_vel", Twist, self.on_cmd, r,
                                                   queue_size=None, tcp_nodelay=True))
-            self.subs.append(rospy.Subscriber(ns[r] + "/tether_state", TetherState, self.on_state, r,
-                                              queue_size=None, tcp_nodelay=True))
+            self.subs.append(rospy.Subscriber(ns[r] + "/tether_state", TetherState, self.on_state,
+                                              r, queue_size=None, tcp_nodelay=True))
 
     def publish_clock(self, stamp: rospy.Time) -> None:
         """/clock, and this node's own time (it does not listen to its own /clock)."""
@@ -178,9 +182,9 @@ class PhysicsNode:
         while not rospy.is_shutdown():
             if self.fcus is not None:
                 self.fcus.poll(self.world)
+            sensors = self.fcus.engaged() if self.fcus else self.depth_pub.get_num_connections() > 0
             ready = all(self.camera_pub[r].get_num_connections() > 0 for r in ROBOTS) and \
-                all(s.get_num_connections() > 0 for s in self.subs) and \
-                (self.fcus.engaged() if self.fcus else self.depth_pub.get_num_connections() > 0) and \
+                all(s.get_num_connections() > 0 for s in self.subs) and sensors and \
                 self.pose_pub.get_num_connections() > 0 and \
                 (self.recorder is None or self.recorder.connected())
             if ready:
@@ -203,7 +207,8 @@ class PhysicsNode:
         if self.fcus is not None:
             return
         depth = Depth()
-        depth.header.stamp, depth.header.frame_id, depth.z = stamp, self.ns["auv"][1:] + "/base_link", s.auv_depth
+        depth.header.stamp, depth.z = stamp, s.auv_depth
+        depth.header.frame_id = self.ns["auv"][1:] + "/base_link"
         imu = Imu()
         imu.header.stamp, imu.header.frame_id = stamp, self.ns["auv"][1:] + "/base_link"
         q = imu.orientation
@@ -361,8 +366,9 @@ class PhysicsNode:
         self.publish_clock(rospy.Time.from_sec(self.world.time))
         wall = time.monotonic() - start
         self.close_bag()
-        result: Dict[str, object] = {"sim_time_s": self.world.time, "wall_time_s": wall, "unanswered_frames": late,
-                  "frames": frames, "camera_rate_hz": self.sim.camera_rate_hz}
+        result: Dict[str, object] = {"sim_time_s": self.world.time, "wall_time_s": wall,
+                                     "unanswered_frames": late, "frames": frames,
+                                     "camera_rate_hz": self.sim.camera_rate_hz}
         if self.fcus is not None:
             result["fcu_inactive_frames"] = dict(self.fcus.inactive_frames)
             result["fcu_ignored_setpoints"] = {r: f.ignored_setpoints
