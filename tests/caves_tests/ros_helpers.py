@@ -73,11 +73,6 @@ def await_controller(publishers: Sequence[rospy.Publisher], states: Collector,
     assert cmds.wait_for(lambda m: len(m) > 0, timeout), "no cmd_vel at all"
 
 
-def square(cx: float, cy: float, side: float) -> List[Point]:
-    h = side / 2.0
-    return [(cx - h, cy - h), (cx + h, cy - h), (cx + h, cy + h), (cx - h, cy + h)]
-
-
 def detection_array(stamp: rospy.Time, tags: Sequence[Tuple[int, Sequence[Point]]],
                     width: int = 640, height: int = 480) -> TagDetectionArray:
     msg = TagDetectionArray()

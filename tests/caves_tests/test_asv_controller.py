@@ -9,6 +9,7 @@ import rostest
 from geometry_msgs.msg import PoseStamped, Twist
 from nav_msgs.msg import Path
 
+from caves_common.frames import image_square as square
 from caves_msgs.msg import TagDetectionArray, TetherState
 
 from ros_helpers import (
@@ -16,7 +17,6 @@ from ros_helpers import (
     await_controller,
     detection_array,
     finite_twist,
-    square,
     state_for,
 )
 

@@ -9,6 +9,7 @@ import rostest
 from geometry_msgs.msg import Twist
 from sensor_msgs.msg import Imu
 
+from caves_common.frames import image_square as square
 from caves_msgs.msg import Depth, TagDetectionArray, TetherState
 
 from ros_helpers import (
@@ -16,7 +17,6 @@ from ros_helpers import (
     await_controller,
     detection_array,
     finite_twist,
-    square,
     state_for,
 )
 

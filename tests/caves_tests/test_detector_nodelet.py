@@ -13,9 +13,10 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rosgraph_msgs.msg import Log
 from sensor_msgs.msg import Image
 
+from caves_common.frames import image_square as square
 from caves_control.tag_geometry import tag_geometry
 from caves_msgs.msg import TagDetectionArray
-from caves_vision.tag_image import draw_tag, square
+from caves_vision.tag_image import draw_tag
 
 from ros_helpers import Collector, wait_connected, wait_connected_subscriber
 

@@ -10,15 +10,20 @@ import rostest
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
 
+from caves_common.frames import image_square as square
 from caves_msgs.msg import Depth, TagDetectionArray, TetherState
 
-from ros_helpers import Collector, detection_array, square
+from ros_helpers import Collector, detection_array
 
 S_TAG = 0   # the tag S carries (config/vet.yaml asv.tag_id)
 
 
 def at(messages, stamp):
     return [m for m in messages if m.header.stamp == stamp]
+
+
+def stamps(messages):
+    return [(m.header.stamp.to_sec(), m.mode, m.last_rejection) for m in messages]
 
 
 class LockstepControllerTest(unittest.TestCase):
@@ -56,7 +61,8 @@ class LockstepControllerTest(unittest.TestCase):
         self.set_clock(t0)
         self.self_state(t0)
         self.image(t0)
-        self.assertTrue(self.states.wait_for(lambda m: at(m, t0), 20.0), "frame t0 not answered")
+        self.assertTrue(self.states.wait_for(lambda m: at(m, t0), 20.0),
+                        "frame t0 not answered; states at %s" % stamps(self.states.snapshot()))
         before = at(self.states.snapshot(), t0)[0].rejected_inputs
         # the next image 2 s ahead of the node's clock (beyond the 1 s a stamp may lead it), its
         # self-state before it: not answered while the clock lags ...

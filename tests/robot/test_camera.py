@@ -17,7 +17,8 @@ CENTRE, SIDE = (400.0, 200.0), 120.0
 def video(tmp_path):
     import sys
     sys.path.insert(0, str(ROOT / "src" / "caves_vision" / "python"))
-    from caves_vision.tag_image import draw_tag, square
+    from caves_common.frames import image_square as square
+    from caves_vision.tag_image import draw_tag
     path = tmp_path / "tag0.avi"
     writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), 30.0, (640, 480))
     assert writer.isOpened()

@@ -77,14 +77,4 @@ def assert_refused(parse, tree, key: str, value, message: str) -> None:
     assert message in str(error.value)
 
 
-def square(cx: float, cy: float, side: float, yaw: float = 0.0):
-    """Corners a, b, c, d of a square tag of edge ``side`` px centred at (cx, cy), turned by yaw
-    about the optical axis (clockwise on the screen for yaw > 0)."""
-    import math
-    c, s = math.cos(yaw), math.sin(yaw)
-    h = side / 2.0
-    return [(cx + c * x - s * y, cy + s * x + c * y)
-            for x, y in ((-h, -h), (h, -h), (h, h), (-h, h))]
-
-
 os.environ.setdefault("HYPOTHESIS_PROFILE", "ci")

@@ -8,7 +8,8 @@ import cv2
 import numpy as np
 import pytest
 
-from caves_vision.tag_image import draw_tag, square  # noqa: E402  (devel space, after make setup)
+from caves_common.frames import image_square as square
+from caves_vision.tag_image import draw_tag  # noqa: E402  (devel space, after make setup)
 
 from conftest import ROOT
 

@@ -3,10 +3,9 @@ import math
 
 import pytest
 
+from caves_common.frames import image_square as square
 from caves_control.controller import AsvController, AuvController, saturate
 from caves_control.tether import Detection, Mode
-
-from conftest import square
 
 W, H = 640, 480
 

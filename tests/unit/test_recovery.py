@@ -7,11 +7,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from caves_common.frames import image_square as square
 from caves_control.controller import AsvController, AuvController
 from caves_control.recovery import spiral
 from caves_control.tether import Detection, Mode
-
-from conftest import square
 
 W, H = 640, 480
 SIDE = 533.0 * 0.15 / 0.9      # the tag's side in px 0.9 m away

@@ -4,9 +4,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from caves_common.frames import image_square as square
 from caves_control.tag_geometry import tag_geometry
-
-from conftest import square
 
 
 def test_square_gives_eq_dim_image():

@@ -3,10 +3,9 @@ import math
 
 import pytest
 
+from caves_common.frames import image_square as square
 from caves_control.tether import Detection, Mode, TetherEnd, body_tether_term, zone_of
 from caves_control.tether_law import TetherLaw, Zone
-
-from conftest import square
 
 W, H = 640, 480
 

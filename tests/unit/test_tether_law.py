@@ -5,6 +5,7 @@ import pytest
 from hypothesis import assume, given
 from hypothesis import strategies as st
 
+from caves_common.frames import image_square as square
 from caves_control.tag_geometry import tag_geometry
 from caves_control.tether_law import (
     TetherGains,
@@ -14,8 +15,6 @@ from caves_control.tether_law import (
     los_zone,
     normalised_error,
 )
-
-from conftest import square
 
 W, H = 640, 480
 CX, CY = image_centre(W, H)

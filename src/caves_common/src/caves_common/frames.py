@@ -6,7 +6,7 @@ optical frame equals the tag frame, shifted back along -z, sees the tag upright.
 """
 import math
 from dataclasses import dataclass
-from typing import Optional, Sequence, Tuple
+from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -98,6 +98,17 @@ def tag_corners_in_tag_frame(size_m: float) -> np.ndarray:
     """Corners a, b, c, d of a tag of edge ``size_m`` (the black square) in its own frame."""
     s = size_m / 2.0
     return np.array([[-s, -s, 0.0], [s, -s, 0.0], [s, s, 0.0], [-s, s, 0.0]])
+
+
+def image_square(cx: float, cy: float, side: float,
+                 yaw: float = 0.0) -> List[Tuple[float, float]]:
+    """Image corners a, b, c, d of a square tag of edge ``side`` px centred at (cx, cy), turned by
+    ``yaw`` about the optical axis (clockwise on the screen for yaw > 0): what tag_geometry reads
+    back (the tests' tags, drawn or as detections)."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    h = side / 2.0
+    return [(cx + c * x - s * y, cy + s * x + c * y)
+            for x, y in ((-h, -h), (h, -h), (h, h), (-h, h))]
 
 
 def project_tag(camera: PinholeCamera, world_from_camera: Pose, world_from_tag: Pose,

@@ -87,12 +87,3 @@ def draw_tag(image: np.ndarray, tag_id: int, corners: Sequence[Tuple[float, floa
                         flags=cv2.INTER_NEAREST, borderMode=cv2.BORDER_TRANSPARENT)
     image[y0:y1, x0:x1] = cv2.resize(big, (patch.shape[1], patch.shape[0]),
                                      interpolation=cv2.INTER_AREA)
-
-
-def square(cx: float, cy: float, side: float, yaw: float = 0.0):
-    """Corners a, b, c, d of a square of edge ``side`` px centred at (cx, cy), turned by ``yaw``
-    about the optical axis (clockwise on the screen for yaw > 0)."""
-    c, s = np.cos(yaw), np.sin(yaw)
-    h = side / 2.0
-    return [(cx + c * x - s * y, cy + s * x + c * y)
-            for x, y in ((-h, -h), (h, -h), (h, h), (-h, h))]
