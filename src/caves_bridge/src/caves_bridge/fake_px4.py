@@ -125,8 +125,9 @@ class FakePx4:
         if now >= self.due["heartbeat"]:
             base = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (
                 mavlink.MAV_MODE_FLAG_SAFETY_ARMED if self.armed else 0)
-            state = mavlink.MAV_STATE_ACTIVE if self.armed else mavlink.MAV_STATE_STANDBY
-            mav.heartbeat_send(self.vehicle_type, mavlink.MAV_AUTOPILOT_PX4, base, self.mode, state)
+            system_status = mavlink.MAV_STATE_ACTIVE if self.armed else mavlink.MAV_STATE_STANDBY
+            mav.heartbeat_send(self.vehicle_type, mavlink.MAV_AUTOPILOT_PX4, base, self.mode,
+                               system_status)
         if now >= self.due["attitude"]:
             roll, pitch, yaw = ned.attitude_enu_ned(state.roll, state.pitch, state.yaw)
             p, q, r = ned.body_rates_flu_frd(state.p, state.q, state.r)
