@@ -9,7 +9,8 @@ VENV_STAMP := .venv/.installed-requirements
 help:
 	@echo "make setup   install Debian packages, .venv and build the workspace"
 	@echo "make demo    setup, then the paper's experiments in simulation, VET against the baseline"
-	@echo "make test    setup, then catkin_lint, pytest, gtest, rostest and the simulated runs"
+	@echo "make test    setup, then make lint, pytest, compat, gtest, rostest and the simulated runs"
+	@echo "make lint    catkin_lint, ruff, mypy and cppcheck, all clean"
 	@echo "make compat  the robots' pure packages' unit tests under Python 3.8 (ROS Noetic's numpy 1.17)"
 	@echo "make bench   benchmarks of the detector: printed and saved in out/bench/"
 	@echo "make clean   remove build/, devel/ and .venv/"
