@@ -12,7 +12,7 @@ help:
 	@echo "make test    setup, then make lint, pytest, compat, gtest, rostest and the simulated runs"
 	@echo "make lint    catkin_lint, ruff, mypy and cppcheck, all clean"
 	@echo "make compat  the robots' pure packages' unit tests under Python 3.8 (ROS Noetic's numpy 1.17)"
-	@echo "make bench   benchmarks of the detector: printed and saved in out/bench/"
+	@echo "make bench   benchmarks (detector, simulation, PX4 bridge): printed, saved in out/bench/"
 	@echo "make clean   remove build/, devel/ and .venv/"
 
 setup: apt venv build
