@@ -56,12 +56,24 @@ class LockstepControllerTest(unittest.TestCase):
     def image(self, t: rospy.Time) -> None:
         self.det.publish(detection_array(t, [(S_TAG, square(319.5, 239.5, 60.0))]))
 
+    def answered(self, t: rospy.Time, timeout: float) -> bool:
+        return self.states.wait_for(lambda m: at(m, t), timeout)
+
+    def held_until(self, t: rospy.Time, release, why: str) -> list:
+        """The frame at t is not answered while held back (``why``), and once ``release()`` is:
+        the states stamped t."""
+        self.assertFalse(self.answered(t, 1.0), "answered before " + why)
+        release()
+        self.assertTrue(self.answered(t, 10.0), "frame %s not answered; states at %s"
+                        % (t.to_sec(), stamps(self.states.snapshot())))
+        return at(self.states.snapshot(), t)
+
     def test_an_image_ahead_of_the_clock_is_answered_once_the_clock_reaches_it(self) -> None:
         t0 = rospy.Time(10)
         self.set_clock(t0)
         self.self_state(t0)
         self.image(t0)
-        self.assertTrue(self.states.wait_for(lambda m: at(m, t0), 20.0),
+        self.assertTrue(self.answered(t0, 20.0),
                         "frame t0 not answered; states at %s" % stamps(self.states.snapshot()))
         before = at(self.states.snapshot(), t0)[0].rejected_inputs
         # the next image 2 s ahead of the node's clock (beyond the 1 s a stamp may lead it), its
@@ -69,13 +81,10 @@ class LockstepControllerTest(unittest.TestCase):
         t1 = rospy.Time(12)
         self.self_state(t1)
         self.image(t1)
-        self.assertFalse(self.states.wait_for(lambda m: at(m, t1), 1.0),
-                         "answered before the node's clock reached the image")
         # ... and answered, accepted, once it has; the clock's 2 s jump fired no watchdog (which
         # would have published a STALE state at t1 as well and reset the tether)
-        self.set_clock(t1)
-        self.assertTrue(self.states.wait_for(lambda m: at(m, t1), 10.0), "frame t1 not answered")
-        states = at(self.states.snapshot(), t1)
+        states = self.held_until(t1, lambda: self.set_clock(t1),
+                                 "the node's clock reached the image")
         self.assertEqual(len(states), 1, [(s.mode, s.last_rejection) for s in states])
         self.assertEqual(states[0].rejected_inputs, before, states[0].last_rejection)
         self.assertEqual(states[0].mode, TetherState.TRACKING)
@@ -85,11 +94,8 @@ class LockstepControllerTest(unittest.TestCase):
         t2 = rospy.Time(20)
         self.set_clock(t2)
         self.image(t2)
-        self.assertFalse(self.states.wait_for(lambda m: at(m, t2), 1.0),
-                         "answered before the self-state of the image's instant")
-        self.self_state(t2)
-        self.assertTrue(self.states.wait_for(lambda m: at(m, t2), 10.0), "frame t2 not answered")
-        states = at(self.states.snapshot(), t2)
+        states = self.held_until(t2, lambda: self.self_state(t2),
+                                 "the self-state of the image's instant")
         self.assertEqual(len(states), 1)
         self.assertEqual(states[0].mode, TetherState.TRACKING, states[0].last_rejection)
 

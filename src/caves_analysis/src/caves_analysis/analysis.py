@@ -10,13 +10,12 @@ from caves_analysis.figures import all_figures, field_overview, tether
 from caves_analysis.metrics import MetricParams, metrics_of
 from caves_analysis.pnp import reconstruct_auv, reconstruction_error
 from caves_analysis.run_data import RunData, Topics
-from caves_common.config import load_config
+from caves_common.config import VetConfig, load_config
 
 
-def analysis_of(run: RunData, out: Path, config_path: Path, break_m: float = 0.6,
+def analysis_of(run: RunData, out: Path, config: VetConfig, break_m: float = 0.6,
                 title: str = "") -> Dict:
     """Metrics, the PnP reconstruction of U and the figures (written to ``out``) of one run."""
-    config = load_config(str(config_path))
     metrics = metrics_of(run, MetricParams.of(config, break_m))
     rec = reconstruct_auv(run.asv_pose, run.asv_detections, config)
     metrics["pnp_reconstruction"] = {"samples": int(len(rec.t)),
@@ -27,8 +26,8 @@ def analysis_of(run: RunData, out: Path, config_path: Path, break_m: float = 0.6
 
 
 def analyze(bag: Path, out: Path, config_path: Path, break_m: float = 0.6, title: str = "") -> Dict:
-    run = RunData.load(bag, Topics.of(load_config(str(config_path))))
-    metrics = analysis_of(run, out, config_path, break_m, title)
+    config = load_config(str(config_path))
+    metrics = analysis_of(RunData.load(bag, Topics.of(config)), out, config, break_m, title)
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
     return metrics
 

@@ -29,11 +29,6 @@ BASE_LINK = "base_link"
 CAMERA_FRAME = "camera_optical_frame"
 TAG_FRAME = "tag"
 
-
-def frame(namespace: str, name: str) -> str:
-    """REP 105 frame names, one set per robot: bluerov/base_link, bluerov/camera_optical_frame..."""
-    return "%s/%s" % (namespace, name)
-
 ASV_AXES = ("x", "y", "yaw")
 
 
@@ -98,7 +93,7 @@ class RobotConfig:
     def frame(self, name: str) -> str:
         """REP 105 frame names, one set per robot: bluerov/base_link,
         bluerov/camera_optical_frame."""
-        return frame(self.namespace, name)
+        return "%s/%s" % (self.namespace, name)
 
     def topic(self, name: str) -> str:
         """A topic of this robot's stack, e.g. topic("tether_state") = /bluerov/tether_state."""

@@ -158,8 +158,7 @@ def run(scenario_path: Path, controller: str, out: Path, camera_mode: str = "",
     if figures_title is None:
         metrics = metrics_of(run_data, MetricParams.of(config, scenario.break_distance_m))
     else:
-        metrics = analysis_of(run_data, out, Path(vet_config),
-                              scenario.break_distance_m, figures_title)
+        metrics = analysis_of(run_data, out, config, scenario.break_distance_m, figures_title)
     metrics.update({
         "scenario": scenario.name, "controller": controller, "camera_mode": mode,
         "wall_time_s": result["wall_time_s"],

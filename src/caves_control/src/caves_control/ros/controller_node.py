@@ -33,7 +33,7 @@ from geometry_msgs.msg import PoseStamped, Twist
 from nav_msgs.msg import Path
 from sensor_msgs.msg import Imu
 
-from caves_common.config import BASE_LINK, CAMERA_FRAME, frame
+from caves_common.config import BASE_LINK, CAMERA_FRAME, RobotConfig
 from caves_common.frames import rotation_from_quaternion, rpy_from_rotation
 from caves_control.controller import (
     CONTROLLERS,
@@ -65,13 +65,14 @@ def _twist(u) -> Twist:
     return msg
 
 
-def _camera_rotation(namespace: str, expected: np.ndarray, timeout_s: float) -> np.ndarray:
+def _camera_rotation(robot: RobotConfig, timeout_s: float) -> np.ndarray:
     """T_CB from tf2: base_link <- camera optical frame, checked against the validated config.
     With mounting_tf the two agree by construction; the check is for a robot whose tf comes from
     elsewhere (a URDF through robot_state_publisher), which the connectivity check never saw."""
     buffer = tf2_ros.Buffer()
     tf2_ros.TransformListener(buffer)
-    base, camera = frame(namespace, BASE_LINK), frame(namespace, CAMERA_FRAME)
+    base, camera = robot.frame(BASE_LINK), robot.frame(CAMERA_FRAME)
+    expected = robot.camera_mount.rotation
     # Polled on the wall clock: under simulated time the clock only starts once the controllers
     # are up, and tf2's own timeout would wait for it forever.
     deadline = time.monotonic() + timeout_s
@@ -103,8 +104,7 @@ class ControllerNode:
                            mode)
             sys.exit(1)
         robot = config.robot(robot_name)
-        rotation = _camera_rotation(robot.namespace, robot.camera_mount.rotation,
-                                    rospy.get_param("~tf_timeout_s", 10.0))
+        rotation = _camera_rotation(robot, rospy.get_param("~tf_timeout_s", 10.0))
         self.controller = make_controller(config, robot_name, parameter_set, rotation, mode)
         self.lock = threading.Lock()
         self.self_state = threading.Condition(self.lock)
