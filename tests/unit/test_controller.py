@@ -77,6 +77,21 @@ def test_auv_watchdog_gives_the_safe_command(auv, config):
     assert out.command[2] == pytest.approx(0.5 * -0.2)           # depth still held
 
 
+def test_self_state_from_before_a_clock_jump_back_is_not_used(auv):
+    """/clock back 10 s: depth and attitude received at 100 s are not 'fresh' at 90 s (their
+    age is negative), so E^U is zero on their axes until new samples come; the watchdog is
+    STALE with a zero tether term."""
+    auv.on_depth(100.0, 100.0, -0.5)
+    auv.on_attitude(100.0, 100.0, 0.0, 0.0)
+    tag(100.0, auv, dx=200.0)
+    out = auv.on_watchdog(90.0)
+    assert out is not None and out.tether.mode == Mode.STALE
+    assert out.command == (0.0,) * 6
+    auv.on_depth(90.05, 90.05, -0.5)                  # the new timeline's samples are used
+    auv.on_attitude(90.05, 90.05, 0.0, 0.0)
+    assert tag(90.1, auv).command[2] != 0.0
+
+
 def test_asv_follows_its_goal_while_it_sees_u(asv):
     asv.on_pose(0.0, 0.0, 0.0, 0.0, 0.0)
     asv.set_path([(0.0, 3.0, 0.0)])

@@ -14,9 +14,10 @@ from caves_bridge.bridge import FcuBridge
 from caves_bridge.bridge_config import parse_bridge_config
 from caves_bridge.command_gate import CommandGate
 from caves_common.config import parse_config
+from caves_common.frames import image_square as square
 from caves_common.validation import ConfigError
 from caves_control.controller import AsvController, AuvController
-from caves_control.tether import Detection
+from caves_control.tether import Detection, Mode
 from caves_sim.scenario import parse_scenario
 
 from conftest import ROOT
@@ -63,6 +64,35 @@ def test_controllers_never_raise_nor_command_nan_or_beyond_u_max(config, robot, 
             continue
         if out is not None:
             assert bounded(out.command, u_max), out.command
+
+
+step = st.one_of(st.just(1.0 / 30.0), st.floats(-20.0, 20.0))   # a frame, or a clock jump
+sighting = st.lists(st.tuples(st.floats(30.0, 610.0), st.floats(30.0, 450.0),
+                              st.floats(12.0, 50.0)), max_size=3)
+
+
+@FUZZ
+@given(st.sampled_from(["auv", "asv"]), st.lists(st.tuples(step, sighting), min_size=1,
+                                                 max_size=60))
+def test_clock_jumps_and_duplicate_ids_never_hold_old_commands_nor_depend_on_order(
+        config, robot, script):
+    """Time that jumps either way and arrays with several detections of the partner's id: the
+    first output after a jump back never HOLDs a command, and the output never depends on the
+    array's order."""
+    cls = AuvController if robot == "auv" else AsvController
+    rotation = config.robot(robot).camera_mount.rotation
+    forward, backward = cls(config, "sim", rotation), cls(config, "sim", rotation)
+    tag_id = forward.tether.tag_id
+    t = 100.0
+    for dt, tags in script:
+        t, before = t + dt, t
+        dets = [Detection(tag_id, square(x, y, side)) for x, y, side in tags]
+        a = forward.on_detections(t, t, 640, 480, dets)
+        b = backward.on_detections(t, t, 640, 480, list(reversed(dets)))
+        assert a.command == b.command and a.tether.mode == b.tether.mode
+        assert bounded(a.command, config.robot(robot).u_max)
+        if t < before:
+            assert a.tether.mode != Mode.HOLDING
 
 
 class DatagramLink:

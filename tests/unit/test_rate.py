@@ -56,3 +56,13 @@ def test_bad_construction_is_refused():
         StampedRate(2, -1.0, 1.0)
     with pytest.raises(ValueError):
         StampedRate(2, 0.1, 1.0, angular=(True,))
+
+
+def test_a_jump_back_beyond_the_gap_restarts_at_zero():
+    """A clock that jumped back (a replayed bag): the rate restarts instead of freezing at its
+    pre-jump value until the stamps catch up."""
+    r = StampedRate(1, 0.0, 0.5)
+    r.update(100.0, (0.0,))
+    assert r.update(100.1, (1.0,)) == pytest.approx((10.0,))
+    assert r.update(90.0, (1.0,)) == (0.0,)
+    assert r.update(90.1, (1.5,)) == pytest.approx((5.0,))

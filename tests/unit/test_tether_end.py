@@ -86,12 +86,87 @@ def test_good_tag_beside_a_bad_one_is_used(auv_end):
 
 
 def test_stamps_going_backwards_are_rejected_and_the_last_command_kept(auv_end):
+    """The node's clock goes on (2.0, 2.03, 2.06) while an array's stamp goes back."""
     first = seen(auv_end, 2.0, dx=50.0)
-    back = seen(auv_end, 1.0, dx=-50.0)
+    back = auv_end.update(1.0, 2.03, W, H, [Detection(0, square(269.5, 239.5, 40.0))])
     assert back.rejected_inputs == 1 and "backwards" in back.last_rejection
     assert back.body == first.body
-    again = seen(auv_end, 2.0, dx=60.0)     # an equal stamp is accepted, the rate unchanged
+    again = auv_end.update(2.0, 2.06, W, H, [Detection(0, square(379.5, 239.5, 40.0))])
+    # an equal stamp is accepted, the rate unchanged
     assert again.mode == Mode.TRACKING and again.camera.error_rate == first.camera.error_rate
+
+
+def test_a_clock_jumping_back_resynchronises_at_once(auv_end, config):
+    """/clock back 10 s (rosbag play -l, a restarted simulator): the arrays of the new timeline
+    are tracked from the first one, and nothing from before the jump is held."""
+    full = seen(auv_end, 100.0, dx=300.0)                       # danger zone: full speed
+    assert abs(full.body[0]) > 0.05
+    after = seen(auv_end, 90.0, dx=0.0)                         # stamp and clock both back
+    assert after.mode == Mode.TRACKING and abs(after.body[0]) < 0.01
+    assert "clock went backwards" in after.last_rejection
+    assert after.camera.error_rate == (0.0, 0.0)                 # no rate across the jump
+
+
+def test_no_command_is_held_across_a_clock_jump(auv_end):
+    seen(auv_end, 100.0, dx=300.0)
+    # an empty array after the jump: not HOLDING the pre-jump command for 10 s
+    out = auv_end.update(90.03, 90.03, W, H, [])
+    assert out.mode == Mode.RELEASED and out.body == (0.0,) * 6
+    # an array refused for its stamp after the jump: nothing held either
+    seen(auv_end, 100.0, dx=300.0)
+    refused = auv_end.update(math.nan, 90.0, W, H, [])
+    assert refused.mode == Mode.RELEASED and refused.body == (0.0,) * 6
+
+
+@pytest.mark.parametrize("jump_s", [-10.0, -1.5, 10.0])
+def test_the_watchdog_sees_a_jump_either_way_as_stale(auv_end, config, jump_s):
+    seen(auv_end, 100.0)
+    out = auv_end.stale(100.0 + jump_s)
+    assert out is not None and out.mode == Mode.STALE and out.body == (0.0,) * 6
+
+
+def test_the_watchdog_allows_arrival_dated_just_ahead_of_the_clock(auv_end):
+    """arrival() dates a message by its stamp when that is up to MAX_FUTURE_S ahead."""
+    auv_end.update(100.5, 100.0, W, H, [Detection(0, square(329.5, 239.5, 40.0))])
+    assert auv_end.stale(100.1) is None
+
+
+def _two(first, second):
+    return [Detection(0, square(*first, 40.0) if len(first) == 2 else square(*first)),
+            Detection(0, square(*second, 40.0) if len(second) == 2 else square(*second))]
+
+
+@pytest.mark.parametrize("order", [0, 1])
+def test_duplicates_resolve_to_the_one_nearest_the_tracked_tag_in_any_order(auv_end, order):
+    """A reflection or a second tag with the partner's id: the nearest to the tracked tag is
+    used, whatever the array's order (it used to be the last one in the array)."""
+    seen(auv_end, 1.0, dx=100.0)
+    near, far = (429.5, 239.5), (119.5, 239.5)
+    pair = _two(near, far) if order == 0 else _two(far, near)
+    out = auv_end.update(1.033, 1.033, W, H, pair)
+    alone = TetherEnd(auv_end.law, auv_end.rotation_body_camera, auv_end.tag_id, auv_end.timing)
+    seen(alone, 1.0, dx=100.0)
+    expected = alone.update(1.033, 1.033, W, H, [Detection(0, square(*near, 40.0))])
+    assert out.mode == Mode.TRACKING and out.body == expected.body
+    assert out.last_rejection.startswith("duplicate detections")
+
+
+@pytest.mark.parametrize("order", [0, 1])
+def test_untracked_duplicates_resolve_to_the_largest(auv_end, order):
+    big, small = (419.5, 239.5, 60.0), (219.5, 239.5, 30.0)
+    pair = _two(big, small) if order == 0 else _two(small, big)
+    out = auv_end.update(1.0, 1.0, W, H, pair)
+    assert out.mode == Mode.TRACKING and out.body[0] > 0.0      # the big one, right of centre
+    assert out.rejected_inputs == 1
+
+
+def test_duplicates_the_rule_cannot_separate_are_refused_and_counted(auv_end):
+    out = auv_end.update(1.0, 1.0, W, H, _two((219.5, 239.5), (419.5, 239.5)))   # same size
+    assert out.mode == Mode.RELEASED and out.body == (0.0,) * 6
+    assert out.last_rejection.startswith("ambiguous detections")
+    seen(auv_end, 2.0, dx=0.0)                         # tracked at the centre: equidistant
+    out = auv_end.update(2.033, 2.033, W, H, _two((219.5, 239.5), (419.5, 239.5)))
+    assert out.mode == Mode.HOLDING and out.last_rejection.startswith("ambiguous detections")
 
 
 def test_non_finite_stamp_is_rejected(auv_end):

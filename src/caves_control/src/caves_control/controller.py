@@ -15,7 +15,15 @@ import numpy as np
 from caves_common.config import AsvConfig, AuvConfig, VetConfig
 from caves_control.recovery import Recovery
 from caves_control.subtask import DepthAttitudeHold, PathFollower, PathTracker, Pose2D
-from caves_control.tether import MAX_FUTURE_S, Detection, Mode, TetherEnd, TetherOutput, arrival
+from caves_control.tether import (
+    MAX_FUTURE_S,
+    Detection,
+    Mode,
+    TetherEnd,
+    TetherOutput,
+    age_ok,
+    arrival,
+)
 from caves_control.tether_law import IbvsLaw, TetherLaw, Zone
 
 CONTROLLERS = ("vet", "baseline")
@@ -75,11 +83,11 @@ class _RobotController:
 
     def _fresh(self, name: str, sample: Optional[_Stamped], now: float) -> Optional[_Stamped]:
         """The sample if it is recent, by its receipt and by its own stamp (a sample stamped long
-        ago is as stale as one received long ago), else None; each change to missing is counted
-        once."""
+        ago is as stale as one received long ago; one from before a clock jump back is not
+        recent either: tether.age_ok), else None; each change to missing is counted once."""
         timeout = self.robot.self_state_timeout_s
-        fresh = sample is not None and now - sample.received <= timeout \
-            and now - sample.stamp <= timeout
+        fresh = sample is not None and age_ok(now - sample.received, timeout) \
+            and age_ok(now - sample.stamp, timeout)
         if not fresh and not self._missing.get(name, False):
             self.tether.reject("missing self-state: no %s for %.2f s"
                                % (name, self.robot.self_state_timeout_s))

@@ -3,7 +3,8 @@
 The rate is the finite difference between successive samples divided by the difference of their
 stamps (image stamps, never wall time), passed through a first-order low-pass filter of time
 constant ``filter_tau_s`` (alpha = dt / (tau + dt)). Rules, documented in docs/tether_law.md:
-  - the first sample, and the first after a gap longer than ``max_gap_s``, give a rate of 0;
+  - the first sample, and the first after a gap longer than ``max_gap_s`` either way (a clock
+    that jumped back restarts the rate too), give a rate of 0;
   - a sample whose stamp equals or precedes the last one does not change the rate;
   - components flagged ``angular`` are differenced through wrap_angle, so crossing +-pi is no spike.
 """
@@ -38,7 +39,7 @@ class StampedRate:
     def update(self, stamp: float, value: Sequence[float]) -> Tuple[float, ...]:
         if len(value) != self._size:
             raise ValueError("expected %d values, got %d" % (self._size, len(value)))
-        if self._stamp is None or stamp - self._stamp > self._max_gap:
+        if self._stamp is None or abs(stamp - self._stamp) > self._max_gap:
             self._stamp, self._value, self._rate = stamp, tuple(value), (0.0,) * self._size
             return self._rate
         dt = stamp - self._stamp

@@ -11,6 +11,8 @@ With recovery enabled (caves_control.recovery, our addition) RELEASED comes only
   PREDICTING  driving to where the other robot is predicted to be, and
   SEARCHING   a bounded search pattern around that prediction.
 Bad input never raises: it is rejected, counted by reason, and treated as "no detection".
+Time can jump (a replayed bag, a restarted simulator, an NTP step): a node clock that goes
+backwards resynchronises at once, and every age is judged in both directions (``age_ok``).
 """
 import math
 from collections import Counter
@@ -31,6 +33,9 @@ BORDER_TOLERANCE_PX = 1.0
 # An image stamped this far after the node's clock is refused: camera and node share one clock
 # (the robot's), so a later stamp is a broken or hostile publisher, never skew.
 MAX_FUTURE_S = 1.0
+# Two detections of the partner's id whose distances to the tracked tag (or, untracked, whose
+# sides) differ by less than this (px) cannot be told apart: the array is refused as ambiguous.
+AMBIGUOUS_PX = 2.0
 ZERO6 = (0.0,) * 6
 
 
@@ -90,6 +95,8 @@ class TetherEnd:
         self._last_stamp: Optional[float] = None
         self._last_seen: Optional[float] = None
         self._last_received: Optional[float] = None   # receipt time of the last array
+        self._clock: Optional[float] = None            # the node's clock at the last array
+        self._tracked: Optional[TagGeometry] = None    # the tag of the last TRACKING output
         self._held: Optional[TetherOutput] = None
         self._held_received = -math.inf              # receipt time of the held output
         self._backwards_since: Optional[float] = None  # receipt time stamps began going back
@@ -137,6 +144,12 @@ class TetherEnd:
     def update(self, stamp: float, received: float, width: int, height: int,
                detections: Sequence[Detection]) -> TetherOutput:
         """One detection array: image ``stamp``, ``received`` on the node's clock."""
+        if self._clock is not None and received < self._clock:
+            # the node's clock went backwards: nothing measured before the jump can be aged
+            self.reject("clock went backwards: %.6f after %.6f, resynchronised"
+                        % (received, self._clock))
+            self._resynchronise()
+        self._clock = received
         self._last_received = arrival(stamp, received)
         if width != self.law.width or height != self.law.height:
             self.reject("image size: %dx%d, configured %dx%d"
@@ -155,14 +168,11 @@ class TetherEnd:
             # camera, a bag replayed): follow the new timeline from scratch
             self.reject("stamps went backwards for %.2f s: resynchronised at %.6f"
                         % (received - self._backwards_since, stamp))
-            self._rate.reset()
-            self._last_seen = None
-            self._held = None
+            self._resynchronise()
         self._backwards_since = None
         self._last_stamp = stamp
-        geometry = None
-        for detection in detections:
-            geometry = self._check(detection, width, height) or geometry
+        geometry = self._select([g for g in (self._check(d, width, height) for d in detections)
+                                 if g is not None])
         if geometry is not None:
             rate = self._rate.update(stamp, self.law.error(geometry))
             camera = self.law.command(geometry, rate)
@@ -172,23 +182,67 @@ class TetherEnd:
             self._held = self._output(stamp, Mode.TRACKING, camera,
                                       body_tether_term(self.rotation_body_camera, camera.command))
             self._held_received = received
+            self._tracked = geometry
             return self._held
         return self._lost(stamp)
+
+    def _resynchronise(self) -> None:
+        """Follow a new timeline from scratch: no rate, no held command, no sighting."""
+        self._rate.reset()
+        self._last_seen = None
+        self._last_stamp = None
+        self._backwards_since = None
+        self._held = None
+        self._held_received = -math.inf
+        self._tracked = None
+        if self.recovery is not None:
+            self.recovery.reset()
+
+    def _select(self, candidates: Sequence[TagGeometry]) -> Optional[TagGeometry]:
+        """The partner's tag among valid detections of its id, by a rule that does not depend on
+        the array's order (docs/tether_law.md, "Safe reactions"): one is used as it is; of
+        several (a reflection, a second tag), the one nearest the tag tracked in the last output,
+        or, with none tracked, the largest (the direct view is nearer the camera than any
+        reflection of it). Two that the rule cannot separate make the array ambiguous: refused."""
+        if len(candidates) <= 1:
+            return candidates[0] if candidates else None
+        tracked = self._tracked
+        if tracked is not None:
+            def key(g: TagGeometry) -> float:
+                return math.hypot(g.centre[0] - tracked.centre[0],
+                                  g.centre[1] - tracked.centre[1])
+        else:
+            def key(g: TagGeometry) -> float:
+                return -g.side_px
+        ranked = sorted(candidates, key=key)
+        if key(ranked[1]) - key(ranked[0]) < AMBIGUOUS_PX:
+            self.reject("ambiguous detections: %d of tag id %d that the rule cannot tell apart"
+                        % (len(candidates), self.tag_id))
+            return None
+        if tracked is not None:
+            self.reject("duplicate detections: %d of tag id %d, the one nearest the tracked tag "
+                        "used" % (len(candidates), self.tag_id))
+        else:
+            self.reject("duplicate detections: %d of tag id %d, the largest used"
+                        % (len(candidates), self.tag_id))
+        return ranked[0]
 
     def _refused(self, received: float) -> TetherOutput:
         """The output for a refused array: the held command within the grace period (by the
         node's clock), then nothing: a bad stamp never keeps a command alive."""
-        if self._held is not None and received - self._held_received < self.timing.lost_grace_s:
+        if self._held is not None and \
+                age_ok(received - self._held_received, self.timing.lost_grace_s, strict=True):
             return self._output(self._held.stamp, Mode.HOLDING, self._held.camera, self._held.body)
         stamp = self._last_stamp if self._last_stamp is not None else 0.0
         return self._output(stamp, Mode.RELEASED, None, ZERO6)
 
     def _lost(self, stamp: float) -> TetherOutput:
         if (self._held is not None and self._last_seen is not None
-                and stamp - self._last_seen < self.timing.lost_grace_s):
+                and age_ok(stamp - self._last_seen, self.timing.lost_grace_s, strict=True)):
             return self._output(stamp, Mode.HOLDING, self._held.camera, self._held.body)
         self._rate.reset()
         self._held = None
+        self._tracked = None
         if self.recovery is not None:
             phase, (ux, uy) = self.recovery.command(stamp)
             return self._output(stamp, _PHASE_MODE[phase], None, (ux, uy, 0.0, 0.0, 0.0, 0.0))
@@ -197,10 +251,11 @@ class TetherEnd:
     def stale(self, now: float) -> Optional[TetherOutput]:
         """The watchdog: a STALE output if no detection array arrived for stale_timeout_s."""
         if self._last_received is not None \
-                and now - self._last_received <= self.timing.stale_timeout_s:
+                and age_ok(now - self._last_received, self.timing.stale_timeout_s):
             return None
         self._rate.reset()
         self._held = None
+        self._tracked = None
         if self.recovery is not None:
             self.recovery.reset()
         return self._output(now, Mode.STALE, None, ZERO6)
@@ -213,6 +268,15 @@ def arrival(stamp: float, received: float) -> float:
     if math.isfinite(stamp) and received < stamp <= received + MAX_FUTURE_S:
         return stamp
     return received
+
+
+def age_ok(age: float, limit: float, strict: bool = False) -> bool:
+    """An age within ``limit``, judged both ways: a negative age beyond MAX_FUTURE_S (arrival()
+    may date a message up to that far after the node's clock) means the clock jumped back, and
+    nothing from before a jump counts as recent."""
+    if not -MAX_FUTURE_S <= age:
+        return False
+    return age < limit if strict else age <= limit
 
 
 def zone_of(output: TetherOutput) -> Tuple[Zone, Zone, Zone]:

@@ -5,8 +5,8 @@ Subscribes  tag_detections (caves_msgs/TagDetectionArray) and the robot's self-s
             S: pose (geometry_msgs/PoseStamped, SLAM), goal (geometry_msgs/PoseStamped) or
                path (nav_msgs/Path).
 Publishes   cmd_vel (geometry_msgs/Twist, body frame) and tether_state (caves_msgs/TetherState)
-            for every detection array, and the safe command from a watchdog while detections
-            are stale.
+            for every detection array, and the safe command from a watchdog (a wall-clock
+            thread: it survives ROS time jumping either way) while detections are stale.
 Parameters  ~robot (auv | asv), ~parameter_set (sim | tank), ~vet (config/vet.yaml),
             ~controller (vet | baseline), ~watchdog_rate_hz (10), ~tf_timeout_s (10),
             S: ~area ([x0, x1, y0, y1] or its YAML text: the planner's area, which the
@@ -148,9 +148,19 @@ class ControllerNode:
         # jump (rospy keeps one /clock message), and the watchdog then fired between two frames,
         # published a STALE state at a frame's stamp and reset the tether: no watchdog there, as
         # in the in-process loop (caves_sim.closed_loop).
+        # It runs on the wall clock in a thread of its own, not as a rospy.Timer: a Timer dies
+        # when ROS time moves backwards (a bag replayed with -l, a restarted simulator) or
+        # freezes with a stopped /clock, and the safe command must never depend on either.
         rate = rospy.get_param("~watchdog_rate_hz", 10.0)
-        self._timer = None if self.await_self_state > 0.0 else \
-            rospy.Timer(rospy.Duration(1.0 / rate), self.on_watchdog)
+        if not (isinstance(rate, (int, float)) and 0.0 < rate <= 1000.0):
+            rospy.logfatal("configuration refused: ~watchdog_rate_hz: expected a number in "
+                           "(0, 1000], got %r", rate)
+            sys.exit(1)
+        self._watchdog: Optional[threading.Thread] = None
+        if self.await_self_state <= 0.0:
+            self._watchdog = threading.Thread(target=self._watch, args=(1.0 / rate,),
+                                              name="watchdog", daemon=True)
+            self._watchdog.start()
         rospy.loginfo("vet_controller for %s (%s, %s gains) ready", robot_name, mode, parameter_set)
 
     def on_detections(self, msg: TagDetectionArray) -> None:
@@ -179,7 +189,18 @@ class ControllerNode:
                     return
                 clock.wait(min(left, 0.1))
 
-    def on_watchdog(self, _event) -> None:
+    def _watch(self, period_s: float) -> None:
+        """The watchdog's loop: every period (wall), the safe command if detections are stale.
+        Nothing it meets ends it but shutdown; a failure is logged and the next period tried."""
+        while not rospy.core.is_shutdown_requested():
+            time.sleep(period_s)
+            try:
+                self.on_watchdog()
+            except Exception as error:   # noqa: BLE001 - the watchdog must outlive any error
+                if not rospy.core.is_shutdown_requested():
+                    rospy.logerr_throttle(5.0, "watchdog: %s: %s" % (type(error).__name__, error))
+
+    def on_watchdog(self) -> None:
         with self.lock:
             out = self.controller.on_watchdog(rospy.get_time())
             if out is not None:
