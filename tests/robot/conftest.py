@@ -78,8 +78,9 @@ class Rig:
     """One bridge (roslaunch launch/bridge.launch) and one fake PX4 process on a fresh UDP port."""
 
     def __init__(self, env: Dict[str, str], tmp: Path, fake_args=(), bridge_config: str = "",
-                 fcu_url: str = "") -> None:
-        """With fcu_url the bridge uses that link and no fake PX4 is started."""
+                 fcu_url: str = "", fake: bool = True) -> None:
+        """With fcu_url the bridge uses that link and no fake PX4 is started; with fake=False
+        the fake PX4 is started later, by start_fake()."""
         import rospy
         from diagnostic_msgs.msg import DiagnosticArray
         from geometry_msgs.msg import Twist
@@ -101,7 +102,7 @@ class Rig:
         self._stop_commanding = threading.Event()
         self._commander = threading.Thread(target=self._command_loop, daemon=True)
         self._commander.start()
-        if not fcu_url:
+        if not fcu_url and fake:
             self.start_fake()
         args = ["roslaunch", str(ROOT / "launch" / "bridge.launch"), "robot:=auv",
                 "namespace:=bluerov",

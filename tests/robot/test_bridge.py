@@ -269,48 +269,108 @@ def test_a_missing_serial_device_is_an_error_and_retried(rig_factory):
     assert rig.bridge.poll() is None   # still running, retrying
 
 
-def test_mavlink_from_another_system_is_ignored_and_counted(rig):
-    """A second vehicle (system 2, armed, rolled over) on the bridge's UDP port: its heartbeat,
-    attitude and pressure are not used, no datagram is sent to it, the counter shows it."""
-    import socket
+class Rogue:
+    """Another sender on the bridge's UDP port, with its own socket: MAVLink as any system."""
+
+    def __init__(self, rig, system: int, component: int) -> None:
+        import socket
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind(("127.0.0.1", 0))
+        self.sock.setblocking(False)
+        self.port = rig.port
+        self.received = bytearray()
+        rogue = self
+
+        class Out:
+            def write(self, data):
+                rogue.sock.sendto(data, ("127.0.0.1", rogue.port))
+
+        self.mav = mavlink.MAVLink(Out(), srcSystem=system, srcComponent=component)
+
+    def drain(self) -> None:
+        try:
+            while True:
+                self.received += self.sock.recv(65536)
+        except (BlockingIOError, ConnectionRefusedError):
+            pass
+
+    def armed_offboard_rolled_over(self) -> None:
+        self.mav.heartbeat_send(mavlink.MAV_TYPE_SUBMARINE, mavlink.MAV_AUTOPILOT_PX4,
+                                mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+                                | mavlink.MAV_MODE_FLAG_SAFETY_ARMED, px4.custom_mode(6), 4)
+        self.mav.attitude_send(0, 1.0, 0.5, 2.0, 0.0, 0.0, 0.0)
+        self.mav.scaled_pressure2_send(0, 2000.0, 0.0, 2000)
+
+    def close(self) -> None:
+        self.sock.close()
+
+
+def test_mavlink_from_another_system_is_never_used_nor_answered(rig):
+    """A second vehicle (system 2, armed, rolled over) on the bridge's UDP port once the link
+    is up: the link is pinned to the FCU's address, so its heartbeat, attitude and pressure are
+    not even parsed (the kernel drops them), and no datagram is sent to it."""
     rig.await_link()
     rig.command((0.05, 0.0, 0.0))
-    rogue = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    rogue.bind(("127.0.0.1", 0))
-    rogue.setblocking(False)
-
-    class Out:
-        def write(self, data):
-            rogue.sendto(data, ("127.0.0.1", rig.port))
-
-    mav = mavlink.MAVLink(Out(), srcSystem=2, srcComponent=1)
-    received = bytearray()
+    rogue = Rogue(rig, 2, 1)
     deadline = time.monotonic() + 3.0
     try:
         while time.monotonic() < deadline:
-            mav.heartbeat_send(mavlink.MAV_TYPE_SUBMARINE, mavlink.MAV_AUTOPILOT_PX4,
-                               mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
-                               | mavlink.MAV_MODE_FLAG_SAFETY_ARMED, px4.custom_mode(6), 4)
-            mav.attitude_send(0, 1.0, 0.5, 2.0, 0.0, 0.0, 0.0)
-            mav.scaled_pressure2_send(0, 2000.0, 0.0, 2000)
-            try:
-                while True:
-                    received += rogue.recv(65536)
-            except BlockingIOError:
-                pass
+            rogue.armed_offboard_rolled_over()
+            rogue.drain()
             time.sleep(0.05)
     finally:
         rogue.close()
-    diag = await_true(lambda: rig.diagnostic() if int(rig.diagnostic()[3]["foreign_messages"]) > 0
-                      else None, 5.0, "foreign messages counted")
+    diag = rig.diagnostic()
+    assert diag[3]["fcu_address"].startswith("127.0.0.1:")
+    assert diag[3]["foreign_messages"] == "0"       # never reached the parser
     assert diag[3]["armed"] == "False" and diag[3]["fcu"] == "1/1"
     assert diag[3]["mode"] != "OFFBOARD"            # the rogue claimed OFFBOARD (custom mode 6)
     imu = rig.latest.get("imu")
     assert imu is not None and abs(imu.orientation.x) < 0.1   # not the rogue's 1 rad roll
-    assert len(received) == 0, "the bridge sent %d bytes to the other system" % len(received)
+    assert len(rogue.received) == 0, "the bridge sent %d bytes to the other system" \
+        % len(rogue.received)
     setpoints = rig.record.events("setpoint")
     assert setpoints and all(near(e["v"][:1], [0.05]) or e["v"] == [0.0, 0.0, 0.0]
                              for e in setpoints[-20:])
+
+
+def test_a_flood_claiming_the_fcus_ids_changes_nothing(rig):
+    """20,000 datagrams a second with the FCU's own ids (1/1) from another address, for 3 s,
+    once the link is up: setpoints keep going to the real FCU and none to the flooder, the link
+    is never lost, and the IMU is republished at no more than twice the rate asked of PX4."""
+    import rospy
+    from sensor_msgs.msg import Imu
+    rig.await_link()
+    rig.command((0.05, 0.0, 0.0))
+    losses = rig.diagnostic()[3]["heartbeat_losses"]
+    flooder = Rogue(rig, 1, 1)
+    imus = []
+    rig.subs.append(rospy.Subscriber("/bluerov/imu/data", Imu,
+                                     lambda _m: imus.append(time.monotonic())))
+    start = time.monotonic()
+    before = len(rig.record.events("setpoint"))
+    sent = 0
+    try:
+        while time.monotonic() - start < 3.0:
+            for _ in range(200):
+                flooder.armed_offboard_rolled_over()
+            sent += 600
+            flooder.drain()
+            time.sleep(max(0.0, start + sent / 20000.0 - time.monotonic()))
+    finally:
+        flooder.close()
+    end = time.monotonic()
+    during = len(rig.record.events("setpoint")) - before
+    assert during >= 20, "only %d setpoints reached the FCU during the 3 s flood" % during
+    assert len(flooder.received) == 0, "the bridge answered the flooder (%d bytes)" \
+        % len(flooder.received)
+    diag = rig.diagnostic()
+    assert diag[3]["link"] == "up" and diag[3]["heartbeat_losses"] == losses
+    window = [t for t in imus if start + 0.5 < t < end]
+    assert len(window) <= 2 * 50.0 * (end - start - 0.5) + 5, "%d IMU messages in %.1f s" \
+        % (len(window), end - start - 0.5)
+    imu = rig.latest.get("imu")
+    assert imu is not None and abs(imu.orientation.x) < 0.1   # not the flooder's 1 rad roll
 
 
 KEY = "a5" * 32   # a test key: 32 bytes
@@ -338,3 +398,62 @@ def test_mavlink_2_signing_links_signed_peers_and_refuses_the_unsigned(rig_facto
                       and int(unsigned.diagnostic()[3]["unsigned_rejected"]) > 5 else None,
                       15.0, "unsigned messages refused")
     assert diag[3]["link"] != "up" and diag[1] == 2       # an error: no FCU heartbeat
+
+
+def test_a_forged_signed_packet_does_not_cut_the_link(rig_factory, tmp_path):
+    """Signing on: packets with the FCU's ids and a timestamp near 2^48, signed with a wrong
+    key, from before the FCU appears until its link is up: they are refused before their
+    timestamp is trusted, so the genuine FCU links up (with pymavlink 2.4.50 alone the forged
+    timestamp was stored first, and every genuine packet after it refused as old)."""
+    import threading
+    rig = rig_factory(fake_args=["--signing-key", KEY],
+                      bridge_config=signed_bridge_config(tmp_path), fake=False)
+    forger = Rogue(rig, 1, 1)
+    forger.mav.signing.secret_key = bytes.fromhex("5a" * 32)   # not the key
+    forger.mav.signing.sign_outgoing = True
+    forger.mav.signing.link_id = 0
+    done = threading.Event()
+
+    def forge() -> None:
+        while not done.is_set():
+            forger.mav.signing.timestamp = 2 ** 48 - 2
+            forger.armed_offboard_rolled_over()
+            done.wait(0.2)
+
+    thread = threading.Thread(target=forge, daemon=True)
+    thread.start()
+    try:
+        await_true(lambda: rig.diagnostic() and int(rig.diagnostic()[3]["unsigned_rejected"]) >= 3,
+                   20.0, "the forged packets refused")
+        rig.start_fake()
+        rig.await_link(10.0)
+        rig.command((0.05, 0.0, 0.0))
+        rig.await_setpoint(lambda e: near(e["v"][:1], [0.05]), "a signed setpoint arriving")
+    finally:
+        done.set()
+        thread.join()
+        forger.close()
+    assert rig.diagnostic()[3]["heartbeat_losses"] == "0"
+
+
+def test_impossible_telemetry_from_the_fcu_is_refused_where_it_enters(rig_factory):
+    """An FCU (here scripted) sending SCALED_PRESSURE2 of 1e30 hPa and an ATTITUDE of 1e30 rad:
+    no depth of -1e28 m nor such an attitude is published; both are counted."""
+    rig = rig_factory(fake=False)
+    fcu = Rogue(rig, 1, 1)
+    try:
+        deadline = time.monotonic() + 3.0
+        while time.monotonic() < deadline:
+            fcu.mav.heartbeat_send(mavlink.MAV_TYPE_SUBMARINE, mavlink.MAV_AUTOPILOT_PX4, 0,
+                                   px4.custom_mode(1), 4)
+            fcu.mav.scaled_pressure2_send(0, 1e30, 0.0, 2000)
+            fcu.mav.attitude_send(0, 1e30, 0.0, 0.0, 0.0, 0.0, 0.0)
+            time.sleep(0.05)
+        diag = await_true(lambda: rig.diagnostic() if rig.diagnostic()[3]["link"] == "up"
+                          and int(rig.diagnostic()[3]["pressure_rejected"]) > 10
+                          and int(rig.diagnostic()[3]["attitude_rejected"]) > 10 else None,
+                          5.0, "the refusals counted")
+    finally:
+        fcu.close()
+    assert diag[3]["surface_pressure_hpa"] == "calibrating"
+    assert "depth" not in rig.latest and "imu" not in rig.latest

@@ -94,6 +94,26 @@ def test_depth_is_calibrated_at_the_surface_and_rejects_impossible_readings():
     assert depth.depth(depth.pressure(-0.42)) == pytest.approx(-0.42)
 
 
+@pytest.mark.parametrize("hpa", [1e30, -1e30, 0.0, 299.0, 31301.0, math.inf])
+def test_pressures_no_sensor_in_a_pond_reads_are_refused_where_they_enter(hpa):
+    """A forged or broken SCALED_PRESSURE2 (1e30 hPa gave a depth of -1e28 m): refused and
+    counted by the bridge, calibrated or not; it never becomes a depth."""
+    calibrating = DepthFromPressure(997.0, calibration_samples=1)
+    assert calibrating.depth(hpa) is None and calibrating.rejected == 1
+    assert not calibrating.calibrated
+    calibrated = DepthFromPressure(997.0, surface_hpa=1013.25)
+    assert calibrated.depth(hpa) is None and calibrated.rejected == 1
+
+
+def test_depths_beyond_the_physical_range_are_refused_after_calibration():
+    depth = DepthFromPressure(997.0, surface_hpa=1013.25)
+    assert depth.depth(depth.pressure(-299.0)) == pytest.approx(-299.0)
+    assert depth.depth(depth.pressure(-301.0)) is None                 # below 300 m
+    assert depth.depth(1013.25 - 0.5 * 97.77) == pytest.approx(0.5, abs=1e-3)
+    assert depth.depth(1013.25 - 2.0 * 97.77) is None                  # 2 m above the water
+    assert depth.rejected == 2
+
+
 def test_a_given_surface_pressure_needs_no_calibration():
     depth = DepthFromPressure(1025.0, surface_hpa=1000.0)
     assert depth.depth(1000.0) == 0.0 and depth.calibrated
@@ -193,3 +213,40 @@ def test_a_serial_device_that_vanishes_is_dropped_said_once_and_reopened_at_the_
     bridge.spin_once(0.0)
     opens = [text for level, text in logs if "cannot open the FCU link" in text]
     assert len(opens) == 1 and bridge.conn is None
+
+
+def test_a_forged_signature_never_moves_the_stream_timestamp():
+    """pymavlink 2.4.50 stored a packet's timestamp before checking its signature; with
+    px4.connect's check (signature first) a forged packet carrying the FCU's ids and a
+    timestamp near 2^48 is refused and the genuine packets after it are still accepted."""
+    from pymavlink.dialects.v20 import common as mavlink
+
+    from caves_bridge import px4
+
+    key, wrong = bytes(range(32)), bytes(32)
+
+    def sender(secret: bytes, timestamp: int):
+        out = []
+
+        class Sink:
+            def write(self, data):
+                out.append(bytes(data))
+
+        mav = mavlink.MAVLink(Sink(), srcSystem=1, srcComponent=1)
+        mav.signing.secret_key, mav.signing.sign_outgoing = secret, True
+        mav.signing.timestamp = timestamp
+        return mav, out
+
+    receiver = mavlink.MAVLink(None, srcSystem=1, srcComponent=191)
+    receiver.robust_parsing = True
+    receiver.signing.secret_key = key
+    receiver.check_signature = px4.signature_first(receiver.check_signature, key)
+    forged, forged_out = sender(wrong, 2 ** 48 - 2)
+    genuine, genuine_out = sender(key, 1000)
+    forged.heartbeat_send(12, 12, 0, 0, 4)
+    genuine.heartbeat_send(12, 12, 0, 0, 4)
+    genuine.heartbeat_send(12, 12, 0, 0, 4)
+    kinds = [m.get_type() for data in forged_out + genuine_out
+             for m in receiver.parse_buffer(data) or ()]
+    assert kinds == ["BAD_DATA", "HEARTBEAT", "HEARTBEAT"]
+    assert receiver.signing.timestamp < 2 ** 40

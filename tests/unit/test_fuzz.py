@@ -214,3 +214,63 @@ def test_loaders_refuse_random_trees_with_a_config_error_naming_a_key(name, tree
             parse(candidate)
         except ConfigError as error:
             assert str(error)               # one line that says what is wrong
+
+
+@FUZZ
+@given(st.lists(st.tuples(st.booleans(), st.integers(0, 2 ** 48 - 1), st.integers(0, 255),
+                          st.sampled_from([(1, 1), (1, 191), (2, 1)])), min_size=1, max_size=30))
+def test_forged_signed_packets_never_make_genuine_ones_refused(script):
+    """Packets signed with a wrong key, any timestamp, link id and sender, among genuine ones
+    whose timestamps rise: every genuine one is accepted, every forged one refused."""
+    from pymavlink.dialects.v20 import common as mavlink
+
+    from caves_bridge import px4
+
+    key, wrong = bytes(range(32)), bytes(range(1, 33))
+    receiver = mavlink.MAVLink(None, srcSystem=1, srcComponent=191)
+    receiver.robust_parsing = True
+    receiver.signing.secret_key = key
+    receiver.check_signature = px4.signature_first(receiver.check_signature, key)
+    genuine_timestamp = 10 ** 6
+    for forged, timestamp, link_id, (system, component) in script:
+        out = []
+
+        class Sink:
+            def write(self, data):
+                out.append(bytes(data))
+
+        mav = mavlink.MAVLink(Sink(), srcSystem=1 if not forged else system,
+                              srcComponent=1 if not forged else component)
+        mav.signing.secret_key = wrong if forged else key
+        mav.signing.sign_outgoing = True
+        mav.signing.link_id = link_id if forged else 0
+        genuine_timestamp += 1
+        mav.signing.timestamp = timestamp if forged else genuine_timestamp
+        mav.heartbeat_send(12, 12, 0, 0, 4)
+        kinds = [m.get_type() for m in receiver.parse_buffer(out[0]) or ()]
+        assert kinds == (["BAD_DATA"] if forged else ["HEARTBEAT"])
+
+
+def test_a_telemetry_flood_from_the_fcu_is_republished_at_a_bounded_rate(config):
+    """2,000 ATTITUDE and pressure messages from the FCU's own ids within 1 s (simulated clock):
+    at most twice the asked rate of each reaches ROS."""
+    from pymavlink.dialects.v20 import common as mavlink
+    tree = yaml.safe_load((ROOT / "config" / "bridge.yaml").read_text())
+    bridge_config = parse_bridge_config(tree, "udpin:127.0.0.1:14540")
+    fcu = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    frames = [mavlink.MAVLink_heartbeat_message(12, 12, 0, 0, 4, 3).pack(fcu)]
+    for k in range(1000):
+        frames.append(mavlink.MAVLink_attitude_message(k, 0.1, 0.0, 0.0, 0.0, 0.0, 0.0).pack(fcu))
+        frames.append(mavlink.MAVLink_scaled_pressure2_message(k, 1013.25, 0.0, 2000).pack(fcu))
+    attitudes, depths = [], []
+    now = [0.0]
+    bridge = FcuBridge(bridge_config, CommandGate({"x": 0.1}, 0.5), lambda level, text: None,
+                       lambda rpy, rates: attitudes.append(now[0]), depths.append,
+                       clock=lambda: now[0])
+    bridge.conn = DatagramLink(frames)
+    bridge._next_open = 1e9
+    for _ in range(len(frames)):
+        now[0] += 1.0 / len(frames)
+        bridge.spin_once(0.0)
+    assert 0 < len(attitudes) <= 2 * bridge_config.attitude_rate_hz + 1
+    assert len(depths) <= 2 * bridge_config.pressure_rate_hz + 1

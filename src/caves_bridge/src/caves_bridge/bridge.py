@@ -15,6 +15,8 @@ from caves_bridge.bridge_config import BridgeConfig
 from caves_bridge.command_gate import CommandGate
 from caves_bridge.depth import DepthFromPressure
 from caves_bridge.link_monitor import LOST, UP, LinkMonitor
+from caves_bridge.udp_pin import UdpPin, pin_of
+from caves_common.limits import MAX_ANGLE_RAD, MAX_BODY_RATE_RAD_S, within
 
 AttitudeCallback = Callable[[Tuple[float, float, float], Tuple[float, float, float]], None]
 Log = Callable[[str, str], None]   # (level: info | warn | error, message)
@@ -44,7 +46,13 @@ class FcuBridge:
         self._changed = threading.Condition()          # heartbeats and acks, for the services
         self._acks: Dict[int, int] = {}
         self._foreign_senders: set = set()
-        self._fcu_address = None                       # udpin: where the FCU's datagrams come from
+        self.pin: Optional[UdpPin] = None              # udpin: the link pinned to the FCU
+        self.attitude_rejected = 0                     # impossible ATTITUDE values, refused
+        # Telemetry is republished at most at twice the rate asked of the FCU: a flood from the
+        # FCU's address cannot make the bridge flood ROS (bounded work per message).
+        self._min_interval = {"ATTITUDE": 0.5 / config.attitude_rate_hz,
+                              config.pressure_message: 0.5 / config.pressure_rate_hz}
+        self._last_published: Dict[str, float] = {}
 
     # -- connection --------------------------------------------------------------------------
     def _drop(self) -> None:
@@ -63,6 +71,7 @@ class FcuBridge:
         try:
             self.conn = px4.connect(self.config.fcu_url, self.config.baud, self.config.system_id,
                                     self.config.component_id, self.config.signing_key)
+            self.pin = pin_of(self.conn)
             self.open_error = ""
         except (OSError, ValueError) as error:   # serial.SerialException is an OSError
             if str(error) != self.open_error:
@@ -104,7 +113,6 @@ class FcuBridge:
                 self.unsigned_rejected += 1     # unsigned or badly signed, with signing on
         elif msg is not None:
             from_fcu = (msg.get_srcSystem(), msg.get_srcComponent()) == self.target
-            self._answer_only_the_fcu(from_fcu)
             if from_fcu:
                 self._handle(msg, now)
             else:
@@ -145,18 +153,6 @@ class FcuBridge:
         if self.stream_start is None:
             self.stream_start = now
 
-    def _answer_only_the_fcu(self, from_fcu: bool) -> None:
-        """pymavlink's udpin sends to every address it has heard from: once the FCU's address is
-        known (the sender of its latest datagram), send to it alone."""
-        clients = getattr(self.conn, "clients", None)
-        alive = getattr(self.conn, "clients_last_alive", None)
-        if not clients or alive is None:
-            return
-        if from_fcu:
-            self._fcu_address = max(clients, key=lambda a: alive.get(a, 0.0))
-        if self._fcu_address is not None:
-            clients.intersection_update({self._fcu_address})
-
     def _foreign(self, msg) -> None:
         """A message from another system or component on the link: never used, counted, and
         reported once per sender (a second vehicle, a GCS, or someone spoofing)."""
@@ -177,18 +173,29 @@ class FcuBridge:
                 self.fcu_mode = px4.mode_name(msg.custom_mode)
                 self.armed = px4.is_armed(msg.base_mode)
                 was_up = self.link.state == UP
+                if self.pin is not None and self.pin.source is not None:
+                    # the first FCU heartbeat (verified, with signing) pins a udpin link to
+                    # its sender: nobody else is heard or answered until a reconnect
+                    self.pin.pin(self.pin.source)
                 if self.link.beat(now) == "recovered":
                     self.log("info", "FCU heartbeat back on %s after %d reconnect(s)"
                              % (self.config.fcu_url, self.reconnects))
                 self._changed.notify_all()
             if not was_up:
                 self._request_streams()
-        elif kind == "ATTITUDE":
-            self.on_attitude(ned.attitude_enu_ned(msg.roll, msg.pitch, msg.yaw),
-                             ned.body_rates_flu_frd(msg.rollspeed, msg.pitchspeed, msg.yawspeed))
-        elif kind == self.config.pressure_message:
+        elif kind == "ATTITUDE" and self._due(kind, now):
+            angles, rates = (msg.roll, msg.pitch, msg.yaw), \
+                (msg.rollspeed, msg.pitchspeed, msg.yawspeed)
+            if not (all(within(a, -MAX_ANGLE_RAD, MAX_ANGLE_RAD) for a in angles)
+                    and all(within(r, -MAX_BODY_RATE_RAD_S, MAX_BODY_RATE_RAD_S) for r in rates)):
+                self.attitude_rejected += 1
+                return
+            self._last_published[kind] = now
+            self.on_attitude(ned.attitude_enu_ned(*angles), ned.body_rates_flu_frd(*rates))
+        elif kind == self.config.pressure_message and self._due(kind, now):
             z = self.depth.depth(msg.press_abs)
             if z is not None:
+                self._last_published[kind] = now
                 self.on_depth(z)
         elif kind == "COMMAND_ACK":
             if msg.command == mavlink.MAV_CMD_SET_MESSAGE_INTERVAL and \
@@ -198,6 +205,11 @@ class FcuBridge:
             with self._changed:
                 self._acks[msg.command] = msg.result
                 self._changed.notify_all()
+
+    def _due(self, kind: str, now: float) -> bool:
+        """Whether telemetry of this kind may be republished now (at most twice its rate)."""
+        last = self._last_published.get(kind)
+        return last is None or not 0.0 <= now - last < self._min_interval[kind]
 
     def _request_streams(self) -> None:
         """ATTITUDE and the pressure message at the configured rates (PX4's defaults per link
@@ -271,6 +283,9 @@ class FcuBridge:
                   "cmd_vel_clamped": str(self.gate.clamped),
                   "cmd_vel_malformed": str(self.gate.malformed),
                   "pressure_rejected": str(self.depth.rejected),
+                  "attitude_rejected": str(self.attitude_rejected),
+                  "fcu_address": ("%s:%d" % self.pin.pinned if self.pin and self.pin.pinned
+                                  else "not pinned" if self.pin else "n/a"),
                   "surface_pressure_hpa": ("calibrating" if self.depth.surface_hpa is None
                                            else "%.2f" % self.depth.surface_hpa),
                   "heartbeat_losses": str(self.link.losses), "reconnects": str(self.reconnects),

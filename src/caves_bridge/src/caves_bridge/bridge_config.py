@@ -3,6 +3,7 @@ import re
 from dataclasses import dataclass
 from typing import Any, Dict, Mapping, Optional
 
+from caves_common.limits import MAX_PRESSURE_HPA, MIN_PRESSURE_HPA
 from caves_common.validation import ConfigError, integer, mapping, number
 
 PRESSURE_MESSAGES = ("SCALED_PRESSURE", "SCALED_PRESSURE2")
@@ -69,6 +70,9 @@ def parse_bridge_config(node: Mapping[str, Any], fcu_url: Any, baud: Any = 92160
                "attitude_rate_hz", "pressure_rate_hz")}
     values["setpoint_rate_hz"] = number(node, "setpoint_rate_hz", "bridge", minimum=10.0)
     surface = number(node, "surface_pressure_hpa", "bridge", minimum=0.0)
+    if surface and not MIN_PRESSURE_HPA <= surface <= MAX_PRESSURE_HPA:
+        raise ConfigError("bridge.surface_pressure_hpa: expected 0 (calibrate) or a pressure in "
+                          "[%g, %g] hPa, got %g" % (MIN_PRESSURE_HPA, MAX_PRESSURE_HPA, surface))
     if node["pressure_message"] not in PRESSURE_MESSAGES:
         raise ConfigError("bridge.pressure_message: expected one of %s, got %r"
                           % (", ".join(PRESSURE_MESSAGES), node["pressure_message"]))

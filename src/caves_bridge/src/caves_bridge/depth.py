@@ -5,8 +5,15 @@
 p_surface is given, or the mean of the first samples after start (the robot must then be at the
 surface, sensor just under it). rho: 997 kg/m^3 fresh water (1025 sea water), g = 9.80665 m/s^2.
 """
-import math
 from typing import List, Optional
+
+from caves_common.limits import (
+    MAX_ABOVE_SURFACE_M,
+    MAX_DEPTH_M,
+    MAX_PRESSURE_HPA,
+    MIN_PRESSURE_HPA,
+    within,
+)
 
 G = 9.80665
 PA_PER_HPA = 100.0
@@ -29,8 +36,10 @@ class DepthFromPressure:
 
     def depth(self, pressure_hpa: float) -> Optional[float]:
         """World z of the sensor for one absolute pressure; None while calibrating or for a
-        reading no sensor gives (not finite, or not positive), which is counted."""
-        if not math.isfinite(pressure_hpa) or pressure_hpa <= 0.0:
+        reading no sensor gives, which is counted: not finite, outside the absolute range a
+        sensor in a pond can read (caves_common.limits), or, once calibrated, a depth below
+        MAX_DEPTH_M or more than MAX_ABOVE_SURFACE_M above the surface."""
+        if not within(pressure_hpa, MIN_PRESSURE_HPA, MAX_PRESSURE_HPA):
             self.rejected += 1
             return None
         if self.surface_hpa is None:
@@ -38,7 +47,11 @@ class DepthFromPressure:
             if len(self._samples) < self.calibration_samples:
                 return None
             self.surface_hpa = sum(self._samples) / len(self._samples)
-        return -(pressure_hpa - self.surface_hpa) * PA_PER_HPA / (self.density * G)
+        z = -(pressure_hpa - self.surface_hpa) * PA_PER_HPA / (self.density * G)
+        if not within(z, -MAX_DEPTH_M, MAX_ABOVE_SURFACE_M):
+            self.rejected += 1
+            return None
+        return z
 
     def pressure(self, z: float) -> float:
         """The inverse, for the fake vehicle: absolute pressure in hPa at world z."""

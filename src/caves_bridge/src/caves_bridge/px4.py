@@ -1,6 +1,8 @@
 """What CAVES uses of MAVLink and PX4: frames, the setpoint type mask, PX4's custom modes."""
+import hashlib
+import hmac
 import os
-from typing import Dict, Optional
+from typing import Any, Callable, Dict, Optional
 
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -62,4 +64,24 @@ def connect(device: str, baud: int, system_id: int, component_id: int,
                                       source_component=component_id, dialect="common", **kwargs)
     if signing_key is not None:
         conn.setup_signing(signing_key, sign_outgoing=True, allow_unsigned_callback=None)
+        conn.mav.check_signature = signature_first(conn.mav.check_signature, signing_key)
     return conn
+
+
+def signature_valid(secret_key: bytes, msgbuf: bytes) -> bool:
+    """MAVLink 2 signing: the packet's 6-byte signature is the first 48 bits of
+    SHA-256(secret_key + the packet up to and including its 6-byte timestamp)."""
+    digest = hashlib.sha256(bytes(secret_key) + bytes(msgbuf[:-6])).digest()[:6]
+    return hmac.compare_digest(digest, bytes(msgbuf[-6:]))
+
+
+def signature_first(check: Callable[[Any, int, int], bool],
+                    secret_key: bytes) -> Callable[[Any, int, int], bool]:
+    """pymavlink's check_signature (2.4.50, MAVLink.check_signature) stores a packet's timestamp
+    for its stream before it checks the signature: one forged packet with the FCU's ids and a
+    timestamp near 2^48 made every genuine packet after it "old" and cut the link. The MAVLink
+    C library (mavlink_signature_check) verifies the signature first; so does this, and only a
+    verified packet reaches pymavlink's own timestamp rules."""
+    def checked(msgbuf, src_system: int, src_component: int) -> bool:
+        return signature_valid(secret_key, msgbuf) and check(msgbuf, src_system, src_component)
+    return checked

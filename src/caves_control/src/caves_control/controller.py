@@ -13,6 +13,7 @@ from typing import Dict, Optional, Sequence, Tuple
 import numpy as np
 
 from caves_common.config import AsvConfig, AuvConfig, VetConfig
+from caves_common.limits import MAX_ABOVE_SURFACE_M, MAX_DEPTH_M, MAX_POSITION_M
 from caves_control.recovery import Recovery
 from caves_control.subtask import DepthAttitudeHold, PathFollower, PathTracker, Pose2D
 from caves_control.tether import (
@@ -27,11 +28,6 @@ from caves_control.tether import (
 from caves_control.tether_law import IbvsLaw, TetherLaw, Zone
 
 CONTROLLERS = ("vet", "baseline")
-# Physically possible self-state (docs/tether_law.md, "Safe reactions"): a finite value beyond
-# these (a 1e308 from a broken driver) is rejected like a NaN.
-MAX_DEPTH_M = 300.0        # deeper than any BlueROV2 goes (rated 100 m, 300 m upgraded)
-MAX_ABOVE_SURFACE_M = 1.0  # a depth sensor reads at most this far above the water
-MAX_POSITION_M = 1000.0    # |x|, |y| of a pose or waypoint in the SLAM map: far beyond any pond
 
 AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 Vector6 = Tuple[float, ...]
