@@ -3,7 +3,7 @@ import pytest
 
 from caves_common.config import ConfigError, load_config, parse_config
 
-from conftest import CONFIG_PATH, assert_refused
+from conftest import CONFIG_PATH, ROOT, assert_refused
 
 
 def test_shipped_config_has_both_paper_parameter_sets():
@@ -72,3 +72,22 @@ def test_unreadable_and_invalid_files(tmp_path):
     empty.write_text("")
     with pytest.raises(ConfigError, match="expected a mapping"):
         load_config(str(empty))
+
+
+def test_an_alias_bomb_in_tag_size_is_refused_at_once(tmp_path):
+    """vet.yaml's tag_size_m as a 9^9-string alias bomb: refused by its expanded size."""
+    from test_scenario import BOMB
+    text = (ROOT / "config" / "vet.yaml").read_text()
+    lines = [line for line in text.splitlines() if not line.startswith("tag_size_m:")]
+    path = tmp_path / "vet.yaml"
+    path.write_text(BOMB + "\n".join(lines) + "\ntag_size_m: *h\n")
+    with pytest.raises(ConfigError, match="alias bomb"):
+        load_config(str(path))
+
+
+def test_a_large_value_in_a_parsed_tree_is_shown_abbreviated(tree):
+    """A tree from rosparam is not read by load_yaml: its error message is still bounded."""
+    tree["tag_size_m"] = [[list(range(1000))] * 1000] * 1000
+    with pytest.raises(ConfigError) as refused:
+        parse_config(tree)
+    assert "tag_size_m" in str(refused.value) and len(str(refused.value)) < 400

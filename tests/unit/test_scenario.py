@@ -1,9 +1,10 @@
 """Scenario files and config/sim.yaml: the shipped ones parse; bad keys are named."""
+import os
 
 import pytest
 import yaml
 
-from caves_common.validation import ConfigError
+from caves_common.validation import MAX_YAML_BYTES, ConfigError, brief, load_yaml
 from caves_sim.scenario import load_scenario, parse_scenario
 from caves_sim.sim_config import parse_sim_config
 
@@ -43,6 +44,12 @@ def exp2():
     ("dropouts", [{"camera": "auv", "start": 1.0}], "dropouts[0].duration: missing"),
     ("currents", [{"robot": "auv", "velocity": [0.1, 0.0]}], "currents[0].velocity"),
     ("break_distance_m", 0.0, "break_distance_m: must be > 0"),
+    ("duration", 1e9, "s is over the limit of 3600 s"),
+    ("seed", 2 ** 64, "seed: expected an integer in"),
+    ("description", ["not", "text"], "description: expected text"),
+    ("name", "x" * 201, "name: expected a non-empty string of at most 200"),
+    ("dropouts", [{"camera": "auv", "start": 1.0, "duration": 1.0}] * 1001,
+     "dropouts: 1001 entries, over the limit of 1000"),
 ])
 def test_bad_scenarios_are_refused_naming_the_key(exp2, key, value, message):
     assert_refused(parse_scenario, exp2, key, value, message)
@@ -77,3 +84,72 @@ def test_thruster_direction_must_be_a_unit_vector(sim_tree):
     sim_tree["auv"]["thrusters"][0]["direction"] = [1.0, 1.0, 0.0]
     with pytest.raises(ConfigError, match=r"auv.thrusters\[0\].direction: must be a unit vector"):
         parse_sim_config(sim_tree)
+
+
+BOMB = """
+a: &a ["lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol"]
+b: &b [*a, *a, *a, *a, *a, *a, *a, *a, *a]
+c: &c [*b, *b, *b, *b, *b, *b, *b, *b, *b]
+d: &d [*c, *c, *c, *c, *c, *c, *c, *c, *c]
+e: &e [*d, *d, *d, *d, *d, *d, *d, *d, *d]
+f: &f [*e, *e, *e, *e, *e, *e, *e, *e, *e]
+g: &g [*f, *f, *f, *f, *f, *f, *f, *f, *f]
+h: &h [*g, *g, *g, *g, *g, *g, *g, *g, *g]
+"""
+
+
+@pytest.mark.parametrize("key", ["description", "seed", "name", "duration"])
+def test_an_alias_bomb_in_a_scenario_is_refused_at_once(tmp_path, key):
+    """A few hundred bytes expanding to 9^9 strings: the expanded size is counted (memoised) and
+    the file refused naming the limit, before any error message formats the value (which used
+    to take 8-12 s and 1 GB, then a MemoryError)."""
+    tree = yaml.safe_load((ROOT / "config" / "scenarios" / "exp2_perturbation.yaml").read_text())
+    tree.pop(key)
+    path = tmp_path / "bomb.yaml"
+    path.write_text(BOMB + yaml.safe_dump(tree) + "%s: *h\n" % key)
+    with pytest.raises(ConfigError, match="over the limit of 100000 .*alias bomb"):
+        load_scenario(str(path))
+
+
+def test_many_perturbations_by_alias_are_bounded_too(tmp_path):
+    """100,000 perturbations written as aliases of one (300 KB): over the expanded-size limit."""
+    path = tmp_path / "many.yaml"
+    text = (ROOT / "config" / "scenarios" / "exp2_perturbation.yaml").read_text()
+    tree = yaml.safe_load(text)
+    one = yaml.safe_dump(tree["perturbations"][0], default_flow_style=True).strip()
+    tree.pop("perturbations")
+    path.write_text(yaml.safe_dump(tree) + "p: &p %s\nperturbations: [%s]\n"
+                    % (one, ", ".join(["*p"] * 100_000)))
+    with pytest.raises(ConfigError, match="over the limit"):
+        load_scenario(str(path))
+
+
+def test_a_fifo_or_a_directory_is_refused_without_blocking(tmp_path):
+    fifo = tmp_path / "scenario.yaml"
+    os.mkfifo(fifo)
+    with pytest.raises(ConfigError, match="not a regular file"):
+        load_scenario(str(fifo))
+    with pytest.raises(ConfigError, match="not a regular file"):
+        load_scenario(str(tmp_path))
+
+
+def test_a_file_over_the_size_limit_is_refused(tmp_path):
+    path = tmp_path / "big.yaml"
+    path.write_text("description: '%s'\n" % ("x" * (MAX_YAML_BYTES + 1)))
+    with pytest.raises(ConfigError, match="over the limit of 1048576"):
+        load_scenario(str(path))
+
+
+def test_a_recursive_alias_is_refused(tmp_path):
+    path = tmp_path / "loop.yaml"
+    path.write_text("a: &a [*a]\n")
+    with pytest.raises(ConfigError, match="alias"):
+        load_yaml(str(path))
+
+
+def test_brief_is_bounded_for_a_shared_tree():
+    level = ["lol"] * 9
+    for _ in range(8):
+        level = [level] * 9          # 9^9 leaves, shared: repr() would never end
+    text = brief(level)
+    assert len(text) < 400 and "..." in text

@@ -9,14 +9,21 @@
     currents: [{robot, velocity: [vx, vy, vz]}]  (m/s, world),
     dropouts: [{camera: auv | asv, start, duration} | {camera, probability}]
 Optional: break_distance_m (0.6), description.
+The work a file can ask for is bounded (limits named in the error): duration at most
+MAX_DURATION_S, at most MAX_EVENTS perturbations, currents, dropouts or waypoints each.
 """
 from dataclasses import dataclass
 from typing import Any, Sequence, Tuple
 
 from caves_common.config import ROBOTS
-from caves_common.validation import ConfigError, load_yaml, mapping, number, vector
+from caves_common.validation import ConfigError, brief, load_yaml, mapping, number, vector
 
 TRIGGERS = ("time", "y_above", "y_below", "x_above", "x_below")
+# One simulated hour: 108,000 frames, a bag of about 6 GB at the recorded 1.6 MB/s (the longest
+# shipped scenario, exp3, is 240 s). Longer is a campaign of shorter runs, not one run.
+MAX_DURATION_S = 3600.0
+MAX_EVENTS = 1000           # per list: each is checked every frame
+MAX_DESCRIPTION = 10_000    # characters
 
 
 @dataclass(frozen=True)
@@ -70,8 +77,8 @@ class Scenario:
 def _choice(node, key: str, path: str, choices: Sequence[str]) -> str:
     value = node[key]
     if value not in choices:
-        raise ConfigError("%s%s: expected one of %s, got %r"
-                          % (path + "." if path else "", key, " | ".join(choices), value))
+        raise ConfigError("%s%s: expected one of %s, got %s"
+                          % (path + "." if path else "", key, " | ".join(choices), brief(value)))
     return value
 
 
@@ -80,7 +87,9 @@ def _list(node, key: str) -> list:
     if value is None:
         return []
     if not isinstance(value, list):
-        raise ConfigError("%s: expected a list, got %r" % (key, value))
+        raise ConfigError("%s: expected a list, got %s" % (key, brief(value)))
+    if len(value) > MAX_EVENTS:
+        raise ConfigError("%s: %d entries, over the limit of %d" % (key, len(value), MAX_EVENTS))
     return value
 
 
@@ -96,6 +105,9 @@ def _mission(node: Any) -> Mission:
         points = node["points"]
         if not isinstance(points, list) or not points:
             raise ConfigError("mission.points: expected a non-empty list of [x, y, yaw]")
+        if len(points) > MAX_EVENTS:
+            raise ConfigError("mission.points: %d waypoints, over the limit of %d"
+                              % (len(points), MAX_EVENTS))
         return Mission(kind, tuple(vector({"p": p}, "p", "mission.points[%d]" % i, 3)
                                    for i, p in enumerate(points)))
     node = mapping(node, "mission", ("type", "spacing", "margin"))
@@ -107,8 +119,8 @@ def _perturbation(node: Any, path: str) -> Perturbation:
     node = mapping(node, path, ("robot", "when", "force", "duration"))
     when = node["when"]
     if not isinstance(when, dict) or len(when) != 1 or next(iter(when)) not in TRIGGERS:
-        raise ConfigError("%s.when: expected exactly one of %s, got %r"
-                          % (path, " | ".join(TRIGGERS), when))
+        raise ConfigError("%s.when: expected exactly one of %s, got %s"
+                          % (path, " | ".join(TRIGGERS), brief(when)))
     trigger = next(iter(when))
     return Perturbation(_choice(node, "robot", path, ROBOTS), trigger,
                         number(when, trigger, path + ".when"), vector(node, "force", path, 3),
@@ -132,11 +144,19 @@ def parse_scenario(tree: Any) -> Scenario:
                               "mission"),
                    ("perturbations", "currents", "dropouts", "break_distance_m", "description"))
     name = tree["name"]
-    if not isinstance(name, str) or not name:
-        raise ConfigError("name: expected a non-empty string")
+    if not isinstance(name, str) or not name or len(name) > 200:
+        raise ConfigError("name: expected a non-empty string of at most 200 characters")
     seed = tree["seed"]
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise ConfigError("seed: expected an integer >= 0, got %r" % (seed,))
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2 ** 32:
+        raise ConfigError("seed: expected an integer in [0, 2^32), got %s" % brief(seed))
+    description = tree.get("description", "")
+    if not isinstance(description, str) or len(description) > MAX_DESCRIPTION:
+        raise ConfigError("description: expected text of at most %d characters, got %s"
+                          % (MAX_DESCRIPTION, brief(description)))
+    duration = number(tree, "duration", "", positive=True)
+    if duration > MAX_DURATION_S:
+        raise ConfigError("duration: %g s is over the limit of %g s (split a longer mission "
+                          "into several runs)" % (duration, MAX_DURATION_S))
     auv = mapping(tree["auv"], "auv", ("initial",))
     asv = mapping(tree["asv"], "asv", ("initial",))
     auv_initial = vector(auv, "initial", "auv", 6)
@@ -149,7 +169,7 @@ def parse_scenario(tree: Any) -> Scenario:
         c = mapping(c, path, ("robot", "velocity"))
         currents.append(Current(_choice(c, "robot", path, ROBOTS), vector(c, "velocity", path, 3)))
     return Scenario(
-        name=name, duration=number(tree, "duration", "", positive=True), seed=seed,
+        name=name, duration=duration, seed=seed,
         camera_mode=_choice(tree, "camera_mode", "", ("geometric", "render")),
         parameters=_choice(tree, "parameters", "", ("sim", "tank")),
         auv_initial=auv_initial, asv_initial=vector(asv, "initial", "asv", 3),
@@ -161,7 +181,7 @@ def parse_scenario(tree: Any) -> Scenario:
                        for i, d in enumerate(_list(tree, "dropouts"))),
         break_distance_m=number(tree, "break_distance_m", "", positive=True)
         if "break_distance_m" in tree else 0.6,
-        description=str(tree.get("description", "")),
+        description=description,
     )
 
 
