@@ -95,3 +95,65 @@ def test_another_campaign_in_the_same_directory_is_refused(short_scenario, tmp_p
                              "--seed", "6", "--out", str(tmp_path / "c")],
                             capture_output=True, text=True, timeout=120)
     assert result.returncode == 1 and "holds another campaign" in result.stderr
+
+
+def damaged(text: str, how: str) -> str:
+    lines = text.splitlines()
+    if how == "renamed column":
+        lines[0] = lines[0].replace("force_n", "force")
+    elif how == "missing column":
+        lines = [",".join(line.split(",")[:-1]) for line in lines]
+    elif how == "not a number":
+        cells = lines[1].split(",")
+        cells[2] = "heavy"
+        lines[1] = ",".join(cells)
+    elif how == "unknown controller":
+        cells = lines[1].split(",")
+        cells[1] = "pid"
+        lines.append(",".join(cells))
+    elif how == "twice":
+        lines.append(lines[1])
+    elif how == "wrong seed":
+        cells = lines[1].split(",")
+        cells[6] = str(int(cells[6]) + 1)
+        lines[1] = ",".join(cells)
+    return "\n".join(lines) + "\n"
+
+
+@pytest.fixture(scope="module")
+def finished_campaign(short_scenario, tmp_path_factory):
+    out = tmp_path_factory.mktemp("finished") / "c"
+    campaign(short_scenario, out, "--jobs", "2")
+    return out
+
+
+@pytest.mark.parametrize("how", ["renamed column", "missing column", "not a number",
+                                 "unknown controller", "twice", "wrong seed"])
+def test_a_damaged_csv_is_refused_in_one_line_and_left_as_it_is(short_scenario,
+                                                                 finished_campaign, tmp_path, how):
+    """Resuming from a campaign.csv that is not what the runs wrote used to raise KeyError or
+    ValueError, or with an unknown controller print 'resuming: 10 of 9', rewrite the CSV with the
+    junk row and crash. Now: one line naming the line and column, exit 1, the CSV untouched."""
+    import shutil
+    out = tmp_path / "c"
+    shutil.copytree(finished_campaign, out)
+    text = damaged((out / "campaign.csv").read_text(), how)
+    (out / "campaign.csv").write_text(text)
+    result = subprocess.run([str(ROOT / "caves"), "campaign", str(short_scenario), "--trials", "3",
+                             "--seed", "5", "--out", str(out)],
+                            capture_output=True, text=True, timeout=120)
+    lines = result.stderr.strip().splitlines()
+    assert result.returncode == 1 and len(lines) == 1, result.stdout + result.stderr
+    assert "campaign.csv" in lines[0] and "Traceback" not in result.stderr
+    assert "resuming" not in result.stdout
+    assert (out / "campaign.csv").read_text() == text
+
+
+def test_more_jobs_than_runs_start_no_more_workers_than_runs(short_scenario, tmp_path):
+    """--jobs 1000 --trials 1 forked 1,000 workers (3.7 GB, 52 s) for 3 runs."""
+    result = subprocess.run([str(ROOT / "caves"), "campaign", str(short_scenario), "--trials", "1",
+                             "--jobs", "1000", "--out", str(tmp_path / "c")],
+                            capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "--jobs 1000: 3 local workers (3 runs to do" in result.stdout
+    assert len(rows(tmp_path / "c")) == 3

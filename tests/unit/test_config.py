@@ -76,7 +76,7 @@ def test_unreadable_and_invalid_files(tmp_path):
 
 def test_an_alias_bomb_in_tag_size_is_refused_at_once(tmp_path):
     """vet.yaml's tag_size_m as a 9^9-string alias bomb: refused by its expanded size."""
-    from test_scenario import BOMB
+    from hostile import BOMB
     text = (ROOT / "config" / "vet.yaml").read_text()
     lines = [line for line in text.splitlines() if not line.startswith("tag_size_m:")]
     path = tmp_path / "vet.yaml"

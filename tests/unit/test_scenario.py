@@ -9,6 +9,7 @@ from caves_sim.scenario import load_scenario, parse_scenario
 from caves_sim.sim_config import parse_sim_config
 
 from conftest import ROOT, assert_refused
+from hostile import BOMB
 
 SCENARIOS = sorted((ROOT / "config" / "scenarios").glob("*.yaml"))
 
@@ -86,16 +87,6 @@ def test_thruster_direction_must_be_a_unit_vector(sim_tree):
         parse_sim_config(sim_tree)
 
 
-BOMB = """
-a: &a ["lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol"]
-b: &b [*a, *a, *a, *a, *a, *a, *a, *a, *a]
-c: &c [*b, *b, *b, *b, *b, *b, *b, *b, *b]
-d: &d [*c, *c, *c, *c, *c, *c, *c, *c, *c]
-e: &e [*d, *d, *d, *d, *d, *d, *d, *d, *d]
-f: &f [*e, *e, *e, *e, *e, *e, *e, *e, *e]
-g: &g [*f, *f, *f, *f, *f, *f, *f, *f, *f]
-h: &h [*g, *g, *g, *g, *g, *g, *g, *g, *g]
-"""
 
 
 @pytest.mark.parametrize("key", ["description", "seed", "name", "duration"])

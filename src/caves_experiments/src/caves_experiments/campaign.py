@@ -17,6 +17,9 @@ import argparse
 import csv
 import json
 import math
+import multiprocessing
+import os
+import signal
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -28,9 +31,16 @@ import yaml
 
 from caves_analysis.metrics import MetricParams, metrics_of
 from caves_common.config import parse_config
-from caves_common.validation import ConfigError, load_yaml
+from caves_common.validation import ConfigError, brief, load_yaml
 from caves_experiments.inprocess import run_data_of
-from caves_experiments.runner import ROOT, RunError, run
+from caves_experiments.runner import (
+    ROOT,
+    RunError,
+    Terminated,
+    prepare_out,
+    run,
+    terminating_signals,
+)
 from caves_sim import closed_loop
 from caves_sim.scenario import load_scenario, parse_scenario
 from caves_sim.sim_config import load_sim_config
@@ -45,6 +55,10 @@ SIM_CONFIG = ROOT / "config" / "sim.yaml"
 FORCE_RANGE_N = (5.0, 25.0)
 FIELDS = ("trial", "controller", "force_n", "direction_rad", "time_s", "dropout_s", "seed",
           "formation_broken", "max_projected_distance_m", "recovery_time_s", "status")
+# Local workers: never more than the runs to do, nor than this many per core (a ros run is a
+# roscore and nine nodes; more at once only slows every one of them).
+JOBS_PER_CORE = 4
+MAX_TRIALS = 100_000   # 300,000 runs: beyond any campaign's need, bounded all the same
 
 
 def variants(base: Dict, trials: int, seed: int) -> List[Dict]:
@@ -192,34 +206,90 @@ def summary_lines(s: Dict[str, Dict]) -> List[str]:
 MANIFEST = "campaign.json"   # what a campaign directory holds: resumed only for the same one
 
 
-def _typed(row: Dict) -> Dict:
-    """A campaign.csv row read back with the types the runs gave it."""
+def _typed(row: Dict, where: str) -> Dict:
+    """A campaign.csv row read back with the types the runs gave it; a value that is not what a
+    run writes is a ConfigError naming the row and the column."""
+    def value(key: str, kind, optional: bool = False):
+        text = row[key]
+        if optional and text == "":
+            return None
+        try:
+            number = kind(text)
+        except (TypeError, ValueError):
+            number = None
+        if number is None or (kind is float and not math.isfinite(number)):
+            raise ConfigError("%s, column %s: %s is not a%s %s" % (
+                where, key, brief(text), "n" if kind is int else "",
+                "integer" if kind is int else "finite number"))
+        return number
+
     out = dict(row)
+    if row["controller"] not in LABELS:
+        raise ConfigError("%s, column controller: %s is not one of %s"
+                          % (where, brief(row["controller"]), ", ".join(LABELS)))
     for key in ("trial", "seed"):
-        out[key] = int(row[key])
+        out[key] = value(key, int)
     for key in ("force_n", "direction_rad", "time_s", "dropout_s"):
-        out[key] = float(row[key])
-    if row["status"] == "ok":
-        out["formation_broken"] = row["formation_broken"] == "True"
-        out["max_projected_distance_m"] = float(row["max_projected_distance_m"])
-        out["recovery_time_s"] = float(row["recovery_time_s"]) if row["recovery_time_s"] else None
+        out[key] = value(key, float)
+    if row["formation_broken"] not in ("True", "False"):
+        raise ConfigError("%s, column formation_broken: %s is not True or False"
+                          % (where, brief(row["formation_broken"])))
+    out["formation_broken"] = row["formation_broken"] == "True"
+    out["max_projected_distance_m"] = value("max_projected_distance_m", float)
+    out["recovery_time_s"] = value("recovery_time_s", float, optional=True)
     return out
 
 
-def _resume(out: Path, manifest: Dict) -> List[Dict]:
+def _resume(out: Path, manifest: Dict, trees: List[Dict]) -> List[Dict]:
     """The finished runs of the same campaign already in ``out`` (none for a new directory); a
-    directory holding another campaign is refused rather than mixed."""
+    directory holding another campaign is refused rather than mixed, and so is a campaign.csv
+    that is not what the runs wrote (columns, values, controllers, a trial's seed, a run twice):
+    nothing is resumed from it, nor is it rewritten."""
     path, csv_path = out / MANIFEST, out / "campaign.csv"
     if path.exists():
         if json.loads(path.read_text()) != manifest:
             raise ConfigError("%s holds another campaign (scenario or seed differ): choose "
                               "another --out" % out)
         if csv_path.exists():
-            with open(csv_path, newline="") as stream:
-                return [_typed(r) for r in csv.DictReader(stream) if r["status"] == "ok"]
+            return _finished_rows(csv_path, trees)
     out.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n")
     return []
+
+
+def _finished_rows(csv_path: Path, trees: List[Dict]) -> List[Dict]:
+    """The rows of runs that finished (status ok) of the trials still asked for."""
+    fix = "; remove %s to run the campaign afresh" % csv_path
+    with open(csv_path, newline="") as stream:
+        reader = csv.DictReader(stream)
+        if tuple(reader.fieldnames or ()) != FIELDS:
+            raise ConfigError("%s: columns %s, expected %s%s" % (
+                csv_path, brief(reader.fieldnames), ", ".join(FIELDS), fix))
+        rows, seen = [], set()
+        for n, raw in enumerate(reader, start=2):
+            where = "%s line %d" % (csv_path, n)
+            if None in raw or None in raw.values():
+                raise ConfigError("%s: expected %d columns%s" % (where, len(FIELDS), fix))
+            if raw["status"] != "ok":
+                continue
+            try:
+                row = _typed(raw, where)
+            except ConfigError as error:
+                raise ConfigError("%s%s" % (error, fix)) from None
+            if not 0 <= row["trial"]:
+                raise ConfigError("%s, column trial: %d is negative%s" % (where, row["trial"], fix))
+            if row["trial"] >= len(trees):
+                continue                         # resumed with fewer trials: kept aside
+            if row["seed"] != trees[row["trial"]]["seed"]:
+                raise ConfigError("%s: trial %d has seed %d, this campaign's is %d%s" % (
+                    where, row["trial"], row["seed"], trees[row["trial"]]["seed"], fix))
+            key = (row["trial"], row["controller"])
+            if key in seen:
+                raise ConfigError("%s: trial %d %s is there twice%s" % (where, key[0], key[1],
+                                                                         fix))
+            seen.add(key)
+            rows.append(row)
+    return rows
 
 
 class _Pool:
@@ -234,12 +304,40 @@ class _Pool:
             self.client.wait_for_workers(1, timeout=120)
             self.executor = self.client.get_executor(pure=False)
         else:
-            self.executor = ProcessPoolExecutor(max_workers=jobs)
+            self.executor = ProcessPoolExecutor(max_workers=jobs, initializer=_worker_started)
 
-    def close(self) -> None:
+    def close(self, cancel: bool = False) -> None:
+        """With cancel (a signal, Ctrl-C): no new run starts, and each local worker is sent
+        SIGTERM, on which its run stops what it started (caves_experiments.runner)."""
+        if cancel:
+            self.executor.shutdown(wait=False, cancel_futures=True)
+            workers = multiprocessing.active_children()
+            for worker in workers:
+                worker.terminate()
+            for worker in workers:
+                worker.join(30.0)
+                if worker.is_alive():
+                    worker.kill()
         self.executor.shutdown(wait=True)
         if self.client is not None:
             self.client.close()
+
+
+def _worker_started() -> None:
+    """A local worker: SIGTERM stops its run cleanly (as it does ./caves run's), and Ctrl-C at
+    the terminal is left to the campaign, which then stops the workers."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, _terminated)
+
+
+def _terminated(signum: int, _frame) -> None:
+    raise Terminated(signum)
+
+
+def local_jobs(jobs: int, runs: int) -> int:
+    """The local workers for ``runs`` runs when ``jobs`` were asked: at most JOBS_PER_CORE per
+    core and never more than the runs (1,000 asked for 3 runs used to fork 1,000 workers)."""
+    return max(1, min(jobs, runs, JOBS_PER_CORE * (os.cpu_count() or 1)))
 
 
 def run_campaign(scenario: Path, trials: int, jobs: int, out: Path, seed: int = 1,
@@ -254,7 +352,7 @@ def run_campaign(scenario: Path, trials: int, jobs: int, out: Path, seed: int = 
     base = load_yaml(str(scenario), "scenario")
     parse_scenario(base)
     trees = variants(base, trials, seed)
-    rows = [r for r in _resume(out, {"scenario": base, "seed": seed}) if r["trial"] < trials]
+    rows = _resume(out, {"scenario": base, "seed": seed}, trees)
     done: Set[Tuple[int, str]] = {(r["trial"], r["controller"]) for r in rows}
     if done:
         print("resuming: %d of %d runs already in %s" % (len(done), trials * len(LABELS),
@@ -264,9 +362,16 @@ def run_campaign(scenario: Path, trials: int, jobs: int, out: Path, seed: int = 
         writer = csv.DictWriter(stream, fieldnames=FIELDS)
         writer.writeheader()
         writer.writerows(rows)
-    pool = _Pool(jobs, cluster)
+    to_run = trials * len(LABELS) - len(done)
+    workers = jobs if cluster else local_jobs(jobs, to_run)
+    if workers < jobs:
+        print("--jobs %d: %d local worker%s (%d run%s to do, at most %d per core)" % (
+            jobs, workers, "" if workers == 1 else "s", to_run, "" if to_run == 1 else "s",
+            JOBS_PER_CORE), flush=True)
+    pool = _Pool(workers, cluster)
     jobs_of = {}
     started = time.monotonic()
+    cancelled = True
     try:
         for i, tree in enumerate(trees):
             trial_dir = out / "trials" / ("trial_%03d" % i)
@@ -298,8 +403,9 @@ def run_campaign(scenario: Path, trials: int, jobs: int, out: Path, seed: int = 
                     row["status"] if row["status"] != "ok" else
                     ("broken" if row["formation_broken"] else "kept"),
                     elapsed / n * (len(jobs_of) - n)), flush=True)
+        cancelled = False
     finally:
-        pool.close()
+        pool.close(cancel=cancelled)
     rows.sort(key=lambda r: (r["trial"], list(LABELS).index(r["controller"])))
     with open(csv_path, "w", newline="") as stream:
         writer = csv.DictWriter(stream, fieldnames=FIELDS)
@@ -327,15 +433,24 @@ def parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     args = parser().parse_args(argv)
-    if args.trials < 1 or args.jobs < 1:
-        print("caves campaign: --trials and --jobs must be >= 1", file=sys.stderr)
+    if not 1 <= args.trials <= MAX_TRIALS or args.jobs < 1:
+        print("caves campaign: --trials must be in [1, %d] and --jobs >= 1" % MAX_TRIALS,
+              file=sys.stderr)
         return 2
     try:
-        rows, result = run_campaign(args.scenario, args.trials, args.jobs, args.out, args.seed,
-                                    args.engine, args.cluster)
-    except (ConfigError, OSError) as error:
+        with terminating_signals():
+            rows, result = run_campaign(args.scenario, args.trials, args.jobs,
+                                        prepare_out(args.out), args.seed, args.engine,
+                                        args.cluster)
+    except (ConfigError, OSError, RunError) as error:
         print("caves campaign: %s" % error, file=sys.stderr)
         return 1
+    except KeyboardInterrupt as stop:
+        signum = stop.signum if isinstance(stop, Terminated) else signal.SIGINT
+        print("caves campaign: stopped by %s; its workers were stopped, the finished runs are "
+              "in %s (rerun to resume)" % (signal.Signals(signum).name,
+                                           args.out / "campaign.csv"), file=sys.stderr)
+        return 128 + signum
     print("\n".join(summary_lines(result)))
     failed = [r for r in rows if r["status"] != "ok"]
     for r in failed:

@@ -4,9 +4,14 @@ Starts roscore on a free port, roslaunches launch/sim.launch on it (the physics 
 robots' stacks), records DIR/run.bag, checks that the bag holds every frame of every analysed
 topic (and otherwise exits non-zero naming the topic, the missing frames and the first gap, with
 no metrics.json), writes DIR/metrics.json from the bag (caves_analysis) and stops every process it
-started, also on failure or Ctrl-C. Logs go to DIR/logs/.
+started, also on failure, Ctrl-C, SIGTERM or SIGHUP. Logs go to DIR/logs/.
+
+A run that does not finish leaves no metrics.json and no run.bag: its bag, closed (reindexed if
+a node was killed), is DIR/run.partial.bag. Only one run at a time may use a DIR (a lock file,
+DIR/.lock); a second one is refused naming the first one's pid.
 """
 import argparse
+import fcntl
 import json
 import os
 import signal
@@ -16,19 +21,20 @@ import sys
 import time
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Dict, Iterator, Optional, Sequence, Tuple
+from typing import IO, Dict, Iterator, Optional, Sequence, Set, Tuple
 
 import numpy as np
 import rosgraph
 
 from caves_analysis.analysis import analysis_of
+from caves_analysis.bagio import BagError
 from caves_analysis.metrics import MetricParams, metrics_of
 from caves_analysis.pairing import check_frames
 from caves_analysis.run_data import RunData, Topics
-from caves_common.config import ROBOTS, load_config
+from caves_common.config import ROBOTS, VetConfig, load_config
 from caves_common.validation import ConfigError
 from caves_control.controller import CONTROLLERS
-from caves_sim.scenario import load_scenario
+from caves_sim.scenario import Scenario, load_scenario
 from caves_sim.sim_config import load_sim_config
 from caves_sim.world import check_in_tank
 
@@ -39,6 +45,97 @@ class RunError(RuntimeError):
     pass
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM or SIGHUP, raised in the main thread so that every finally stops what it
+    started (as for Ctrl-C); ``signum`` gives the exit status 128 + signum."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+@contextmanager
+def terminating_signals() -> Iterator[None]:
+    """SIGTERM and SIGHUP raise Terminated once; a second signal while cleaning up is ignored,
+    so the cleanup itself is never cut short."""
+    raised: list = []
+
+    def handler(signum, _frame) -> None:
+        if not raised:
+            raised.append(signum)
+            raise Terminated(signum)
+
+    previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGTERM, signal.SIGHUP)}
+    try:
+        yield
+    finally:
+        for sig, old in previous.items():
+            signal.signal(sig, old)
+
+
+def prepare_out(out: Path, what: str = "--out") -> Path:
+    """The output directory, made if needed; a file, or a directory that cannot be written, is a
+    RunError in one line."""
+    if out.exists() and not out.is_dir():
+        raise RunError("%s %s is a file, not a directory" % (what, out))
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise RunError("%s %s cannot be created: %s" % (what, out, error.strerror or error))
+    if not os.access(out, os.W_OK | os.X_OK):
+        raise RunError("%s %s is not writable" % (what, out))
+    return out
+
+
+@contextmanager
+def exclusive(out: Path) -> Iterator[None]:
+    """Hold DIR/.lock for the run: a second run on the same DIR is refused, not mixed in (two
+    used to die with a BagError traceback each, both runs lost)."""
+    path = out / ".lock"
+    stream: IO[str] = open(path, "a+")
+    try:
+        try:
+            fcntl.flock(stream, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            stream.seek(0)
+            holder = stream.read().strip() or "unknown"
+            raise RunError("%s is in use by another run (pid %s): choose another --out"
+                           % (out, holder)) from None
+        stream.seek(0)
+        stream.truncate()
+        stream.write("%d\n" % os.getpid())
+        stream.flush()
+        yield
+    finally:
+        stream.close()
+
+
+def write_atomically(path: Path, text: str) -> None:
+    """path holds the whole text or is absent: never half of it."""
+    partial = path.with_name(path.name + ".partial")
+    partial.write_text(text)
+    os.replace(partial, path)
+
+
+def keep_partial_bag(bag: Path) -> Optional[Path]:
+    """The bag of a run that did not finish, closed and renamed run.partial.bag so that it never
+    passes for a whole run's; reindexed if a killed node left it unindexed. None if no bag."""
+    if not bag.exists():
+        return None
+    import rosbag
+    try:
+        rosbag.Bag(str(bag)).close()
+    except rosbag.ROSBagUnindexedException:
+        with rosbag.Bag(str(bag), "a", allow_unindexed=True) as damaged:
+            for _ in damaged.reindex():
+                pass
+    except (rosbag.ROSBagException, OSError, ValueError):
+        pass   # unreadable: kept as it is, named partial all the same
+    partial = bag.with_name("run.partial.bag")
+    os.replace(bag, partial)
+    return partial
+
+
 def free_port(kind: int = socket.SOCK_STREAM) -> int:
     """A free loopback port, TCP (the master) or UDP (socket.SOCK_DGRAM: MAVLink)."""
     with socket.socket(socket.AF_INET, kind) as s:
@@ -46,20 +143,62 @@ def free_port(kind: int = socket.SOCK_STREAM) -> int:
         return s.getsockname()[1]
 
 
+def _proc_stat(pid: int) -> Optional[Tuple[int, str]]:
+    """(parent pid, start time) of a live process, from /proc/PID/stat; None if it is gone."""
+    try:
+        stat = Path("/proc/%d/stat" % pid).read_text()
+    except OSError:
+        return None
+    fields = stat[stat.rindex(")") + 2:].split()
+    return int(fields[1]), fields[19]
+
+
+def descendants(pid: int) -> Dict[int, str]:
+    """Every live process below pid, with its start time (so that a pid reused later is never
+    mistaken for it), whatever session or group it put itself in."""
+    children: Dict[int, Set[int]] = {}
+    started: Dict[int, str] = {}
+    for entry in Path("/proc").iterdir():
+        stat = _proc_stat(int(entry.name)) if entry.name.isdigit() else None
+        if stat is not None:
+            children.setdefault(stat[0], set()).add(int(entry.name))
+            started[int(entry.name)] = stat[1]
+    found: Dict[int, str] = {}
+    todo = [pid]
+    while todo:
+        for child in children.get(todo.pop(), ()):
+            if child not in found:
+                found[child] = started[child]
+                todo.append(child)
+    return found
+
+
 def _stop(process: Optional[subprocess.Popen], grace_s: float = 10.0) -> None:
-    """SIGINT to the process group (roslaunch and rosbag close cleanly), then SIGTERM, SIGKILL."""
-    if process is None or process.poll() is not None:
+    """SIGINT to the process group (roslaunch and rosbag close cleanly), then SIGTERM, SIGKILL;
+    then SIGKILL to any descendant still alive (roslaunch puts each node in a group of its own,
+    and a node it could not stop in time would outlive it)."""
+    if process is None:
         return
+    below = descendants(process.pid) if process.poll() is None else {}
     for sig, wait in ((signal.SIGINT, grace_s), (signal.SIGTERM, 3.0), (signal.SIGKILL, 3.0)):
+        if process.poll() is not None:
+            break
         try:
             os.killpg(process.pid, sig)
         except ProcessLookupError:
-            return
+            break
         try:
             process.wait(wait)
-            return
+            break
         except subprocess.TimeoutExpired:
             continue
+    for pid, start in below.items():
+        stat = _proc_stat(pid)
+        if stat is not None and stat[1] == start:
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
 
 
 @contextmanager
@@ -130,12 +269,13 @@ def run(scenario_path: Path, controller: str, out: Path, camera_mode: str = "",
     scenario = load_scenario(str(scenario_path))   # refuses a bad file before anything starts
     check_in_tank(scenario, load_sim_config(str(ROOT / "config" / "sim.yaml")))
     config = load_config(str(vet_config))
-    out.mkdir(parents=True, exist_ok=True)
+    prepare_out(out)
     logs = out / "logs"
     logs.mkdir(exist_ok=True)
     bag = out / "run.bag"
-    if bag.exists():
-        bag.unlink()
+    for stale in (bag, out / "run.partial.bag", out / "metrics.json"):
+        if stale.exists():
+            stale.unlink()
     mode = camera_mode or scenario.camera_mode
     started = time.monotonic()
     args = ["scenario:=%s" % scenario_path.resolve(), "controller:=%s" % controller,
@@ -147,18 +287,16 @@ def run(scenario_path: Path, controller: str, out: Path, camera_mode: str = "",
         real_time = True
         args += ["auv_fcu_port:=%d" % free_port(socket.SOCK_DGRAM),
                  "asv_fcu_port:=%d" % free_port(socket.SOCK_DGRAM)]
-    with ros_master(logs) as (env, master):
-        result = simulate(env, master, logs, args,
-                          scenario.duration * (1.5 if real_time else 1.0) + 300.0)
-    if not bag.exists():
-        raise RunError("no bag was recorded (log: %s)" % (logs / "launch.log"))
-    topics = Topics.of(config)
-    run_data = RunData.load(bag, topics)
-    verify_frames(run_data, topics, bag, result["frames"], result["camera_rate_hz"])
-    if figures_title is None:
-        metrics = metrics_of(run_data, MetricParams.of(config, scenario.break_distance_m))
-    else:
-        metrics = analysis_of(run_data, out, config, scenario.break_distance_m, figures_title)
+    finished = False
+    try:
+        with ros_master(logs) as (env, master):
+            result = simulate(env, master, logs, args,
+                              scenario.duration * (1.5 if real_time else 1.0) + 300.0)
+        metrics = _measured(bag, logs, config, scenario, result, out, figures_title)
+        finished = True
+    finally:
+        if not finished:
+            keep_partial_bag(bag)
     metrics.update({
         "scenario": scenario.name, "controller": controller, "camera_mode": mode,
         "wall_time_s": result["wall_time_s"],
@@ -169,8 +307,22 @@ def run(scenario_path: Path, controller: str, out: Path, camera_mode: str = "",
     for key in ("fcu_inactive_frames", "fcu_ignored_setpoints"):
         if key in result:
             metrics[key] = result[key]
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    write_atomically(out / "metrics.json", json.dumps(metrics, indent=2) + "\n")
     return metrics
+
+
+def _measured(bag: Path, logs: Path, config: VetConfig, scenario: Scenario, result: Dict,
+              out: Path, figures_title: Optional[str]) -> Dict:
+    """The metrics (and with a title the full analysis) of a finished simulation's bag, once it
+    holds every frame of every analysed topic; RunError otherwise."""
+    if not bag.exists():
+        raise RunError("no bag was recorded (log: %s)" % (logs / "launch.log"))
+    topics = Topics.of(config)
+    run_data = RunData.load(bag, topics)
+    verify_frames(run_data, topics, bag, result["frames"], result["camera_rate_hz"])
+    if figures_title is None:
+        return metrics_of(run_data, MetricParams.of(config, scenario.break_distance_m))
+    return analysis_of(run_data, out, config, scenario.break_distance_m, figures_title)
 
 
 def parser() -> argparse.ArgumentParser:
@@ -191,14 +343,22 @@ def parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     args = parser().parse_args(argv)
     try:
-        m = run(args.scenario, args.controller, args.out, args.camera_mode, args.real_time,
-                fcu=args.fcu, vet_config=args.config)
-    except (ConfigError, RunError) as error:
-        print("caves run: %s" % error, file=sys.stderr)
+        with terminating_signals():
+            with exclusive(prepare_out(args.out)):
+                m = run(args.scenario, args.controller, args.out, args.camera_mode,
+                        args.real_time, fcu=args.fcu, vet_config=args.config)
+    except (BagError, ConfigError, RunError, ValueError) as error:
+        partial = args.out / "run.partial.bag"
+        print("caves run: %s%s" % (error, " (the bag is kept as %s)" % partial
+                                   if partial.exists() else ""), file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
-        print("caves run: interrupted; every process it started was stopped", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as stop:
+        signum = stop.signum if isinstance(stop, Terminated) else signal.SIGINT
+        partial = args.out / "run.partial.bag"
+        print("caves run: stopped by %s; every process it started was stopped, no metrics "
+              "written%s" % (signal.Signals(signum).name, ", the bag so far is %s" % partial
+                             if partial.exists() else ""), file=sys.stderr)
+        return 128 + signum
     recovery = "-" if m["recovery_time_s"] is None else "%.1f s" % m["recovery_time_s"]
     print("%s %s: max distance %.3f m, formation %s, recovery %s, %.1f s simulated at %.1fx "
           "real time -> %s" % (m["scenario"], m["controller"], m["max_projected_distance_m"],

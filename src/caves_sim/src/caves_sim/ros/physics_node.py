@@ -312,10 +312,16 @@ class PhysicsNode:
             counts = dict(self.cmd_count)
         self.publish_frame(stamp)
         t = stamp.to_sec()
+        deadline = time.monotonic() + self.timeout
         with self.cond:
-            ok = self.cond.wait_for(lambda: all(
-                self.answered[r] >= t - 1e-9 and self.cmd_count[r] > counts[r] for r in ROBOTS),
-                timeout=self.timeout)
+            # in slices, so that a shutdown (Ctrl-C, SIGTERM) is seen within 0.1 s, not after
+            # the whole timeout (12.6 s to stop, before)
+            while not (ok := all(self.answered[r] >= t - 1e-9 and self.cmd_count[r] > counts[r]
+                                 for r in ROBOTS)):
+                left = deadline - time.monotonic()
+                if left <= 0.0 or rospy.is_shutdown():
+                    break
+                self.cond.wait(min(left, 0.1))
             commands = dict(self.commands)
         if not ok:
             rospy.logwarn_throttle(5.0, "physics: frame at %.3f s not answered by both "
@@ -337,6 +343,15 @@ class PhysicsNode:
         self.recorder.close()
 
     def run(self) -> None:
+        """The run; the bag is closed on every way out (a shutdown mid-run included), so it is
+        always indexed and readable."""
+        try:
+            self._run()
+        finally:
+            if self.recorder is not None:
+                self.recorder.close()
+
+    def _run(self) -> None:
         self.wait_for_stacks()
         self.wait_for_mission()
         # Everything made so far (modules, message classes, the world) lives for the run: frozen,
