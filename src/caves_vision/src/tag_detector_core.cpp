@@ -140,7 +140,9 @@ TagDetectorCore::~TagDetectorCore() = default;
 
 void TagDetectorCore::set_camera(const Camera& camera) {
   camera_ = camera;
-  has_camera_ = camera.fx > 0.0 && camera.fy > 0.0;
+  has_camera_ = camera.fx > 0.0 && camera.fy > 0.0 && std::isfinite(camera.fx) &&
+                std::isfinite(camera.fy) && std::isfinite(camera.cx) && std::isfinite(camera.cy) &&
+                camera.width > 0 && camera.height > 0;
 }
 
 bool TagDetectorCore::accepted(int id, float margin, int hamming) const {
@@ -182,7 +184,7 @@ void TagDetectorCore::search(const GrayView& image, int x0, int y0, int w, int h
     }
     fill_geometry(d);
     if (duplicate(d)) continue;
-    if (params_.estimate_pose && has_camera_) {
+    if (pose_) {
       // estimate_tag_pose works in libapriltag's pixel convention: shift the detection into the
       // full image first.
       for (int k = 0; k < 4; ++k) {
@@ -211,6 +213,11 @@ void TagDetectorCore::search(const GrayView& image, int x0, int y0, int w, int h
 const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
   detections_.clear();
   stats_ = FrameStats{};
+  // Intrinsics calibrated at another size would give a pose at the wrong distance (half of it
+  // for 640x480 intrinsics on 1280x720 images): no pose then, and the frame says why.
+  const bool sized = camera_.width == image.width && camera_.height == image.height;
+  pose_ = params_.estimate_pose && has_camera_ && sized;
+  stats_.pose_refused = params_.estimate_pose && has_camera_ && !sized;
   if (!image.data || image.width <= 0 || image.height <= 0 || image.stride < image.width) {
     tracks_.clear();
     stats_.too_small = true;

@@ -54,7 +54,8 @@ class TagDetectorNodelet : public nodelet::Nodelet {
   double min_rate_ = 1.0, max_rate_ = 100.0;
   std::unique_ptr<diagnostic_updater::FrequencyStatus> input_rate_, detection_rate_;
   double time_sum_ms_ = 0.0, time_max_ms_ = 0.0;
-  int time_count_ = 0, skipped_ = 0, debug_images_ = 0, too_small_ = 0;
+  int time_count_ = 0, skipped_ = 0, debug_images_ = 0, too_small_ = 0, pose_refused_ = 0;
+  std::pair<int, int> camera_size_{0, 0};
 };
 
 namespace {
@@ -136,7 +137,10 @@ void TagDetectorNodelet::onInit() {
 void TagDetectorNodelet::on_camera_info(const sensor_msgs::CameraInfoConstPtr& msg) {
   std::lock_guard<std::mutex> lock(mutex_);
   const auto& K = msg->K;
-  if (K[0] > 0.0 && K[4] > 0.0) core_->set_camera({K[0], K[4], K[2], K[5]});
+  // the core ignores an uncalibrated (K zero), non-finite or sizeless one: no pose from it
+  core_->set_camera({K[0], K[4], K[2], K[5], static_cast<int>(msg->width),
+                     static_cast<int>(msg->height)});
+  camera_size_ = {static_cast<int>(msg->width), static_cast<int>(msg->height)};
 }
 
 bool TagDetectorNodelet::gray_view(const sensor_msgs::Image& msg, GrayView& view) {
@@ -195,6 +199,13 @@ void TagDetectorNodelet::on_image(const sensor_msgs::ImageConstPtr& msg) {
                           view.height, caves_vision::kMinImageSidePx,
                           caves_vision::kMinDecimatedSidePx);
   }
+  if (core_->stats().pose_refused) {
+    ++pose_refused_;
+    NODELET_WARN_THROTTLE(5.0, "TagDetector: camera_info is for %dx%d images but this one is "
+                          "%dx%d: no pose (calibrate the camera at this size, or publish its "
+                          "camera_info)", camera_size_.first, camera_size_.second, view.width,
+                          view.height);
+  }
   caves_msgs::TagDetectionArrayPtr out(new caves_msgs::TagDetectionArray);
   out->header = msg->header;
   out->image_width = msg->width;
@@ -249,8 +260,9 @@ void TagDetectorNodelet::processing_status(diagnostic_updater::DiagnosticStatusW
   status.add("skipped frames (bad encoding or size)", skipped_);
   status.add("debug images", debug_images_);
   status.add("frames too small for a tag", too_small_);
+  status.add("frames without pose (camera_info of another size)", pose_refused_);
   time_sum_ms_ = time_max_ms_ = 0.0;
-  time_count_ = skipped_ = debug_images_ = too_small_ = 0;
+  time_count_ = skipped_ = debug_images_ = too_small_ = pose_refused_ = 0;
 }
 
 }  // namespace caves_vision

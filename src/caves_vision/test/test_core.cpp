@@ -219,13 +219,43 @@ TEST(Pose, TranslationFromARenderedPinholeView) {
   p.estimate_pose = true;
   p.tag_size_m = size;
   TagDetectorCore core(p);
-  core.set_camera({fx, fx, cx, cy});
+  core.set_camera({fx, fx, cx, cy, image.cols, image.rows});
   const auto& ds = core.detect(caves_test::view(image));
   ASSERT_EQ(ds.size(), 1u);
   ASSERT_TRUE(ds[0].has_pose);
+  EXPECT_FALSE(core.stats().pose_refused);
   EXPECT_NEAR(ds[0].translation[0], x, 0.005);
   EXPECT_NEAR(ds[0].translation[1], y, 0.005);
   EXPECT_NEAR(ds[0].translation[2], z, 0.02);
+}
+
+TEST(Pose, NoneFromIntrinsicsOfAnotherImageSize) {
+  // camera_info of 640x480 with 1280x720 images gave half the distance, silently.
+  const double fx = 533.0;
+  cv::Mat image = caves_test::blank(128, 1280, 720);
+  caves_test::draw_tag(image, 4, caves_test::square(639.5, 359.5, 80.0));
+  DetectorParams p = untracked();
+  p.estimate_pose = true;
+  TagDetectorCore core(p);
+  core.set_camera({fx, fx, 319.5, 239.5, 640, 480});
+  const auto& ds = core.detect(caves_test::view(image));
+  ASSERT_EQ(ds.size(), 1u);
+  EXPECT_FALSE(ds[0].has_pose);
+  EXPECT_TRUE(core.stats().pose_refused);
+  using caves_vision::Camera;
+  for (const Camera& bad : {Camera{fx, fx, 639.5, 359.5, 0, 0},
+                            Camera{std::nan(""), fx, 639.5, 359.5, 1280, 720},
+                            Camera{0.0, 0.0, 0.0, 0.0, 1280, 720}}) {
+    core.set_camera(bad);  // sizeless, non-finite or uncalibrated: ignored, never a pose
+    const auto& again = core.detect(caves_test::view(image));
+    ASSERT_EQ(again.size(), 1u);
+    EXPECT_FALSE(again[0].has_pose);
+  }
+  core.set_camera({fx, fx, 639.5, 359.5, 1280, 720});
+  const auto& sized = core.detect(caves_test::view(image));
+  ASSERT_EQ(sized.size(), 1u);
+  ASSERT_TRUE(sized[0].has_pose);
+  EXPECT_NEAR(sized[0].translation[2], fx * 0.15 / 80.0, 0.03);
 }
 
 // ---- The AprilTag library's own photographs (tests/data/apriltag-upstream, CC BY-SA 2.0) ----

@@ -48,8 +48,11 @@ struct DetectorParams {
 // Returns an empty string if the parameters are valid, else what is wrong, naming the parameter.
 std::string validate(const DetectorParams& params);
 
+// Pinhole intrinsics, valid for images of width x height only (sensor_msgs/CameraInfo): a pose
+// from intrinsics of another size scales the distance by the size ratio.
 struct Camera {
   double fx = 0.0, fy = 0.0, cx = 0.0, cy = 0.0;
+  int width = 0, height = 0;
 };
 
 struct Detection {
@@ -74,6 +77,7 @@ struct FrameStats {
   bool full_frame = false;   // whether the full frame was searched
   double roi_area_px = 0.0;  // pixels covered by the windows
   bool too_small = false;    // the image cannot hold a tag: not searched (no libapriltag call)
+  bool pose_refused = false; // estimate_pose, but the camera is for another image size: no pose
 };
 
 // The smallest image side that can hold a tag36h11 with its white margin (10 cells of at least
@@ -91,6 +95,7 @@ class TagDetectorCore {
   TagDetectorCore(const TagDetectorCore&) = delete;
   TagDetectorCore& operator=(const TagDetectorCore&) = delete;
 
+  // Ignored (no pose) unless fx, fy > 0, cx, cy finite and width, height > 0.
   void set_camera(const Camera& camera);
   // Detections in this frame; the reference stays valid until the next call.
   const std::vector<Detection>& detect(const GrayView& image);
@@ -118,6 +123,7 @@ class TagDetectorCore {
   FrameStats stats_;
   Camera camera_;
   bool has_camera_ = false;
+  bool pose_ = false;  // this frame's: estimate_pose with a camera of the image's size
 };
 
 }  // namespace caves_vision
