@@ -66,8 +66,12 @@ def path(points):
 def write_run(bag: Path, t: Sequence[float], auv_xy: np.ndarray, asv_xy: np.ndarray,
               los_auv: Sequence[bool], los_asv: Sequence[bool], force_auv: Sequence[float],
               speed_auv: Sequence[float], goal: Optional[Sequence[float]] = None,
-              skip: Sequence[str] = (), holes: Optional[Dict[str, np.ndarray]] = None) -> Path:
-    """holes: topic -> boolean mask over t of the samples that topic loses."""
+              skip: Sequence[str] = (), holes: Optional[Dict[str, np.ndarray]] = None,
+              restamp: Optional[Dict[str, np.ndarray]] = None,
+              repeat: Optional[Dict[str, np.ndarray]] = None) -> Path:
+    """holes: topic -> boolean mask over t of the samples that topic loses; restamp: topic ->
+    the header stamps of its samples (instead of t); repeat: topic -> boolean mask of the samples
+    written twice."""
     topics = {
         "/sim/auv/ground_truth": "nav_msgs/msg/Odometry",
         "/sim/asv/ground_truth": "nav_msgs/msg/Odometry",
@@ -85,8 +89,13 @@ def write_run(bag: Path, t: Sequence[float], auv_xy: np.ndarray, asv_xy: np.ndar
             if i is not None and holes and topic in holes and holes[topic][i]:
                 return
             if topic in conns:
-                writer.write(conns[topic], int(stamp * 1e9),
-                             STORE.serialize_ros1(msg, topics[topic]))
+                raw = STORE.serialize_ros1(msg, topics[topic])
+                for _ in range(2 if i is not None and repeat and topic in repeat
+                               and repeat[topic][i] else 1):
+                    writer.write(conns[topic], int(stamp * 1e9), raw)
+
+        def at(topic, i):
+            return float(restamp[topic][i]) if restamp and topic in restamp else t[i]
 
         if goal is not None:
             put("/mallard/path", 0.0, path([goal]))
@@ -95,8 +104,10 @@ def write_run(bag: Path, t: Sequence[float], auv_xy: np.ndarray, asv_xy: np.ndar
                                                       speed_auv[i]), i)
             put("/sim/asv/ground_truth", ti, odometry(ti, asv_xy[i, 0], asv_xy[i, 1], 0.0), i)
             put("/sim/auv/disturbance", ti, wrench(ti, force_auv[i]), i)
-            put("/bluerov/tether_state", ti, tether_state(ti, bool(los_auv[i])), i)
-            put("/mallard/tether_state", ti, tether_state(ti, bool(los_asv[i])), i)
+            put("/bluerov/tether_state", ti,
+                tether_state(at("/bluerov/tether_state", i), bool(los_auv[i])), i)
+            put("/mallard/tether_state", ti,
+                tether_state(at("/mallard/tether_state", i), bool(los_asv[i])), i)
             put("/bluerov/cmd_vel", ti, twist(speed_auv[i]), i)
             put("/mallard/cmd_vel", ti, twist(0.0), i)
     return bag

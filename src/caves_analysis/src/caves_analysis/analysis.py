@@ -26,8 +26,15 @@ def analysis_of(run: RunData, out: Path, config: VetConfig, break_m: float = 0.6
 
 
 def analyze(bag: Path, out: Path, config_path: Path, break_m: float = 0.6, title: str = "") -> Dict:
+    """A simulated run's bag; one whose analysed topics have stamps out of order (duplicated
+    messages, a clock gone back: caves_analysis.pairing.order) is refused, no metrics written."""
     config = load_config(str(config_path))
-    metrics = analysis_of(RunData.load(bag, Topics.of(config)), out, config, break_m, title)
+    run = RunData.load(bag, Topics.of(config))
+    faulty = [c for c in run.coverage.values() if c.order.faults]
+    if faulty:
+        raise ValueError("%s: stamps out of order, no metrics written: %s"
+                         % (bag, "; ".join(c.describe() for c in faulty)))
+    metrics = analysis_of(run, out, config, break_m, title)
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
     return metrics
 

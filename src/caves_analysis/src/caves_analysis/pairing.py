@@ -8,6 +8,10 @@ Never by position in a list: one lost message would shift every later pair.
   interpolated or carried across a hole.
 - A *gap* is a pair of consecutive stamps further apart than GAP_FACTOR times the topic's nominal
   period (the median interval): one lost frame of a 30 Hz topic is a gap.
+- A topic is *out of order* where, in bag order, a stamp repeats one already seen (a duplicated
+  message) or lies more than BACK_FACTOR periods before the latest one (a clock or recorder
+  fault; a neighbour stamped a fraction of a period earlier, as a watchdog's state may be, is
+  not). Pairing by stamp cannot be trusted on such a topic: the analysis refuses it.
 """
 from dataclasses import dataclass, field
 from typing import Dict, List, Optional, Tuple
@@ -15,6 +19,7 @@ from typing import Dict, List, Optional, Tuple
 import numpy as np
 
 GAP_FACTOR = 1.5
+BACK_FACTOR = 0.5
 LISTED_GAPS = 20   # metrics.json lists at most this many gaps of a topic (and counts them all)
 
 
@@ -77,6 +82,40 @@ class Gap:
                 "length_s": round(self.before_s - self.after_s, 6), "missing": self.missing}
 
 
+@dataclass(frozen=True)
+class Order:
+    """Where a topic's stamps, in bag order, are not a time series."""
+    duplicated: int = 0                 # stamps seen before (to the nanosecond)
+    backwards: int = 0                  # stamps over BACK_FACTOR periods before the latest
+    first_s: Optional[float] = None     # the first such stamp
+
+    @property
+    def faults(self) -> int:
+        return self.duplicated + self.backwards
+
+    def describe(self) -> str:
+        return "%d duplicated and %d going back in time, the first at t = %.3f s" % (
+            self.duplicated, self.backwards, self.first_s if self.first_s is not None else 0.0)
+
+
+def order(t: np.ndarray, nominal_s: Optional[float]) -> Order:
+    """The order faults of a stamp series in bag order (see the module's docstring)."""
+    ns = to_ns(t[np.isfinite(t)]) if len(t) else np.zeros(0, dtype=np.int64)
+    if len(ns) < 2:
+        return Order()
+    _, first = np.unique(ns, return_index=True)
+    repeated = np.ones(len(ns), dtype=bool)
+    repeated[first] = False
+    latest = np.maximum.accumulate(ns)
+    back = np.zeros(len(ns), dtype=bool)
+    if nominal_s is not None and nominal_s > 0:
+        back[1:] = ns[1:] < latest[:-1] - int(BACK_FACTOR * nominal_s * 1e9)
+    repeated &= ~back                   # a stamp far behind the latest went back, even if seen
+    faulty = np.nonzero(repeated | back)[0]
+    return Order(int(repeated.sum()), int(back.sum()),
+                 float(ns[faulty[0]] * 1e-9) if len(faulty) else None)
+
+
 @dataclass
 class Coverage:
     """How complete one topic of a bag is."""
@@ -84,6 +123,7 @@ class Coverage:
     samples: int
     period_s: Optional[float]
     gaps: List[Gap] = field(default_factory=list)
+    order: Order = field(default_factory=Order)
 
     @property
     def missing(self) -> int:
@@ -92,9 +132,14 @@ class Coverage:
     def as_dict(self) -> Dict:
         return {"samples": self.samples, "period_s": self.period_s, "gaps": len(self.gaps),
                 "missing_samples": self.missing,
-                "gap_list": [g.as_dict() for g in self.gaps[:LISTED_GAPS]]}
+                "gap_list": [g.as_dict() for g in self.gaps[:LISTED_GAPS]],
+                "duplicated_stamps": self.order.duplicated,
+                "backward_stamps": self.order.backwards}
 
     def describe(self) -> str:
+        if self.order.faults:
+            return "%s: %d samples, stamps out of order: %s" % (self.topic, self.samples,
+                                                                 self.order.describe())
         if not self.gaps:
             return "%s: %d samples, no gaps" % (self.topic, self.samples)
         longest = max(self.gaps, key=lambda g: g.before_s - g.after_s)
@@ -116,9 +161,11 @@ def gaps(t: np.ndarray, nominal_s: Optional[float], factor: float = GAP_FACTOR) 
 
 
 def coverage(topic: str, t: np.ndarray, nominal_s: Optional[float] = None) -> Coverage:
-    """A topic's samples and gaps; the nominal period is the median interval unless given."""
+    """A topic's samples, gaps and order faults (t in bag order); the nominal period is the
+    median interval unless given."""
+    t = np.asarray(t, dtype=float)
     nominal = nominal_s if nominal_s is not None else period(t)
-    return Coverage(topic, int(len(t)), nominal, gaps(t, nominal))
+    return Coverage(topic, int(len(t)), nominal, gaps(t, nominal), order(t, nominal))
 
 
 def held_intervals(t: np.ndarray, nominal_s: Optional[float], factor: float = GAP_FACTOR

@@ -269,7 +269,15 @@ def run(scenario_path: Path, controller: str, out: Path, camera_mode: str = "",
     scenario = load_scenario(str(scenario_path))   # refuses a bad file before anything starts
     check_in_tank(scenario, load_sim_config(str(ROOT / "config" / "sim.yaml")))
     config = load_config(str(vet_config))
-    prepare_out(out)
+    with exclusive(prepare_out(out)):
+        return _locked_run(scenario_path, scenario, config, controller, out, camera_mode,
+                           real_time, figures_title, fcu, vet_config)
+
+
+def _locked_run(scenario_path: Path, scenario: Scenario, config: VetConfig, controller: str,
+                out: Path, camera_mode: str, real_time: bool, figures_title: Optional[str],
+                fcu: str, vet_config: Path) -> Dict:
+    """run() once its inputs are valid and it holds out/.lock."""
     logs = out / "logs"
     logs.mkdir(exist_ok=True)
     bag = out / "run.bag"
@@ -344,9 +352,8 @@ def main(argv=None) -> int:
     args = parser().parse_args(argv)
     try:
         with terminating_signals():
-            with exclusive(prepare_out(args.out)):
-                m = run(args.scenario, args.controller, args.out, args.camera_mode,
-                        args.real_time, fcu=args.fcu, vet_config=args.config)
+            m = run(args.scenario, args.controller, args.out, args.camera_mode, args.real_time,
+                    fcu=args.fcu, vet_config=args.config)
     except (BagError, ConfigError, RunError, ValueError) as error:
         partial = args.out / "run.partial.bag"
         print("caves run: %s%s" % (error, " (the bag is kept as %s)" % partial
