@@ -274,3 +274,35 @@ def test_a_telemetry_flood_from_the_fcu_is_republished_at_a_bounded_rate(config)
         bridge.spin_once(0.0)
     assert 0 < len(attitudes) <= 2 * bridge_config.attitude_rate_hz + 1
     assert len(depths) <= 2 * bridge_config.pressure_rate_hz + 1
+
+
+@FUZZ
+@given(st.lists(st.integers(1, 12), min_size=1, max_size=12), st.integers(1, 9),
+       st.sampled_from(["description", "seed", "duration", "perturbations", "mission"]))
+def test_alias_heavy_yaml_is_refused_by_its_expanded_size_or_parsed(widths, leaves, key):
+    """Levels of aliases, each level a list of `width` aliases of the one below: the loader
+    refuses exactly the trees over MAX_YAML_NODES nodes expanded, whatever key holds them, and
+    the scenario parser then refuses the rest with a bounded message."""
+    from caves_common.validation import MAX_YAML_NODES, load_yaml_text
+    lines = ["l0: &l0 [%s]" % ", ".join(["x"] * leaves)]
+    size = 1 + leaves
+    for i, width in enumerate(widths, start=1):
+        lines.append("l%d: &l%d [%s]" % (i, i, ", ".join(["*l%d" % (i - 1)] * width)))
+        size = 1 + width * size
+    lines.append("%s: *l%d" % (key, len(widths)))
+    text = "\n".join(lines) + "\n"
+    # the mapping, its len(widths) + 2 keys, every level (each a top-level value too) and key's
+    total, level = 1 + len(widths) + 2, 1 + leaves
+    total += level
+    for width in widths:
+        level = 1 + width * level
+        total += level
+    total += size
+    if total > MAX_YAML_NODES:
+        with pytest.raises(ConfigError, match="over the limit"):
+            load_yaml_text(text)
+        return
+    tree = load_yaml_text(text)
+    with pytest.raises(ConfigError) as refused:
+        parse_scenario(tree)
+    assert len(str(refused.value)) < 400
