@@ -4,7 +4,9 @@ process, measured on one roscore of our own. Prints and saves (out/bench/bridge.
 latency from publishing a cmd_vel to the first setpoint carrying it (it includes the wait for the
 bridge's next setpoint tick, 0 to 50 ms at 20 Hz by design; commands published at 23 Hz, so some
 are superseded before a tick and never sent, as on the robot), the setpoint rate and the jitter
-of its intervals, and the bridge process's CPU share."""
+of its intervals, and the bridge process's CPU share; then the same under a flood of FLOOD_HZ
+datagrams a second claiming the FCU's ids from another address (docs/security.md): the bridge's
+CPU share and the setpoints that still reached the FCU."""
 import json
 import os
 import socket
@@ -22,6 +24,7 @@ from caves_experiments.runner import _stop, free_port, ros_master
 
 ROOT = Path(__file__).resolve().parents[1]
 COMMANDS, PERIOD_S, STEP = 400, 0.0437, 1e-4   # 23 Hz: publish phases sweep the 20 Hz tick
+FLOOD_HZ, FLOOD_S = 20000, 3.0
 
 
 class Arrivals:
@@ -43,6 +46,25 @@ class Arrivals:
 def cpu_seconds(pid: int) -> float:
     fields = Path("/proc/%d/stat" % pid).read_text().rsplit(")", 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def flooded(port: int, pid: int, arrivals: Arrivals) -> dict:
+    """FLOOD_S of FLOOD_HZ heartbeats with the FCU's ids (1/1) from another socket."""
+    from pymavlink.dialects.v20 import common as mavlink
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    datagram = mavlink.MAVLink_heartbeat_message(12, 12, 0, 6 << 16, 4, 3).pack(
+        mavlink.MAVLink(None, srcSystem=1, srcComponent=1))
+    cpu0, wall0, first = cpu_seconds(pid), time.monotonic(), len(arrivals.setpoints)
+    sent = 0
+    while time.monotonic() - wall0 < FLOOD_S:
+        for _ in range(100):
+            sock.sendto(datagram, ("127.0.0.1", port))
+        sent += 100
+        time.sleep(max(0.0, wall0 + sent / FLOOD_HZ - time.monotonic()))
+    cpu, wall = cpu_seconds(pid) - cpu0, time.monotonic() - wall0
+    sock.close()
+    return {"datagrams_per_s": sent / wall, "bridge_cpu_percent": 100.0 * cpu / wall,
+            "setpoints_to_the_fcu_per_s": (len(arrivals.setpoints) - first) / wall}
 
 
 def main(out: Path) -> int:
@@ -94,6 +116,7 @@ def main(out: Path) -> int:
                 time.sleep(PERIOD_S)
             time.sleep(0.2)
             cpu, wall = cpu_seconds(pid) - cpu0, time.monotonic() - wall0
+            flood = flooded(port, pid, arrivals)
         finally:
             stop.set()
             server.join(2.0)
@@ -117,6 +140,7 @@ def main(out: Path) -> int:
         "setpoint_interval_ms": {"mean": float(np.mean(intervals)), "std": float(np.std(intervals)),
                                  "max": float(np.max(intervals))},
         "bridge_cpu_percent": 100.0 * cpu / wall,
+        "flood": flood,
     }
     out.write_text(json.dumps(result, indent=2) + "\n")
     print(json.dumps(result, indent=2))

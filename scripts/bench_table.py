@@ -62,6 +62,12 @@ def main(directory: str) -> None:
             r["setpoint_rate_hz"], r["setpoint_interval_ms"]["std"],
             r["setpoint_interval_ms"]["max"],
             r["bridge_cpu_percent"]))
+        f = r.get("flood")
+        if f:
+            print("\nunder a flood of %.0f datagrams/s with the FCU's ids from another address: "
+                  "bridge CPU %.1f %%, %.1f setpoints/s still reaching the FCU"
+                  % (f["datagrams_per_s"], f["bridge_cpu_percent"],
+                     f["setpoints_to_the_fcu_per_s"]))
 
 
 if __name__ == "__main__":

@@ -157,3 +157,37 @@ def test_more_jobs_than_runs_start_no_more_workers_than_runs(short_scenario, tmp
     assert result.returncode == 0, result.stdout + result.stderr
     assert "--jobs 1000: 3 local workers (3 runs to do" in result.stdout
     assert len(rows(tmp_path / "c")) == 3
+
+
+def test_sigterm_stops_a_campaign_whose_csv_then_resumes(short_scenario, tmp_path):
+    """A second campaign on the same --out meanwhile is refused (the two would mix their CSVs);
+    SIGTERM stops the workers and exits 143 in one line; the CSV it leaves is whole and the
+    same command resumes from it."""
+    import time
+    out = tmp_path / "c"
+    first = subprocess.Popen([str(ROOT / "caves"), "campaign", str(short_scenario), "--trials",
+                              "40", "--jobs", "2", "--seed", "5", "--out", str(out)],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 120.0
+        while not (out / "campaign.csv").exists() or len(rows(out)) < 3:
+            assert first.poll() is None and time.monotonic() < deadline, first.communicate()
+            time.sleep(0.2)
+        second = subprocess.run([str(ROOT / "caves"), "campaign", str(short_scenario),
+                                 "--trials", "40", "--seed", "5", "--out", str(out)],
+                                capture_output=True, text=True, timeout=120)
+        assert second.returncode == 1 and "in use by another run (pid %d)" % first.pid \
+            in second.stderr, second.stderr
+        first.send_signal(signal.SIGTERM)
+        _, stderr = first.communicate(timeout=120)
+    finally:
+        if first.poll() is None:
+            first.kill()
+    assert first.returncode == 143 and "stopped by SIGTERM" in stderr, stderr
+    assert stderr.strip().count("\n") == 0 and "Traceback" not in stderr
+    finished = rows(out)
+    assert 3 <= len(finished) < 120
+    resumed = subprocess.run([str(ROOT / "caves"), "campaign", str(short_scenario), "--trials",
+                              "2", "--seed", "5", "--out", str(out)],
+                             capture_output=True, text=True, timeout=300)
+    assert resumed.returncode == 0, resumed.stdout + resumed.stderr

@@ -7,11 +7,11 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-PURE = {"caves_common": ["angles", "validation", "config", "frames"],
+PURE = {"caves_common": ["angles", "validation", "config", "frames", "limits", "files"],
         "caves_control": ["connectivity", "controller", "planner", "rate", "recovery", "subtask",
                           "tag_geometry", "tether", "tether_law"],
         "caves_bridge": ["ned", "px4", "depth", "command_gate", "link_monitor", "bridge_config",
-                         "bridge", "fake_px4"]}
+                         "bridge", "fake_px4", "udp_pin"]}
 
 
 @pytest.mark.parametrize("package", sorted(PURE))

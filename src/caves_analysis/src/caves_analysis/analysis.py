@@ -11,6 +11,7 @@ from caves_analysis.metrics import MetricParams, metrics_of
 from caves_analysis.pnp import reconstruct_auv, reconstruction_error
 from caves_analysis.run_data import RunData, Topics
 from caves_common.config import VetConfig, load_config
+from caves_common.files import write_atomically
 
 
 def analysis_of(run: RunData, out: Path, config: VetConfig, break_m: float = 0.6,
@@ -35,7 +36,7 @@ def analyze(bag: Path, out: Path, config_path: Path, break_m: float = 0.6, title
         raise ValueError("%s: stamps out of order, no metrics written: %s"
                          % (bag, "; ".join(c.describe() for c in faulty)))
     metrics = analysis_of(run, out, config, break_m, title)
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    write_atomically(out / "metrics.json", json.dumps(metrics, indent=2) + "\n")
     return metrics
 
 
@@ -50,5 +51,5 @@ def analyze_field(bags, out: Path, config_path: Path, pose_topic: str,
                                           out / "field_overview.png", break_m),
                "tether": tether(run, out / "tether.png")}
     metrics["figures"] = {k: v.name for k, v in figures.items()}
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    write_atomically(out / "metrics.json", json.dumps(metrics, indent=2) + "\n")
     return metrics

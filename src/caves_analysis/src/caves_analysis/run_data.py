@@ -91,6 +91,8 @@ class RunData:
         per_frame = topics.per_frame
         s = read_topics(bag, per_frame + [topics.path],
                         required=list(topics.truth.values()) + list(topics.tether.values()))
+        for topic in topics.tether.values():
+            s[topic] = frame_answers(s[topic])
         truth = topics.truth
         iu, is_ = exact(s[truth["auv"]].stamps, s[truth["asv"]].stamps)
         if len(iu) < 2:
@@ -115,6 +117,15 @@ class RunData:
         return cls(t, position, velocity, force, tether, goal_of(s[topics.path]),
                    (pose.stamps, pose.messages), (detections.stamps, detections.messages), cover,
                    {topic: s[topic].stamps for topic in per_frame})
+
+
+def frame_answers(series: Series) -> Series:
+    """A tether state topic without the watchdog's STALE states: those answer no camera frame
+    (TetherEnd.update never gives STALE), though under simulated time they are stamped with the
+    clock, which stands at a frame's instant (at the start of a run with --fcu mavlink, before
+    the first detection array, the watchdog spoke at t = 0 beside frame 0's answer)."""
+    keep = [i for i, m in enumerate(series.messages) if m.mode != m.STALE]
+    return Series(series.topic, series.stamps[keep], [series.messages[i] for i in keep])
 
 
 def disturbance_at(t: np.ndarray, series: Series) -> np.ndarray:

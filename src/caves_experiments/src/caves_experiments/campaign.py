@@ -15,6 +15,7 @@ resume an interrupted campaign: finished runs are kept, not rerun.
 """
 import argparse
 import csv
+import io
 import json
 import math
 import multiprocessing
@@ -31,12 +32,14 @@ import yaml
 
 from caves_analysis.metrics import MetricParams, metrics_of
 from caves_common.config import parse_config
+from caves_common.files import write_atomically
 from caves_common.validation import ConfigError, brief, load_yaml
 from caves_experiments.inprocess import run_data_of
 from caves_experiments.runner import (
     ROOT,
     RunError,
     Terminated,
+    exclusive,
     prepare_out,
     run,
     terminating_signals,
@@ -112,7 +115,12 @@ def inprocess_metrics(scenario_file: Union[Path, Dict], label: str) -> Dict:
     return metrics_of(run_data_of(trace), MetricParams.of(config, scenario.break_distance_m))
 
 
+_running = False   # in a local worker: a run is under way (what SIGTERM must stop first)
+
+
 def _run_one(path: Union[Path, Dict], label: str, out: Path, engine: str = "inprocess") -> Dict:
+    global _running
+    _running = True
     try:
         if engine == "inprocess":
             m = inprocess_metrics(path, label)
@@ -125,6 +133,10 @@ def _run_one(path: Union[Path, Dict], label: str, out: Path, engine: str = "inpr
     except (RunError, ConfigError, ValueError) as error:
         return {"formation_broken": "", "max_projected_distance_m": "", "recovery_time_s": "",
                 "status": "failed: %s" % error}
+    except Terminated as stop:          # the run has stopped what it started: leave quietly
+        os._exit(128 + stop.signum)
+    finally:
+        _running = False
 
 
 def survival_plot(rows: List[Dict], path: Path, bins: int = 4) -> Path:
@@ -331,7 +343,11 @@ def _worker_started() -> None:
 
 
 def _terminated(signum: int, _frame) -> None:
-    raise Terminated(signum)
+    """A worker's SIGTERM: a run under way stops what it started (Terminated unwinds it); an
+    idle worker just leaves."""
+    if _running:
+        raise Terminated(signum)
+    os._exit(128 + signum)
 
 
 def local_jobs(jobs: int, runs: int) -> int:
@@ -349,6 +365,13 @@ def run_campaign(scenario: Path, trials: int, jobs: int, out: Path, seed: int = 
     if cluster and engine != "inprocess":
         raise ConfigError("--cluster runs the in-process engine only (ros runs need a roscore "
                           "and shared storage per worker)")
+    with exclusive(prepare_out(out)):
+        return _locked_campaign(scenario, trials, jobs, out, seed, engine, cluster)
+
+
+def _locked_campaign(scenario: Path, trials: int, jobs: int, out: Path, seed: int, engine: str,
+                     cluster: Optional[str]) -> Tuple[List[Dict], Dict[str, Dict]]:
+    """run_campaign() once it holds out/.lock (two campaigns on one directory would mix)."""
     base = load_yaml(str(scenario), "scenario")
     parse_scenario(base)
     trees = variants(base, trials, seed)
@@ -358,10 +381,7 @@ def run_campaign(scenario: Path, trials: int, jobs: int, out: Path, seed: int = 
         print("resuming: %d of %d runs already in %s" % (len(done), trials * len(LABELS),
                                                          out / "campaign.csv"), flush=True)
     csv_path = out / "campaign.csv"
-    with open(csv_path, "w", newline="") as stream:        # the finished rows, then the new ones
-        writer = csv.DictWriter(stream, fieldnames=FIELDS)
-        writer.writeheader()
-        writer.writerows(rows)
+    write_atomically(csv_path, csv_text(rows))              # the finished rows, then the new ones
     to_run = trials * len(LABELS) - len(done)
     workers = jobs if cluster else local_jobs(jobs, to_run)
     if workers < jobs:
@@ -407,14 +427,20 @@ def run_campaign(scenario: Path, trials: int, jobs: int, out: Path, seed: int = 
     finally:
         pool.close(cancel=cancelled)
     rows.sort(key=lambda r: (r["trial"], list(LABELS).index(r["controller"])))
-    with open(csv_path, "w", newline="") as stream:
-        writer = csv.DictWriter(stream, fieldnames=FIELDS)
-        writer.writeheader()
-        writer.writerows(rows)
+    write_atomically(csv_path, csv_text(rows))
     survival_plot(rows, out / "survival.png")
     result = summary(rows)
-    (out / "summary.json").write_text(json.dumps(result, indent=2) + "\n")
+    write_atomically(out / "summary.json", json.dumps(result, indent=2) + "\n")
     return rows, result
+
+
+def csv_text(rows: List[Dict]) -> str:
+    """campaign.csv's text: the header and the rows."""
+    stream = io.StringIO(newline="")
+    writer = csv.DictWriter(stream, fieldnames=FIELDS)
+    writer.writeheader()
+    writer.writerows(rows)
+    return stream.getvalue()
 
 
 def parser() -> argparse.ArgumentParser:

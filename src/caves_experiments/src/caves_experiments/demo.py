@@ -8,6 +8,7 @@ OUT/summary.json and the self-contained report OUT/../report.html (out/report.ht
 """
 import argparse
 import json
+import signal
 import sys
 import time
 from pathlib import Path
@@ -17,7 +18,7 @@ from caves_analysis.report import gaps_text, write_report
 from caves_common.validation import ConfigError
 from caves_control.controller import CONTROLLERS
 from caves_experiments.campaign import run_campaign, summary_lines
-from caves_experiments.runner import ROOT, RunError, run
+from caves_experiments.runner import ROOT, RunError, Terminated, run, terminating_signals
 from caves_sim.scenario import load_scenario
 
 SCENARIOS = ("exp1_nominal", "exp2_perturbation", "exp2_sideways", "exp3_lawnmower", "dropout")
@@ -144,6 +145,18 @@ def main(argv=None) -> int:
     parser.add_argument("--out", type=Path, default=ROOT / "out" / "demo")
     parser.add_argument("--report", type=Path, default=ROOT / "out" / "report.html")
     args = parser.parse_args(argv)
+    try:
+        with terminating_signals():
+            return demo(args)
+    except KeyboardInterrupt as stop:
+        signum = stop.signum if isinstance(stop, Terminated) else signal.SIGINT
+        print("make demo: stopped by %s; every process it started was stopped"
+              % signal.Signals(signum).name, file=sys.stderr)
+        return 128 + signum
+
+
+def demo(args: argparse.Namespace) -> int:
+    """Every run, the campaign, the table and the report."""
     cases = [(s, c) for s in SCENARIOS for c in CONTROLLERS] + [("exp1_nominal", MAVLINK)]
     durations = {s: load_scenario(str(ROOT / "config" / "scenarios" / (s + ".yaml"))).duration
                  for s in SCENARIOS}

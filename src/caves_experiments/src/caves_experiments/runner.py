@@ -32,6 +32,7 @@ from caves_analysis.metrics import MetricParams, metrics_of
 from caves_analysis.pairing import check_frames
 from caves_analysis.run_data import RunData, Topics
 from caves_common.config import ROBOTS, VetConfig, load_config
+from caves_common.files import write_atomically
 from caves_common.validation import ConfigError
 from caves_control.controller import CONTROLLERS
 from caves_sim.scenario import Scenario, load_scenario
@@ -108,13 +109,6 @@ def exclusive(out: Path) -> Iterator[None]:
         yield
     finally:
         stream.close()
-
-
-def write_atomically(path: Path, text: str) -> None:
-    """path holds the whole text or is absent: never half of it."""
-    partial = path.with_name(path.name + ".partial")
-    partial.write_text(text)
-    os.replace(partial, path)
 
 
 def keep_partial_bag(bag: Path) -> Optional[Path]:
