@@ -113,6 +113,8 @@ def damaged(text: str, how: str) -> str:
         lines.append(",".join(cells))
     elif how == "twice":
         lines.append(lines[1])
+    elif how == "nul bytes":
+        lines[2] = "\x00" * 20
     elif how == "wrong seed":
         cells = lines[1].split(",")
         cells[6] = str(int(cells[6]) + 1)
@@ -128,7 +130,8 @@ def finished_campaign(short_scenario, tmp_path_factory):
 
 
 @pytest.mark.parametrize("how", ["renamed column", "missing column", "not a number",
-                                 "unknown controller", "twice", "wrong seed"])
+                                 "unknown controller", "twice", "nul bytes", "wrong seed",
+                                 "manifest"])
 def test_a_damaged_csv_is_refused_in_one_line_and_left_as_it_is(short_scenario,
                                                                  finished_campaign, tmp_path, how):
     """Resuming from a campaign.csv that is not what the runs wrote used to raise KeyError or
@@ -139,12 +142,15 @@ def test_a_damaged_csv_is_refused_in_one_line_and_left_as_it_is(short_scenario,
     shutil.copytree(finished_campaign, out)
     text = damaged((out / "campaign.csv").read_text(), how)
     (out / "campaign.csv").write_text(text)
+    if how == "manifest":
+        (out / "campaign.json").write_text("{not json")
     result = subprocess.run([str(ROOT / "caves"), "campaign", str(short_scenario), "--trials", "3",
                              "--seed", "5", "--out", str(out)],
                             capture_output=True, text=True, timeout=120)
     lines = result.stderr.strip().splitlines()
     assert result.returncode == 1 and len(lines) == 1, result.stdout + result.stderr
-    assert "campaign.csv" in lines[0] and "Traceback" not in result.stderr
+    assert ("campaign.json" if how == "manifest" else "campaign.csv") in lines[0]
+    assert "Traceback" not in result.stderr
     assert "resuming" not in result.stdout
     assert (out / "campaign.csv").read_text() == text
 

@@ -65,3 +65,18 @@ def test_duplicated_or_backward_stamps_are_refused_naming_the_topic(tmp_path, ca
 def order_of(stamps):
     from caves_analysis.pairing import coverage
     return coverage("s", stamps).describe()
+
+
+def test_a_robot_bag_whose_stamps_go_back_is_refused_too(tmp_path, capsys):
+    """--robots: pairing by nearest stamp across a clock gone back would pair the wrong images."""
+    t = np.round(np.arange(0.0, 20.0, 1.0 / 30.0), 6)
+    xy = np.zeros((len(t), 2))
+    ones, zeros = np.ones(len(t), dtype=bool), np.zeros(len(t))
+    back = t.copy()
+    back[300:] -= 2.0
+    bag = write_run(tmp_path / "s.bag", t, xy, xy, ones, ones, zeros, zeros,
+                    restamp={"/mallard/tether_state": back})
+    status = main(["--robots", str(bag), "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert status == 1 and err.count("\n") == 1, err
+    assert "stamps out of order" in err and "/mallard/tether_state" in err

@@ -40,3 +40,12 @@ def test_bad_missions_are_refused():
     with pytest.raises(ValueError, match="mission type"):
         mission_waypoints("spiral", [], 0, 0, AREA, (0, 0))
     assert mission_waypoints("goal", [(1.0, 2.0, 0.5)], 0, 0, AREA, (0, 0)) == [(1.0, 2.0, 0.5)]
+
+
+def test_a_lawnmower_of_too_many_lanes_is_refused():
+    """A 1e-9 m spacing asked for a billion lanes (and as many waypoints in memory)."""
+    from caves_control.planner import MAX_LANES, lawnmower
+    with pytest.raises(ValueError, match="over the limit"):
+        lawnmower([0.0, 4.0, 0.0, 3.0], 1e-9, 0.0, (0.0, 0.0))
+    assert len(lawnmower([0.0, 4.0, 0.0, 3.0], 4.0 / (MAX_LANES - 2), 0.0, (0.0, 0.0))) \
+        == 2 * (MAX_LANES - 1)

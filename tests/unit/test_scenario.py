@@ -51,6 +51,8 @@ def exp2():
     ("name", "x" * 201, "name: expected a non-empty string of at most 200"),
     ("dropouts", [{"camera": "auv", "start": 1.0, "duration": 1.0}] * 1001,
      "dropouts: 1001 entries, over the limit of 1000"),
+    ("mission", {"type": "lawnmower", "spacing": 1e-9, "margin": 0.1},
+     "mission.spacing: 1e-09 m is under the limit of 0.05 m"),
 ])
 def test_bad_scenarios_are_refused_naming_the_key(exp2, key, value, message):
     assert_refused(parse_scenario, exp2, key, value, message)
@@ -144,3 +146,15 @@ def test_brief_is_bounded_for_a_shared_tree():
         level = [level] * 9          # 9^9 leaves, shared: repr() would never end
     text = brief(level)
     assert len(text) < 400 and "..." in text
+
+
+def test_an_integer_too_long_to_read_is_a_config_error(tmp_path):
+    path = tmp_path / "digits.yaml"
+    path.write_text("seed: %s\n" % ("9" * 5000))
+    with pytest.raises(ConfigError, match="cannot be read"):
+        load_yaml(str(path))
+
+
+def test_a_seed_too_long_to_print_is_named_briefly(exp2):
+    assert_refused(parse_scenario, exp2, "seed", 10 ** 5000,
+                   "seed: expected an integer in [0, 2^32), got an integer of 16610 bits")

@@ -213,3 +213,16 @@ def test_a_stream_that_keeps_going_backwards_is_followed_after_the_grace_period(
     assert 0 < len(refused) <= int(grace * 30) + 2
     assert all(o.body[0] == 0.0 or o.mode == Mode.HOLDING for o in refused)
     assert outs[-1].mode == Mode.TRACKING and "resynchronised" in outs[-1].last_rejection
+
+
+@pytest.mark.parametrize("order", [0, 1])
+def test_one_tag_reported_twice_is_one_tag(auv_end, order):
+    """The same tag twice (two windows, sub-pixel apart): not ambiguous, one tag whose corners
+    are the mean of both, whatever the order."""
+    a = Detection(0, square(419.5, 239.5, 40.0))
+    b = Detection(0, square(420.5, 239.5, 40.0))
+    out = auv_end.update(1.0, 1.0, W, H, [a, b] if order == 0 else [b, a])
+    alone = TetherEnd(auv_end.law, auv_end.rotation_body_camera, auv_end.tag_id, auv_end.timing)
+    expected = alone.update(1.0, 1.0, W, H, [Detection(0, square(420.0, 239.5, 40.0))])
+    assert out.mode == Mode.TRACKING and out.body == pytest.approx(expected.body)
+    assert out.rejected_inputs == 0

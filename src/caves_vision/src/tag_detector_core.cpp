@@ -138,6 +138,22 @@ TagDetectorCore::TagDetectorCore(const DetectorParams& params)
 
 TagDetectorCore::~TagDetectorCore() = default;
 
+Camera camera_from_info(const std::array<double, 9>& K, int width, int height, int binning_x,
+                        int binning_y, int roi_x, int roi_y, int roi_width, int roi_height) {
+  const int bx = std::max(1, binning_x), by = std::max(1, binning_y);
+  const bool roi = roi_width > 0 && roi_height > 0;
+  Camera camera;
+  camera.fx = K[0] / bx;
+  camera.fy = K[4] / by;
+  // pixel centres at integer coordinates (docs/frames.md): binned pixel i is the mean of
+  // pixels b*i .. b*i + b - 1, centred at b*i + (b - 1) / 2
+  camera.cx = (K[2] - (roi ? roi_x : 0) + 0.5) / bx - 0.5;
+  camera.cy = (K[5] - (roi ? roi_y : 0) + 0.5) / by - 0.5;
+  camera.width = (roi ? roi_width : width) / bx;
+  camera.height = (roi ? roi_height : height) / by;
+  return camera;
+}
+
 void TagDetectorCore::set_camera(const Camera& camera) {
   camera_ = camera;
   has_camera_ = camera.fx > 0.0 && camera.fy > 0.0 && std::isfinite(camera.fx) &&

@@ -137,10 +137,15 @@ void TagDetectorNodelet::onInit() {
 void TagDetectorNodelet::on_camera_info(const sensor_msgs::CameraInfoConstPtr& msg) {
   std::lock_guard<std::mutex> lock(mutex_);
   const auto& K = msg->K;
+  const auto& roi = msg->roi;
   // the core ignores an uncalibrated (K zero), non-finite or sizeless one: no pose from it
-  core_->set_camera({K[0], K[4], K[2], K[5], static_cast<int>(msg->width),
-                     static_cast<int>(msg->height)});
-  camera_size_ = {static_cast<int>(msg->width), static_cast<int>(msg->height)};
+  const caves_vision::Camera camera = caves_vision::camera_from_info(
+      {K[0], K[1], K[2], K[3], K[4], K[5], K[6], K[7], K[8]}, static_cast<int>(msg->width),
+      static_cast<int>(msg->height), static_cast<int>(msg->binning_x),
+      static_cast<int>(msg->binning_y), static_cast<int>(roi.x_offset),
+      static_cast<int>(roi.y_offset), static_cast<int>(roi.width), static_cast<int>(roi.height));
+  core_->set_camera(camera);
+  camera_size_ = {camera.width, camera.height};
 }
 
 bool TagDetectorNodelet::gray_view(const sensor_msgs::Image& msg, GrayView& view) {

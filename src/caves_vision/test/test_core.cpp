@@ -258,6 +258,26 @@ TEST(Pose, NoneFromIntrinsicsOfAnotherImageSize) {
   EXPECT_NEAR(sized[0].translation[2], fx * 0.15 / 80.0, 0.03);
 }
 
+TEST(Pose, IntrinsicsFollowBinningAndTheRegionOfInterest) {
+  const std::array<double, 9> K = {1066.0, 0.0, 639.5, 0.0, 1066.0, 359.5, 0.0, 0.0, 1.0};
+  const caves_vision::Camera full = caves_vision::camera_from_info(K, 1280, 720, 0, 0, 0, 0, 0, 0);
+  EXPECT_EQ(full.width, 1280);
+  EXPECT_EQ(full.height, 720);
+  EXPECT_DOUBLE_EQ(full.fx, 1066.0);
+  const caves_vision::Camera binned =
+      caves_vision::camera_from_info(K, 1280, 720, 2, 2, 0, 0, 0, 0);
+  EXPECT_EQ(binned.width, 640);
+  EXPECT_EQ(binned.height, 360);
+  EXPECT_DOUBLE_EQ(binned.fx, 533.0);
+  EXPECT_DOUBLE_EQ(binned.cx, 319.5);   // pixel centres: (639.5 + 0.5) / 2 - 0.5
+  const caves_vision::Camera cropped =
+      caves_vision::camera_from_info(K, 1280, 720, 1, 1, 320, 120, 640, 480);
+  EXPECT_EQ(cropped.width, 640);
+  EXPECT_EQ(cropped.height, 480);
+  EXPECT_DOUBLE_EQ(cropped.cx, 319.5);
+  EXPECT_DOUBLE_EQ(cropped.cy, 239.5);
+}
+
 // ---- The AprilTag library's own photographs (tests/data/apriltag-upstream, CC BY-SA 2.0) ----
 
 std::string test_data_dir() {

@@ -22,7 +22,7 @@ from caves_analysis.bagio import BagError, Series, read_topics, record_times
 from caves_analysis.metrics import MetricParams, lost_for_good, lost_time
 from caves_analysis.pairing import Coverage, coverage, nearest_sample
 from caves_analysis.pnp import Reconstruction, Stamped
-from caves_analysis.run_data import Tether, Topics, goal_of, tether_of
+from caves_analysis.run_data import Tether, Topics, frame_answers, goal_of, tether_of
 from caves_common.config import ROBOTS
 
 
@@ -40,6 +40,7 @@ class FieldRun:
         tether: Dict[str, Tether] = {}
         found: Dict[str, Series] = {}
         cover: Dict[str, Coverage] = {}
+        checked: Dict[str, Series] = {}   # by header stamp, in bag order (pairing.order)
         for bag in bags:
             for topic, times in record_times(bag).items():
                 cover[topic] = coverage(topic, times)
@@ -52,10 +53,16 @@ class FieldRun:
             for r in held:
                 if r in tether:
                     raise BagError("two bags hold %s" % topics.tether[r])
+                checked[topics.tether[r]] = frame_answers(s[topics.tether[r]])
                 tether[r] = tether_of(s[topics.tether[r]])
             for topic in others:
                 if s[topic].messages:
-                    found[topic] = s[topic]
+                    found[topic] = checked[topic] = s[topic]
+        faulty = [c for c in (coverage(name, series.stamps) for name, series in checked.items())
+                  if c.order.faults]
+        if faulty:
+            raise BagError("stamps out of order, no metrics written: %s"
+                           % "; ".join(c.describe() for c in faulty))
         if "asv" not in tether or topics.asv_pose not in found \
                 or topics.asv_detections not in found:
             raise BagError("S's bag is needed: %s, %s and %s (see --pose-topic)"

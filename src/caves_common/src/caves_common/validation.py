@@ -28,7 +28,11 @@ class ConfigError(ValueError):
 def brief(value: Any) -> str:
     """repr() bounded in size and in work, whatever the value (a shared, deeply nested tree is
     cut at two levels and four items a level, the text at BRIEF_CHARS)."""
-    text = _BRIEF.repr(value)
+    try:
+        text = _BRIEF.repr(value)
+    except ValueError:   # an integer too long to print (Python's 4,300-digit limit)
+        text = "an integer of %d bits" % value.bit_length() if isinstance(value, int) \
+            else "a %s" % type(value).__name__
     return text if len(text) <= BRIEF_CHARS else text[:BRIEF_CHARS - 3] + "..."
 
 
@@ -127,6 +131,8 @@ def load_yaml_text(text: str, name: str = "YAML") -> Any:
         return loader.construct_document(node)
     except yaml.YAMLError as error:
         raise ConfigError("%s is not valid YAML: %s" % (name, error)) from error
+    except (ValueError, OverflowError) as error:   # e.g. an integer of over 4,300 digits
+        raise ConfigError("%s holds a value that cannot be read: %s" % (name, error)) from error
     except RecursionError as error:
         raise ConfigError("%s is nested too deeply" % name) from error
     finally:

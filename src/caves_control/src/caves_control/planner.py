@@ -8,17 +8,22 @@ import math
 from typing import List, Sequence, Tuple, cast
 
 Waypoint = Tuple[float, float, float]
+MAX_LANES = 1000   # a path S can hold (each lane is two waypoints); a 1e-9 m spacing asked 1e9
 
 
 def lawnmower(area: Sequence[float], spacing: float, margin: float,
               start: Sequence[float]) -> List[Waypoint]:
     """area = [x_min, x_max, y_min, y_max] (m, world)."""
     x0, x1, y0, y1 = area[0] + margin, area[1] - margin, area[2] + margin, area[3] - margin
-    if spacing <= 0.0:
+    if not (spacing > 0.0 and math.isfinite(spacing)):
         raise ValueError("lawnmower spacing must be > 0, got %g" % spacing)
     if x1 < x0 or y1 < y0:
         raise ValueError("lawnmower margin %g leaves nothing of the area %r" % (margin, list(area)))
-    lanes = int(math.floor((x1 - x0) / spacing + 1e-9)) + 1
+    span = (x1 - x0) / spacing
+    if not span < MAX_LANES:
+        raise ValueError("lawnmower spacing %g m gives over %d lanes across %g m: over the limit"
+                         % (spacing, MAX_LANES, x1 - x0))
+    lanes = int(math.floor(span + 1e-9)) + 1
     xs = [x0 + i * spacing for i in range(lanes)]
     if start[0] > (x0 + x1) / 2.0:
         xs.reverse()

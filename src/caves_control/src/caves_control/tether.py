@@ -18,7 +18,7 @@ import math
 from collections import Counter
 from dataclasses import dataclass
 from enum import IntEnum
-from typing import Optional, Sequence, Tuple
+from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -171,8 +171,9 @@ class TetherEnd:
             self._resynchronise()
         self._backwards_since = None
         self._last_stamp = stamp
-        geometry = self._select([g for g in (self._check(d, width, height) for d in detections)
-                                 if g is not None])
+        valid = [(d.corners, g) for d in detections
+                 for g in (self._check(d, width, height),) if g is not None]
+        geometry = self._select(merged(valid))
         if geometry is not None:
             rate = self._rate.update(stamp, self.law.error(geometry))
             camera = self.law.command(geometry, rate)
@@ -268,6 +269,27 @@ def arrival(stamp: float, received: float) -> float:
     if math.isfinite(stamp) and received < stamp <= received + MAX_FUTURE_S:
         return stamp
     return received
+
+
+def merged(candidates: Sequence[Tuple[Sequence[Point], TagGeometry]]) -> List[TagGeometry]:
+    """Valid detections (corners, geometry) whose centres lie within AMBIGUOUS_PX of each other
+    are one tag reported twice (two search windows, a re-detection): each such group becomes
+    one, its corners averaged. The result does not depend on the input's order (grouped in the
+    order of the centres)."""
+    groups: List[List[Tuple[Sequence[Point], TagGeometry]]] = []
+    for c in sorted(candidates, key=lambda c: (c[1].centre, c[1].side_px, c[1].yaw_rad)):
+        group = next((k for k in groups if _near(k[0][1], c[1])), None)
+        if group is None:
+            groups.append([c])
+        else:
+            group.append(c)
+    return [k[0][1] if len(k) == 1 else tag_geometry(
+        [(sum(float(c[0][i][0]) for c in k) / len(k), sum(float(c[0][i][1]) for c in k) / len(k))
+         for i in range(4)]) for k in groups]
+
+
+def _near(a: TagGeometry, b: TagGeometry) -> bool:
+    return math.hypot(a.centre[0] - b.centre[0], a.centre[1] - b.centre[1]) < AMBIGUOUS_PX
 
 
 def age_ok(age: float, limit: float, strict: bool = False) -> bool:

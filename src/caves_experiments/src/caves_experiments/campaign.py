@@ -259,7 +259,12 @@ def _resume(out: Path, manifest: Dict, trees: List[Dict]) -> List[Dict]:
     nothing is resumed from it, nor is it rewritten."""
     path, csv_path = out / MANIFEST, out / "campaign.csv"
     if path.exists():
-        if json.loads(path.read_text()) != manifest:
+        try:
+            held = json.loads(path.read_text())
+        except (ValueError, UnicodeDecodeError) as error:
+            raise ConfigError("%s is not a campaign's manifest (%s): choose another --out, or "
+                              "remove it to start afresh" % (path, error)) from None
+        if held != manifest:
             raise ConfigError("%s holds another campaign (scenario or seed differ): choose "
                               "another --out" % out)
         if csv_path.exists():
@@ -272,7 +277,14 @@ def _resume(out: Path, manifest: Dict, trees: List[Dict]) -> List[Dict]:
 def _finished_rows(csv_path: Path, trees: List[Dict]) -> List[Dict]:
     """The rows of runs that finished (status ok) of the trials still asked for."""
     fix = "; remove %s to run the campaign afresh" % csv_path
-    with open(csv_path, newline="") as stream:
+    try:
+        return _read_rows(csv_path, trees, fix)
+    except (csv.Error, UnicodeDecodeError) as error:
+        raise ConfigError("%s is not a campaign's CSV: %s%s" % (csv_path, error, fix)) from None
+
+
+def _read_rows(csv_path: Path, trees: List[Dict], fix: str) -> List[Dict]:
+    with open(csv_path, newline="", encoding="utf-8") as stream:
         reader = csv.DictReader(stream)
         if tuple(reader.fieldnames or ()) != FIELDS:
             raise ConfigError("%s: columns %s, expected %s%s" % (

@@ -10,7 +10,8 @@
     dropouts: [{camera: auv | asv, start, duration} | {camera, probability}]
 Optional: break_distance_m (0.6), description.
 The work a file can ask for is bounded (limits named in the error): duration at most
-MAX_DURATION_S, at most MAX_EVENTS perturbations, currents, dropouts or waypoints each.
+MAX_DURATION_S, at most MAX_EVENTS perturbations, currents, dropouts or waypoints each, lawnmower
+lanes at least MIN_LANE_SPACING_M apart.
 """
 from dataclasses import dataclass
 from typing import Any, Sequence, Tuple
@@ -24,6 +25,7 @@ TRIGGERS = ("time", "y_above", "y_below", "x_above", "x_below")
 MAX_DURATION_S = 3600.0
 MAX_EVENTS = 1000           # per list: each is checked every frame
 MAX_DESCRIPTION = 10_000    # characters
+MIN_LANE_SPACING_M = 0.05   # a lawnmower's lanes: far narrower than either robot (0.34 m, 1 m)
 
 
 @dataclass(frozen=True)
@@ -111,8 +113,12 @@ def _mission(node: Any) -> Mission:
         return Mission(kind, tuple(vector({"p": p}, "p", "mission.points[%d]" % i, 3)
                                    for i, p in enumerate(points)))
     node = mapping(node, "mission", ("type", "spacing", "margin"))
-    return Mission(kind, (), number(node, "spacing", "mission", positive=True),
-                   number(node, "margin", "mission", 0.0))
+    spacing = number(node, "spacing", "mission", positive=True)
+    if spacing < MIN_LANE_SPACING_M:
+        raise ConfigError("mission.spacing: %g m is under the limit of %g m (lanes narrower than "
+                          "that are no survey, and a 1e-9 m spacing asked for a billion lanes)"
+                          % (spacing, MIN_LANE_SPACING_M))
+    return Mission(kind, (), spacing, number(node, "margin", "mission", 0.0))
 
 
 def _perturbation(node: Any, path: str) -> Perturbation:

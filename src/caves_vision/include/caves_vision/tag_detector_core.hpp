@@ -55,6 +55,13 @@ struct Camera {
   int width = 0, height = 0;
 };
 
+// The camera of the images a sensor_msgs/CameraInfo describes: K is for the full-resolution
+// width x height; with binning (0 or 1: none) and a region of interest (width 0: the full
+// image) the images are roi / binning pixels, and the intrinsics shift and scale with them
+// (sensor_msgs/CameraInfo.msg), with pixel centres at integer coordinates.
+Camera camera_from_info(const std::array<double, 9>& K, int width, int height, int binning_x,
+                        int binning_y, int roi_x, int roi_y, int roi_width, int roi_height);
+
 struct Detection {
   int id = -1;
   std::array<Point, 4> corners;  // a, b, c, d
