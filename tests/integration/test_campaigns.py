@@ -132,26 +132,27 @@ def finished_campaign(short_scenario, tmp_path_factory):
 @pytest.mark.parametrize("how", ["renamed column", "missing column", "not a number",
                                  "unknown controller", "twice", "nul bytes", "wrong seed",
                                  "manifest"])
-def test_a_damaged_csv_is_refused_in_one_line_and_left_as_it_is(short_scenario,
+def test_a_damaged_csv_is_refused_in_one_line_and_left_as_it_is(short_scenario, capsys,
                                                                  finished_campaign, tmp_path, how):
     """Resuming from a campaign.csv that is not what the runs wrote used to raise KeyError or
     ValueError, or with an unknown controller print 'resuming: 10 of 9', rewrite the CSV with the
-    junk row and crash. Now: one line naming the line and column, exit 1, the CSV untouched."""
+    junk row and crash. Now: one line naming the line and column, exit 1, the CSV untouched.
+    (The command's main in this process: the refusal comes before any run.)"""
     import shutil
+
+    from caves_experiments.campaign import main
     out = tmp_path / "c"
     shutil.copytree(finished_campaign, out)
     text = damaged((out / "campaign.csv").read_text(), how)
     (out / "campaign.csv").write_text(text)
     if how == "manifest":
         (out / "campaign.json").write_text("{not json")
-    result = subprocess.run([str(ROOT / "caves"), "campaign", str(short_scenario), "--trials", "3",
-                             "--seed", "5", "--out", str(out)],
-                            capture_output=True, text=True, timeout=120)
-    lines = result.stderr.strip().splitlines()
-    assert result.returncode == 1 and len(lines) == 1, result.stdout + result.stderr
+    status = main([str(short_scenario), "--trials", "3", "--seed", "5", "--out", str(out)])
+    printed = capsys.readouterr()
+    lines = printed.err.strip().splitlines()
+    assert status == 1 and len(lines) == 1, printed.out + printed.err
     assert ("campaign.json" if how == "manifest" else "campaign.csv") in lines[0]
-    assert "Traceback" not in result.stderr
-    assert "resuming" not in result.stdout
+    assert "resuming" not in printed.out
     assert (out / "campaign.csv").read_text() == text
 
 

@@ -56,15 +56,21 @@ def one_line_refusal(done: subprocess.CompletedProcess, *words: str) -> None:
     assert "Traceback" not in done.stderr and all(w in lines[0] for w in words), lines[0]
 
 
-def test_an_out_that_is_a_file_or_cannot_be_made_is_one_line(tmp_path):
+def test_an_out_that_is_a_file_or_cannot_be_made_is_one_line(tmp_path, capsys):
+    """(The commands' mains in this process: the refusal comes before anything starts.)"""
+    from caves_experiments.campaign import main as campaign
+    from caves_experiments.runner import main as run
     scenario = str(ROOT / "config" / "scenarios" / "exp1_nominal.yaml")
     afile = tmp_path / "afile"
     afile.write_text("x")
-    one_line_refusal(caves("run", scenario, "--out", str(afile)), "is a file")
-    one_line_refusal(caves("run", scenario, "--out", str(afile / "sub")), "cannot be created")
-    one_line_refusal(caves("run", scenario, "--out", "/proc/caves_out"), "cannot be created")
-    one_line_refusal(caves("campaign", scenario, "--trials", "1", "--out", str(afile)),
-                     "is a file")
+    for main, args, words in (
+            (run, ["--out", str(afile)], "is a file"),
+            (run, ["--out", str(afile / "sub")], "cannot be created"),
+            (run, ["--out", "/proc/caves_out"], "cannot be created"),
+            (campaign, ["--trials", "1", "--out", str(afile)], "is a file")):
+        status = main([scenario] + args)
+        one_line_refusal(subprocess.CompletedProcess([], status, "", capsys.readouterr().err),
+                         words)
 
 
 def test_an_alias_bomb_scenario_is_refused_in_one_line(tmp_path):

@@ -79,4 +79,4 @@ def test_a_robot_bag_whose_stamps_go_back_is_refused_too(tmp_path, capsys):
     status = main(["--robots", str(bag), "--out", str(tmp_path / "out")])
     err = capsys.readouterr().err
     assert status == 1 and err.count("\n") == 1, err
-    assert "stamps out of order" in err and "/mallard/tether_state" in err
+    assert "stamps going back in time" in err and "/mallard/tether_state" in err

@@ -58,10 +58,13 @@ class FieldRun:
             for topic in others:
                 if s[topic].messages:
                     found[topic] = checked[topic] = s[topic]
+        # Only stamps going back: on the robots a topic stamped by its node's clock may repeat a
+        # stamp (under simulated time U's bridge stamps depth with a clock that moves once a
+        # frame), which nearest-stamp pairing takes in its stride; a clock gone back it cannot.
         faulty = [c for c in (coverage(name, series.stamps) for name, series in checked.items())
-                  if c.order.faults]
+                  if c.order.backwards]
         if faulty:
-            raise BagError("stamps out of order, no metrics written: %s"
+            raise BagError("stamps going back in time, no metrics written: %s"
                            % "; ".join(c.describe() for c in faulty))
         if "asv" not in tether or topics.asv_pose not in found \
                 or topics.asv_detections not in found:
