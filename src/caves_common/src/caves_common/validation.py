@@ -122,12 +122,9 @@ def load_yaml_text(text: str, name: str = "YAML") -> Any:
         node = loader.get_single_node()
         if node is None:
             return None
-        size = _expanded_size(node, {})
-        if size > MAX_YAML_NODES:
-            raise ConfigError("%s has %s nodes with its aliases expanded: over the limit of %d "
-                              "(a YAML alias bomb?)" % (name, "more than %d" % MAX_YAML_NODES
-                                                        if size == math.inf else size,
-                                                        MAX_YAML_NODES))
+        if _expanded_size(node, {}) > MAX_YAML_NODES:
+            raise ConfigError("%s: its tree, aliases expanded, is over the limit of %d nodes "
+                              "(a YAML alias bomb?)" % (name, MAX_YAML_NODES))
         return loader.construct_document(node)
     except yaml.YAMLError as error:
         raise ConfigError("%s is not valid YAML: %s" % (name, error)) from error
@@ -141,7 +138,8 @@ def load_yaml_text(text: str, name: str = "YAML") -> Any:
 
 def _expanded_size(node: yaml.Node, sizes: Dict[int, float]) -> float:
     """Nodes in the tree with every alias expanded, each shared node counted once per use
-    (memoised, so linear in the file); a recursive alias is infinite."""
+    (memoised, so linear in the file), counted up to MAX_YAML_NODES + 1; a recursive alias
+    counts as over the limit."""
     key = id(node)
     if key in sizes:
         return sizes[key]
@@ -153,5 +151,5 @@ def _expanded_size(node: yaml.Node, sizes: Dict[int, float]) -> float:
     elif isinstance(node, yaml.MappingNode):
         for k, v in node.value:
             total += _expanded_size(k, sizes) + _expanded_size(v, sizes)
-    sizes[key] = total = min(total, MAX_YAML_NODES + 1.0) if total != math.inf else math.inf
-    return total
+    sizes[key] = min(total, MAX_YAML_NODES + 1.0)
+    return sizes[key]

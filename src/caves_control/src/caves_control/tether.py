@@ -220,12 +220,9 @@ class TetherEnd:
             self.reject("ambiguous detections: %d of tag id %d that the rule cannot tell apart"
                         % (len(candidates), self.tag_id))
             return None
-        if tracked is not None:
-            self.reject("duplicate detections: %d of tag id %d, the one nearest the tracked tag "
-                        "used" % (len(candidates), self.tag_id))
-        else:
-            self.reject("duplicate detections: %d of tag id %d, the largest used"
-                        % (len(candidates), self.tag_id))
+        self.reject("duplicate detections: %d of tag id %d, the %s used" % (
+            len(candidates), self.tag_id,
+            "largest" if tracked is None else "one nearest the tracked tag"))
         return ranked[0]
 
     def _refused(self, received: float) -> TetherOutput:

@@ -42,6 +42,7 @@ from caves_experiments.runner import (
     exclusive,
     prepare_out,
     run,
+    stopped_by,
     terminating_signals,
 )
 from caves_sim import closed_loop
@@ -477,14 +478,13 @@ def main(argv=None) -> int:
         return 2
     try:
         with terminating_signals():
-            rows, result = run_campaign(args.scenario, args.trials, args.jobs,
-                                        prepare_out(args.out), args.seed, args.engine,
-                                        args.cluster)
+            rows, result = run_campaign(args.scenario, args.trials, args.jobs, args.out,
+                                        args.seed, args.engine, args.cluster)
     except (ConfigError, OSError, RunError) as error:
         print("caves campaign: %s" % error, file=sys.stderr)
         return 1
     except KeyboardInterrupt as stop:
-        signum = stop.signum if isinstance(stop, Terminated) else signal.SIGINT
+        signum = stopped_by(stop)
         print("caves campaign: stopped by %s; its workers were stopped, the finished runs are "
               "in %s (rerun to resume)" % (signal.Signals(signum).name,
                                            args.out / "campaign.csv"), file=sys.stderr)

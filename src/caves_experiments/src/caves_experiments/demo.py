@@ -18,7 +18,7 @@ from caves_analysis.report import gaps_text, write_report
 from caves_common.validation import ConfigError
 from caves_control.controller import CONTROLLERS
 from caves_experiments.campaign import run_campaign, summary_lines
-from caves_experiments.runner import ROOT, RunError, Terminated, run, terminating_signals
+from caves_experiments.runner import ROOT, RunError, run, stopped_by, terminating_signals
 from caves_sim.scenario import load_scenario
 
 SCENARIOS = ("exp1_nominal", "exp2_perturbation", "exp2_sideways", "exp3_lawnmower", "dropout")
@@ -149,7 +149,7 @@ def main(argv=None) -> int:
         with terminating_signals():
             return demo(args)
     except KeyboardInterrupt as stop:
-        signum = stop.signum if isinstance(stop, Terminated) else signal.SIGINT
+        signum = stopped_by(stop)
         print("make demo: stopped by %s; every process it started was stopped"
               % signal.Signals(signum).name, file=sys.stderr)
         return 128 + signum

@@ -55,6 +55,11 @@ class Terminated(KeyboardInterrupt):
         self.signum = signum
 
 
+def stopped_by(stop: KeyboardInterrupt) -> int:
+    """The signal an interruption came from: Terminated's, else Ctrl-C's SIGINT."""
+    return stop.signum if isinstance(stop, Terminated) else signal.SIGINT
+
+
 @contextmanager
 def terminating_signals() -> Iterator[None]:
     """SIGTERM and SIGHUP raise Terminated once; a second signal while cleaning up is ignored,
@@ -354,7 +359,7 @@ def main(argv=None) -> int:
                                    if partial.exists() else ""), file=sys.stderr)
         return 1
     except KeyboardInterrupt as stop:
-        signum = stop.signum if isinstance(stop, Terminated) else signal.SIGINT
+        signum = stopped_by(stop)
         partial = args.out / "run.partial.bag"
         print("caves run: stopped by %s; every process it started was stopped, no metrics "
               "written%s" % (signal.Signals(signum).name, ", the bag so far is %s" % partial
