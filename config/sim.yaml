@@ -57,9 +57,24 @@ cameras:                      # intrinsics and mountings come from config/vet.ya
   corner_noise_px: 0.3        # geometric mode: Gaussian noise on each corner coordinate
   min_side_px: 12.0           # smaller tags are not detected
   border_px: 2.0              # every corner this far inside the image to count as seen
-  render:                     # render mode (the detector nodelet sees these images)
-    visibility_m: 4.0         # turbidity: contrast kept = exp(-range / visibility)
-    veil_grey: 110            # grey level the water fades to
-    blur_px: 0.8              # Gaussian blur sigma of the lens and water
-    noise_grey: 3.0           # sensor noise sigma, grey levels
-    washout: 0.35             # U's upward camera: overhead-light wash-out strength, 0..1
+  render:                     # render mode: the images the detector nodelets read (docs/simulation.md)
+    lens_blur_px: 0.7         # Gaussian sigma of the lens
+    read_noise_grey: 2.0      # sensor noise variance = read^2 + shot_noise_gain * grey level
+    shot_noise_gain: 0.05
+    exposure_s: 0.02          # motion blur: the image moves for this long in each frame
+    jpeg_quality: 80          # the USB cameras' MJPEG stream (0: uncompressed)
+    scene:                    # per robot's camera, grey levels before the water
+      auv:                    # U looks up: the bright surface behind S's shaded hull (backlit)
+        {background_grey: 225, texture_grey: 12, tag_white_grey: 120, tag_black_grey: 12,
+         veil_grey: 150}
+      asv:                    # S looks down: U's tag lit from above over the darker floor
+        {background_grey: 85, texture_grey: 20, tag_white_grey: 210, tag_black_grey: 18,
+         veil_grey: 70}
+
+water:                        # caves_sim/water.py; a scenario's `water:` names a preset or gives one
+  default: tank
+  presets:                    # c = beam attenuation (1/m); sighting range ~ 4.8 / c
+    tank: {beam_attenuation_per_m: 0.25}       # 19 m: clean tank water (the paper's pool)
+    clear_pond: {beam_attenuation_per_m: 1.0}  # 4.8 m
+    murky_pond: {beam_attenuation_per_m: 3.0}  # 1.6 m
+    very_murky: {beam_attenuation_per_m: 6.0}  # 0.8 m

@@ -10,6 +10,8 @@
   <arg name="camera_mode" default=""
        doc="override the scenario's: geometric | render ('' = the scenario's; the detector
             nodelets are started unless it is geometric)"/>
+  <arg name="water" default="" doc="a water preset of sim_config (tank | clear_pond | murky_pond |
+       very_murky; '' = the scenario's, else sim_config's default)"/>
   <arg name="bag" default="" doc="record the run to this bag ('' = no bag): the physics node writes
        it itself, so no frame can be dropped (caves_sim.ros.recorder)"/>
   <arg name="real_time" default="false" doc="keep pace with the wall clock"/>
@@ -33,6 +35,7 @@
     <param name="scenario" value="$(arg scenario)"/>
     <param name="sim_config" value="$(arg sim_config)"/>
     <param name="camera_mode" value="$(arg camera_mode)"/>
+    <param name="water" value="$(arg water)"/>
     <param name="real_time" value="$(arg real_time)"/>
     <param name="bag" value="$(arg bag)"/>
     <param name="fcu" value="$(arg fcu)"/>

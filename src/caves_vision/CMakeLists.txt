@@ -27,8 +27,13 @@ catkin_package(
 include_directories(include ${catkin_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
 
 # The core: libapriltag without ROS.
-add_library(${PROJECT_NAME}_core src/tag_detector_core.cpp)
-target_link_libraries(${PROJECT_NAME}_core apriltag::apriltag)
+add_library(${PROJECT_NAME}_core src/tag_detector_core.cpp src/contrast.cpp)
+target_link_libraries(${PROJECT_NAME}_core apriltag::apriltag ${OpenCV_LIBS})
+
+# The core for ctypes (caves_vision.detector): the simulator's render path and caves detect.
+add_library(${PROJECT_NAME}_c SHARED src/detector_c_api.cpp)
+target_link_libraries(${PROJECT_NAME}_c ${PROJECT_NAME}_core)
+set_target_properties(${PROJECT_NAME}_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 add_library(${PROJECT_NAME}_nodelet src/camera_driver_nodelet.cpp src/debug_image.cpp
   src/tag_detector_nodelet.cpp)
@@ -45,7 +50,7 @@ add_executable(bench_detector bench/bench_detector.cpp)
 target_include_directories(bench_detector PRIVATE test)
 target_link_libraries(bench_detector ${PROJECT_NAME}_core apriltag::apriltag ${OpenCV_LIBS})
 
-install(TARGETS ${PROJECT_NAME}_core ${PROJECT_NAME}_nodelet
+install(TARGETS ${PROJECT_NAME}_core ${PROJECT_NAME}_c ${PROJECT_NAME}_nodelet
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 install(TARGETS bench_detector caves_detect tag_detector_node

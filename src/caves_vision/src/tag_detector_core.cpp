@@ -49,6 +49,10 @@ const FamilyEntry* find_family(const std::string& name) {
 // libapriltag puts the centre of the top-left pixel at (0.5, 0.5); ours is at (0, 0).
 constexpr double kPixelOrigin = 0.5;
 
+// The low-contrast stage's compression for a backlit tag (contrast.hpp): in tracked windows
+// after the default's, and for the mean of frames.
+constexpr double kBacklitCompress = 15.0;
+
 // Below this many decimated pixels a search runs single-threaded (thread start-up costs more).
 constexpr double kThreadedMinPixels = 40000.0;
 
@@ -86,6 +90,14 @@ std::string validate(const DetectorParams& p) {
     err << "roi_min_px: must be >= 16, got " << p.roi_min_px;
   } else if (!(p.roi_target_side_px >= 8.0)) {
     err << "roi_target_side_px: must be >= 8, got " << p.roi_target_side_px;
+  } else if (!(p.low_contrast_smoothing_px >= 0.0) || p.low_contrast_smoothing_px > 10.0) {
+    err << "low_contrast_smoothing_px: must be in [0, 10], got " << p.low_contrast_smoothing_px;
+  } else if (!(p.low_contrast_scale_px >= 2.0) || p.low_contrast_scale_px > 200.0) {
+    err << "low_contrast_scale_px: must be in [2, 200], got " << p.low_contrast_scale_px;
+  } else if (!(p.low_contrast_noise_sigmas >= 0.0) || p.low_contrast_noise_sigmas > 100.0) {
+    err << "low_contrast_noise_sigmas: must be in [0, 100], got " << p.low_contrast_noise_sigmas;
+  } else if (p.low_contrast_frames < 1 || p.low_contrast_frames > 64) {
+    err << "low_contrast_frames: must be in [1, 64], got " << p.low_contrast_frames;
   } else if (p.estimate_pose && !(p.tag_size_m > 0.0)) {
     err << "tag_size_m: must be > 0 to estimate the pose, got " << p.tag_size_m;
   } else {
@@ -94,6 +106,78 @@ std::string validate(const DetectorParams& p) {
     if (negative != p.id_whitelist.end()) err << "id_whitelist: ids are >= 0, got " << *negative;
   }
   return err.str();
+}
+
+namespace {
+
+bool parse_number(const std::string& text, double& out) {
+  size_t used = 0;
+  try {
+    out = std::stod(text, &used);
+  } catch (const std::exception&) {
+    return false;
+  }
+  return used == text.size() && std::isfinite(out);
+}
+
+bool parse_bool(const std::string& text, bool& out) {
+  if (text == "true" || text == "True" || text == "1") return (out = true), true;
+  if (text == "false" || text == "False" || text == "0") return (out = false), true;
+  return false;
+}
+
+}  // namespace
+
+std::string set_param(DetectorParams& p, const std::string& key, const std::string& value) {
+  double number = 0.0;
+  bool flag = false;
+  auto real = [&](double& field) {
+    if (!parse_number(value, number)) return key + ": not a number: '" + value + "'";
+    field = number;
+    return std::string();
+  };
+  auto whole = [&](int& field) {
+    if (!parse_number(value, number) || number != std::floor(number) || std::abs(number) > 1e9) {
+      return key + ": not an integer: '" + value + "'";
+    }
+    field = static_cast<int>(number);
+    return std::string();
+  };
+  auto boolean = [&](bool& field) {
+    if (!parse_bool(value, flag)) return key + ": expected true or false, got '" + value + "'";
+    field = flag;
+    return std::string();
+  };
+  if (key == "family") return (p.family = value), std::string();
+  if (key == "id_whitelist") {
+    p.id_whitelist.clear();
+    std::stringstream items(value);
+    std::string item;
+    while (std::getline(items, item, ',')) {
+      if (!parse_number(item, number) || number != std::floor(number) || std::abs(number) > 1e9) {
+        return key + ": not a list of integers: '" + value + "'";
+      }
+      p.id_whitelist.push_back(static_cast<int>(number));
+    }
+    return std::string();
+  }
+  if (key == "decimate") return real(p.decimate);
+  if (key == "blur") return real(p.blur);
+  if (key == "min_white_black_diff") return whole(p.min_white_black_diff);
+  if (key == "refine_edges") return boolean(p.refine_edges);
+  if (key == "decode_sharpening") return real(p.decode_sharpening);
+  if (key == "min_decision_margin") return real(p.min_decision_margin);
+  if (key == "max_hamming") return whole(p.max_hamming);
+  if (key == "threads") return whole(p.threads);
+  if (key == "roi_tracking") return boolean(p.roi_tracking);
+  if (key == "estimate_pose") return boolean(p.estimate_pose);
+  if (key == "tag_size_m") return real(p.tag_size_m);
+  if (key == "low_contrast") return boolean(p.low_contrast);
+  if (key == "low_contrast_smoothing_px") return real(p.low_contrast_smoothing_px);
+  if (key == "low_contrast_scale_px") return real(p.low_contrast_scale_px);
+  if (key == "low_contrast_noise_sigmas") return real(p.low_contrast_noise_sigmas);
+  if (key == "low_contrast_frames") return whole(p.low_contrast_frames);
+  return key + ": unknown detector parameter";
 }
 
 void fill_geometry(Detection& d) {
@@ -167,6 +251,15 @@ bool TagDetectorCore::accepted(int id, float margin, int hamming) const {
   return w.empty() || std::find(w.begin(), w.end(), id) != w.end();
 }
 
+bool TagDetectorCore::every_wanted_id_found() const {
+  // Without a whitelist any tag may be missing still.
+  const auto& w = params_.id_whitelist;
+  return !w.empty() && std::all_of(w.begin(), w.end(), [&](int id) {
+    return std::any_of(detections_.begin(), detections_.end(),
+                       [id](const Detection& d) { return d.id == id; });
+  });
+}
+
 bool TagDetectorCore::duplicate(const Detection& candidate) const {
   // The same tag found by a window and then by the full frame (or by two windows).
   return std::any_of(detections_.begin(), detections_.end(), [&](const Detection& d) {
@@ -174,12 +267,11 @@ bool TagDetectorCore::duplicate(const Detection& candidate) const {
   });
 }
 
-void TagDetectorCore::search(const GrayView& image, int x0, int y0, int w, int h,
-                             double decimate) {
-  if (w / decimate < kMinDecimatedSidePx || h / decimate < kMinDecimatedSidePx) return;
-  // A window is the same buffer at an offset with the full stride: no copy.
-  image_u8_t view = {w, h, image.stride,
-                     const_cast<uint8_t*>(image.data) + static_cast<size_t>(y0) * image.stride + x0};
+int TagDetectorCore::search(const uint8_t* data, int w, int h, int stride, int x0, int y0,
+                            double decimate) {
+  if (w / decimate < kMinDecimatedSidePx || h / decimate < kMinDecimatedSidePx) return 0;
+  const size_t before = detections_.size();
+  image_u8_t view = {w, h, stride, const_cast<uint8_t*>(data)};
   apriltag_detector_t* td = impl_->detector;
   td->quad_decimate = static_cast<float>(decimate);
   // Worker threads only pay off on large images: small windows run on the calling thread.
@@ -224,6 +316,57 @@ void TagDetectorCore::search(const GrayView& image, int x0, int y0, int w, int h
     detections_.push_back(d);
   }
   apriltag_detections_destroy(found);
+  return static_cast<int>(detections_.size() - before);
+}
+
+int TagDetectorCore::search_normalised(const GrayView& image, int x0, int y0, int w, int h,
+                                       double decimate, const ContrastStage& stage) {
+  if (w / decimate < kMinDecimatedSidePx || h / decimate < kMinDecimatedSidePx) return 0;
+  const uint8_t* data = image.data + static_cast<size_t>(y0) * image.stride + x0;
+  const cv::Mat region(h, w, CV_8U, const_cast<uint8_t*>(data), static_cast<size_t>(image.stride));
+  normaliser_.run(region, noise_sigma(data, w, h, image.stride), stage, normalised_);
+  stats_.low_contrast_searches++;
+  return search(normalised_.data(), w, h, w, x0, y0, decimate);
+}
+
+int TagDetectorCore::search_average(const GrayView& image, ContrastStage stage) {
+  // The mean of the last frames in which nothing was found (the searching robot holds still
+  // relative to the other, or the tag would have moved into view elsewhere): the noise falls
+  // as 1/sqrt(frames) while the tag stays, which affords the stronger compression of a backlit
+  // view (contrast.hpp).
+  stage.compress = kBacklitCompress;
+  const cv::Mat frame(image.height, image.width, CV_8U, const_cast<uint8_t*>(image.data),
+                      static_cast<size_t>(image.stride));
+  if (average_.size() != frame.size()) average_frames_ = 0;
+  const double noise = noise_sigma(image.data, image.width, image.height, image.stride);
+  if (average_frames_ == 0) {
+    frame.convertTo(average_, CV_32F);
+    average_noise_ = noise;
+  } else {
+    const int n = std::min(average_frames_, params_.low_contrast_frames - 1);
+    cv::addWeighted(average_, n / (n + 1.0), frame, 1.0 / (n + 1.0), 0.0, average_, CV_32F);
+    average_noise_ = (n * average_noise_ + noise) / (n + 1.0);
+  }
+  average_frames_++;
+  const int n = std::min(average_frames_, params_.low_contrast_frames);
+  if (n < 2) return 0;
+  normaliser_.run(average_, average_noise_ / std::sqrt(static_cast<double>(n)), stage,
+                  normalised_);
+  stats_.low_contrast_searches++;
+  stats_.averaged_frames = n;
+  return search(normalised_.data(), image.width, image.height, image.width, 0, 0,
+                params_.decimate);
+}
+
+ContrastStage TagDetectorCore::window_stage(const Window& w) const {
+  // A tag36h11's black square is 8 bit cells wide: smooth over a quarter of a cell (the bits
+  // stay readable); black and white within two cells (a cell and its neighbours).
+  const double cell = w.side_px / 8.0;
+  ContrastStage stage;
+  stage.smoothing_px = std::clamp(cell / 4.0, 0.7, 3.0);
+  stage.scale_px = std::clamp(2.0 * cell, 4.0, 200.0);
+  stage.noise_sigmas = params_.low_contrast_noise_sigmas;
+  return stage;
 }
 
 const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
@@ -260,6 +403,7 @@ const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
                                        std::hypot(motion.x, motion.y));
       Window w;
       w.id = t.id;
+      w.side_px = t.side_px;
       w.x0 = std::max(0, static_cast<int>(std::floor(cx - half)));
       w.y0 = std::max(0, static_cast<int>(std::floor(cy - half)));
       w.x1 = std::min(image.width, static_cast<int>(std::ceil(cx + half)) + 1);
@@ -278,9 +422,20 @@ const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
                    window_cost < 0.5 * full_cost;
   if (all_found) {
     for (const Window& w : windows_) {
-      search(image, w.x0, w.y0, w.x1 - w.x0, w.y1 - w.y0, w.decimate);
+      const int ww = w.x1 - w.x0, wh = w.y1 - w.y0;
+      const int added =
+          search(image.data + static_cast<size_t>(w.y0) * image.stride + w.x0, ww, wh,
+                 image.stride, w.x0, w.y0, w.decimate);
+      if (added == 0 && params_.low_contrast) {
+        // contrast.hpp: a third, then (a backlit tag) a fifth of the local span reads half way
+        ContrastStage stage = window_stage(w);
+        if (search_normalised(image, w.x0, w.y0, ww, wh, w.decimate, stage) == 0) {
+          stage.compress = kBacklitCompress;
+          search_normalised(image, w.x0, w.y0, ww, wh, w.decimate, stage);
+        }
+      }
       stats_.roi_searches++;
-      stats_.roi_area_px += static_cast<double>(w.x1 - w.x0) * (w.y1 - w.y0);
+      stats_.roi_area_px += static_cast<double>(ww) * wh;
     }
     // Every tracked tag must be found again inside its window (ids may repeat: match by place).
     for (const Window& w : windows_) {
@@ -294,8 +449,17 @@ const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
   }
   if (!params_.roi_tracking || !all_found) {
     stats_.full_frame = true;
-    search(image, 0, 0, image.width, image.height, params_.decimate);
+    search(image.data, image.width, image.height, image.stride, 0, 0, params_.decimate);
+    if (params_.low_contrast && !every_wanted_id_found()) {
+      ContrastStage stage;
+      stage.smoothing_px = params_.low_contrast_smoothing_px;
+      stage.scale_px = params_.low_contrast_scale_px;
+      stage.noise_sigmas = params_.low_contrast_noise_sigmas;
+      search_normalised(image, 0, 0, image.width, image.height, params_.decimate, stage);
+      if (detections_.empty() && params_.low_contrast_frames > 1) search_average(image, stage);
+    }
   }
+  if (!detections_.empty()) average_frames_ = 0;
   // Motion of each tag from the last frame to this one (its nearest track of the same id), for
   // the next prediction. The vectors keep their capacity: no allocation once warmed up.
   motion_.clear();

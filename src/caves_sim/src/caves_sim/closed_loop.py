@@ -4,9 +4,13 @@ The ROS simulation (caves_sim.ros.physics_node with the controller nodes) runs t
 cameras; this in-process loop runs the same controller classes, and serves fast tests, tuning and
 campaigns (`./caves campaign --engine inprocess`): caves_experiments.inprocess turns its trace into
 the same RunData a bag gives, so the same metrics code judges both.
+
+With ``camera_mode="render"`` each camera's frame is rendered through the water (caves_sim.render)
+and read by the robots' detector, the C++ core the nodelet runs (caves_vision.detector, with the
+other robot's tag whitelisted as the launch files do), instead of the geometric detections.
 """
 from dataclasses import dataclass, field
-from typing import Dict, List, Optional, Tuple, cast
+from typing import Dict, List, Mapping, Optional, Tuple, cast
 
 import numpy as np
 
@@ -15,9 +19,10 @@ from caves_control.controller import AsvController, AuvController, make_controll
 from caves_control.planner import mission_waypoints
 from caves_control.tether import Detection, zone_of
 from caves_sim.cameras import Camera
-from caves_sim.frame import observe
+from caves_sim.frame import Frame, observe
 from caves_sim.scenario import Scenario
 from caves_sim.sim_config import SimConfig
+from caves_sim.water import Water
 from caves_sim.world import World
 
 
@@ -54,9 +59,43 @@ class Trace:
         return np.hypot(u[:, 0] - s[:, 0], u[:, 1] - s[:, 1])
 
 
-def run(vet: VetConfig, sim: SimConfig, scenario: Scenario, controller: str) -> Trace:
+class RenderedCameras:
+    """Both cameras rendered through the water and read by the robots' detector."""
+
+    def __init__(self, vet: VetConfig, sim: SimConfig, scenario: Scenario,
+                 cameras: Dict[str, Camera], water: Water, detector: Mapping[str, str]) -> None:
+        from caves_sim.render import Renderer          # OpenCV and libapriltag
+        from caves_vision.detector import Detector      # the C++ core
+        self.renderers = {r: Renderer(cameras[r], sim, water, scenario.seed + i)
+                          for i, r in enumerate(ROBOTS)}
+        self.detectors = {r: Detector(dict(detector, id_whitelist=str(vet.other(r).tag_id)))
+                          for r in ROBOTS}
+
+    def detections(self, frame: Frame) -> Dict[str, List[Tuple[int, List[Tuple[float, float]]]]]:
+        out = {}
+        for r in ROBOTS:
+            seen = frame.cameras[r]
+            image = self.renderers[r].render(seen.view, seen.dropped)
+            out[r] = [(f.id, f.corners) for f in self.detectors[r].detect(image)]
+        return out
+
+
+def run(vet: VetConfig, sim: SimConfig, scenario: Scenario, controller: str,
+        camera_mode: str = "geometric", water: Optional[Water] = None,
+        detector: Optional[Mapping[str, str]] = None) -> Trace:
+    """``camera_mode`` render needs the detector's parameters (caves_vision.detector.load_params);
+    ``water``: None for the scenario's (or the sim's default)."""
     world = World(sim, scenario)
     cameras = {r: Camera(vet, sim.cameras, r, scenario.dropouts) for r in ROBOTS}
+    water = water or sim.water(scenario.water)
+    rendered = None
+    if camera_mode == "render":
+        if detector is None:
+            raise ValueError("closed_loop.run: render mode needs the detector's parameters")
+        rendered = RenderedCameras(vet, sim, scenario, cameras, water, detector)
+    elif camera_mode != "geometric":
+        raise ValueError("closed_loop.run: camera_mode is geometric or render, got %r"
+                         % camera_mode)
     robots = {r: make_controller(vet, r, scenario.parameters, vet.robot(r).camera_mount.rotation,
                                  controller) for r in ROBOTS}
     auv, asv = cast(AuvController, robots["auv"]), cast(AsvController, robots["asv"])
@@ -70,15 +109,16 @@ def run(vet: VetConfig, sim: SimConfig, scenario: Scenario, controller: str) -> 
     w, h = vet.camera.width, vet.camera.height
     for _ in range(frames):
         t = ros_stamp(world.time)
-        frame = observe(world, cameras)
+        frame = observe(world, cameras, geometric=rendered is None)
         sensors = frame.sensors
+        seen = rendered.detections(frame) if rendered is not None else \
+            {r: frame.cameras[r].detections for r in ROBOTS}
         auv.on_depth(t, t, sensors.auv_depth)
         auv.on_attitude(t, t, *sensors.auv_attitude)
         asv.on_pose(t, t, *sensors.asv_pose)
         commands = {}
         for r in ROBOTS:
-            dets = frame.cameras[r].detections
-            out = robots[r].on_detections(t, t, w, h, [Detection(i, c) for i, c in dets])
+            out = robots[r].on_detections(t, t, w, h, [Detection(i, c) for i, c in seen[r]])
             commands[r] = out.command
             trace.los[r].append(out.tether.line_of_sight)
             trace.commands[r].append(out.command)

@@ -8,16 +8,18 @@
                      | {x_below: x}, force: [fx, fy, fz] (N, world), duration (s)}],
     currents: [{robot, velocity: [vx, vy, vz]}]  (m/s, world),
     dropouts: [{camera: auv | asv, start, duration} | {camera, probability}]
-Optional: break_distance_m (0.6), description.
+Optional: break_distance_m (0.6), description, water (a preset of config/sim.yaml by name, or a
+mapping with beam_attenuation_per_m and any of caves_sim.water.OPTIONAL; the sim's default).
 The work a file can ask for is bounded (limits named in the error): duration at most
 MAX_DURATION_S, at most MAX_EVENTS perturbations, currents, dropouts or waypoints each, lawnmower
 lanes at least MIN_LANE_SPACING_M apart.
 """
 from dataclasses import dataclass
-from typing import Any, Sequence, Tuple
+from typing import Any, Sequence, Tuple, Union
 
 from caves_common.config import ROBOTS
 from caves_common.validation import ConfigError, brief, load_yaml, mapping, number, vector
+from caves_sim.water import Water, parse_water
 
 TRIGGERS = ("time", "y_above", "y_below", "x_above", "x_below")
 # One simulated hour: 108,000 frames, a bag of about 6 GB at the recorded 1.6 MB/s (the longest
@@ -74,6 +76,7 @@ class Scenario:
     dropouts: Tuple[Dropout, ...]
     break_distance_m: float = 0.6
     description: str = ""
+    water: Union[None, str, Water] = None   # None: config/sim.yaml's default (SimConfig.water)
 
 
 def _choice(node, key: str, path: str, choices: Sequence[str]) -> str:
@@ -148,7 +151,8 @@ def _dropout(node: Any, path: str) -> Dropout:
 def parse_scenario(tree: Any) -> Scenario:
     tree = mapping(tree, "", ("name", "duration", "seed", "camera_mode", "parameters", "auv", "asv",
                               "mission"),
-                   ("perturbations", "currents", "dropouts", "break_distance_m", "description"))
+                   ("perturbations", "currents", "dropouts", "break_distance_m", "description",
+                    "water"))
     name = tree["name"]
     if not isinstance(name, str) or not name or len(name) > 200:
         raise ConfigError("name: expected a non-empty string of at most 200 characters")
@@ -169,6 +173,11 @@ def parse_scenario(tree: Any) -> Scenario:
     if auv_initial[2] > 0.0:
         raise ConfigError("auv.initial: z is up with the surface at 0, so it must be <= 0, got %g"
                           % auv_initial[2])
+    water = tree.get("water")
+    if water is not None and not isinstance(water, str):
+        water = parse_water(water, "water")
+    elif isinstance(water, str) and not water.isidentifier():
+        raise ConfigError("water: expected a preset name or a mapping, got %s" % brief(water))
     currents = []
     for i, c in enumerate(_list(tree, "currents")):
         path = "currents[%d]" % i
@@ -188,6 +197,7 @@ def parse_scenario(tree: Any) -> Scenario:
         break_distance_m=number(tree, "break_distance_m", "", positive=True)
         if "break_distance_m" in tree else 0.6,
         description=description,
+        water=water,
     )
 
 

@@ -1,9 +1,11 @@
 """config/sim.yaml: vehicles, tank, sensors and cameras of the stub simulator, validated."""
 from dataclasses import dataclass
-from typing import Any, Tuple
+from typing import Any, Dict, Tuple
 
-from caves_common.validation import ConfigError, load_yaml, mapping, number, vector
+from caves_common.config import ROBOTS
+from caves_common.validation import ConfigError, integer, load_yaml, mapping, number, vector
 from caves_sim.vehicles import Thruster, VehicleParams
+from caves_sim.water import Water, parse_presets, resolve
 
 AUV_DOF = (True,) * 6
 ASV_DOF = (True, True, False, False, False, True)
@@ -25,13 +27,27 @@ class SensorNoise:
     pose_noise_rad: float
 
 
+SCENE_KEYS = ("background_grey", "texture_grey", "tag_white_grey", "tag_black_grey", "veil_grey")
+
+
+@dataclass(frozen=True)
+class Scene:
+    """What one robot's camera looks at, in grey levels before the water (docs/simulation.md)."""
+    background_grey: float   # the surface over U, the floor under S
+    texture_grey: float      # its smooth texture, standard deviation
+    tag_white_grey: float    # the other robot's tag as lit where it is
+    tag_black_grey: float
+    veil_grey: float         # B_inf: the water at infinite range in this direction
+
+
 @dataclass(frozen=True)
 class RenderParams:
-    visibility_m: float
-    veil_grey: float
-    blur_px: float
-    noise_grey: float
-    washout: float
+    lens_blur_px: float      # Gaussian sigma of the lens
+    read_noise_grey: float   # sensor noise: variance = read^2 + shot_noise_gain * grey
+    shot_noise_gain: float
+    exposure_s: float        # motion blur: the image moves this long during a frame
+    jpeg_quality: int        # MJPEG of the USB cameras, 1..100 (0: uncompressed)
+    scene: Dict[str, Scene]  # per robot (its camera)
 
 
 @dataclass(frozen=True)
@@ -51,6 +67,12 @@ class SimConfig:
     asv: VehicleParams
     sensors: SensorNoise
     cameras: CameraParams
+    waters: Dict[str, Water]
+    default_water: str
+
+    def water(self, choice: Any = None) -> Water:
+        """A preset name, a mapping (caves_sim.water.parse_water) or None: the default."""
+        return resolve(self.default_water if choice is None else choice, self.waters)
 
     @property
     def steps_per_frame(self) -> int:
@@ -98,16 +120,42 @@ def _vehicle(node: Any, path: str, dof: Tuple[bool, ...]) -> VehicleParams:
                          non_negative["lambda_k"], dof)
 
 
+def _render(node: Any) -> RenderParams:
+    path = "cameras.render"
+    node = mapping(node, path, ("lens_blur_px", "read_noise_grey", "shot_noise_gain", "exposure_s",
+                                "jpeg_quality", "scene"))
+    scene_node = mapping(node["scene"], path + ".scene", ROBOTS)
+    scenes = {}
+    for robot in ROBOTS:
+        sp = "%s.scene.%s" % (path, robot)
+        s = mapping(scene_node[robot], sp, SCENE_KEYS)
+        values = [number(s, k, sp, 0.0) for k in SCENE_KEYS]
+        if any(v > 255.0 for v in values):
+            raise ConfigError("%s: grey levels are in [0, 255], got %r" % (sp, values))
+        if values[2] <= values[3]:
+            raise ConfigError("%s: tag_white_grey must exceed tag_black_grey" % sp)
+        scenes[robot] = Scene(*values)
+    quality = integer(node, "jpeg_quality", path, 0)
+    if quality > 100:
+        raise ConfigError("%s.jpeg_quality: must be in [0, 100], got %d" % (path, quality))
+    exposure = number(node, "exposure_s", path, 0.0)
+    if exposure > 1.0:
+        raise ConfigError("%s.exposure_s: must be in [0, 1] s, got %g" % (path, exposure))
+    return RenderParams(number(node, "lens_blur_px", path, 0.0),
+                        number(node, "read_noise_grey", path, 0.0),
+                        number(node, "shot_noise_gain", path, 0.0), exposure, quality, scenes)
+
+
 def parse_sim_config(tree: Any) -> SimConfig:
-    tree = mapping(tree, "",
-                   ("step_s", "camera_rate_hz", "tank", "auv", "asv", "sensors", "cameras"))
+    tree = mapping(tree, "", ("step_s", "camera_rate_hz", "tank", "auv", "asv", "sensors",
+                              "cameras", "water"))
     tank = mapping(tree["tank"], "tank", ("x", "y", "depth", "wall_margin"))
     sensors = mapping(tree["sensors"], "sensors",
                       ("depth_noise_m", "attitude_noise_rad", "pose_noise_m", "pose_noise_rad"))
     cams = mapping(tree["cameras"], "cameras",
                    ("corner_noise_px", "min_side_px", "border_px", "render"))
-    render = mapping(cams["render"], "cameras.render",
-                     ("visibility_m", "veil_grey", "blur_px", "noise_grey", "washout"))
+    water = mapping(tree["water"], "water", ("default", "presets"))
+    waters = parse_presets(water["presets"], "water.presets")
     config = SimConfig(
         step_s=number(tree, "step_s", "", positive=True),
         camera_rate_hz=number(tree, "camera_rate_hz", "", positive=True),
@@ -123,17 +171,14 @@ def parse_sim_config(tree: Any) -> SimConfig:
             number(cams, "corner_noise_px", "cameras", 0.0),
             number(cams, "min_side_px", "cameras", 1.0),
             number(cams, "border_px", "cameras", 0.0),
-            RenderParams(number(render, "visibility_m", "cameras.render", positive=True),
-                         number(render, "veil_grey", "cameras.render", 0.0),
-                         number(render, "blur_px", "cameras.render", 0.0),
-                         number(render, "noise_grey", "cameras.render", 0.0),
-                         number(render, "washout", "cameras.render", 0.0))),
+            _render(cams["render"])),
+        waters=waters,
+        default_water=water["default"],
     )
+    resolve(config.default_water, waters, "water.default")
     if config.step_s * config.camera_rate_hz > 1.0:
         raise ConfigError("step_s: must not exceed one camera frame (%g s)"
                           % (1.0 / config.camera_rate_hz))
-    if config.cameras.render.washout > 1.0:
-        raise ConfigError("cameras.render.washout: must be in [0, 1]")
     margin = 2 * config.tank.wall_margin
     x, y = config.tank.x, config.tank.y
     if x[1] - x[0] <= margin or y[1] - y[0] <= margin:

@@ -14,11 +14,12 @@ floats and costs 1.6 us through ctypes. The Python side keeps the state and the 
 """
 import ctypes
 import math
-import os
 from dataclasses import dataclass
 from typing import List, Sequence, Tuple
 
 import numpy as np
+
+from caves_common.native import load_library
 
 GRAVITY = 9.81
 WATER_DENSITY = 1000.0
@@ -106,21 +107,8 @@ class _FossenParams(ctypes.Structure):
 
 
 def _load_fossen() -> ctypes.CDLL:
-    """libcaves_sim_fossen.so from the workspace (LD_LIBRARY_PATH, as devel/setup.bash sets it,
-    or a CMAKE_PREFIX_PATH entry's lib/)."""
-    name = "libcaves_sim_fossen.so"
-    candidates = [name] + [os.path.join(prefix, "lib", name)
-                           for prefix in os.environ.get("CMAKE_PREFIX_PATH", "").split(os.pathsep)
-                           if prefix]
-    for candidate in candidates:
-        try:
-            lib = ctypes.CDLL(candidate)
-            break
-        except OSError:
-            continue
-    else:
-        raise ImportError("caves_sim: %s not found: build the workspace (make setup) and source "
-                          "devel/setup.bash" % name)
+    """libcaves_sim_fossen.so from the workspace."""
+    lib = load_library("caves_sim_fossen", "caves_sim")
     double6, double12 = ctypes.c_double * 6, ctypes.c_double * 12
     params = ctypes.POINTER(_FossenParams)
     lib.caves_fossen_derivative.argtypes = [params, double6, double6, double6,

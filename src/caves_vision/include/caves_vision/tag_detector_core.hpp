@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "caves_vision/contrast.hpp"
+
 namespace caves_vision {
 
 struct Point {
@@ -43,10 +45,24 @@ struct DetectorParams {
   double roi_target_side_px = 24.0;   // ROI decimation keeps the tag at least this many px wide
   bool estimate_pose = false;         // needs set_camera()
   double tag_size_m = 0.15;           // edge of the black square, for the pose
+  // The low-contrast stage (contrast.hpp): a tracked window in which the plain search found
+  // nothing, and a full frame unless it found every id of a non-empty whitelist, are searched
+  // again smoothed and normalised to their local contrast.
+  bool low_contrast = true;
+  double low_contrast_smoothing_px = 1.5;  // full frames; windows a quarter of a bit cell
+  double low_contrast_scale_px = 24.0;     // full frames: radius of the local black and white
+  double low_contrast_noise_sigmas = 4.0;  // contrast floor in smoothed-noise sigmas
+  int low_contrast_frames = 8;  // a full frame still without a tag: the mean of this many frames
 };
 
 // Returns an empty string if the parameters are valid, else what is wrong, naming the parameter.
 std::string validate(const DetectorParams& params);
+
+// Sets the parameter `key` (the names of config/detector.yaml) from its text: "2.0", "true",
+// "0,1,5" for id_whitelist ("" for none). Returns an empty string, or what is wrong. The one
+// home of the names for the tools and the C API (the nodelet reads the same names as ROS
+// parameters); values are validated by validate().
+std::string set_param(DetectorParams& params, const std::string& key, const std::string& value);
 
 // Pinhole intrinsics, valid for images of width x height only (sensor_msgs/CameraInfo): a pose
 // from intrinsics of another size scales the distance by the size ratio.
@@ -85,6 +101,8 @@ struct FrameStats {
   double roi_area_px = 0.0;  // pixels covered by the windows
   bool too_small = false;    // the image cannot hold a tag: not searched (no libapriltag call)
   bool pose_refused = false; // estimate_pose, but the camera is for another image size: no pose
+  int low_contrast_searches = 0;  // regions searched again, normalised (the low-contrast stage)
+  int averaged_frames = 0;        // frames in the mean searched (0: none)
 };
 
 // The smallest image side that can hold a tag36h11 with its white margin (10 cells of at least
@@ -108,14 +126,23 @@ class TagDetectorCore {
   const std::vector<Detection>& detect(const GrayView& image);
   const FrameStats& stats() const { return stats_; }
   const DetectorParams& params() const { return params_; }
-  // Forget the tracked tags (the next frame is searched whole).
-  void reset_tracking() { tracks_.clear(); }
+  // Forget the tracked tags and the mean of searched frames (the next frame is searched whole).
+  void reset_tracking() {
+    tracks_.clear();
+    average_frames_ = 0;
+  }
 
  private:
   struct Impl;
-  void search(const GrayView& image, int x0, int y0, int w, int h, double decimate);
+  // Searches w x h pixels at data (stride bytes per row) and adds what it accepts, shifted by
+  // (x0, y0) into the frame; returns how many it added.
+  int search(const uint8_t* data, int w, int h, int stride, int x0, int y0, double decimate);
+  // The region again through the low-contrast stage.
+  int search_normalised(const GrayView& image, int x0, int y0, int w, int h, double decimate,
+                        const ContrastStage& stage);
   bool accepted(int id, float margin, int hamming) const;
   bool duplicate(const Detection& candidate) const;
+  bool every_wanted_id_found() const;  // each id of a non-empty whitelist is in detections_
 
   DetectorParams params_;
   std::unique_ptr<Impl> impl_;
@@ -124,10 +151,17 @@ class TagDetectorCore {
   std::vector<Point> motion_;
   struct Window {
     int id, x0, y0, x1, y1;
-    double decimate;
+    double decimate, side_px;  // side_px: the tracked tag's
   };
+  ContrastStage window_stage(const Window& window) const;
+  int search_average(const GrayView& image, ContrastStage stage);
+  cv::Mat average_;
+  int average_frames_ = 0;
+  double average_noise_ = 0.0;
   std::vector<Window> windows_;
   FrameStats stats_;
+  ContrastNormaliser normaliser_;
+  std::vector<uint8_t> normalised_;
   Camera camera_;
   bool has_camera_ = false;
   bool pose_ = false;  // this frame's: estimate_pose with a camera of the image's size

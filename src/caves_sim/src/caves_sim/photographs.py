@@ -1,0 +1,131 @@
+"""Real photographs of tags seen through simulated water: the detector's murky-water test set.
+
+The AprilTag library's photographs (tests/data/apriltag-upstream, with reference corners) have
+tags of 20-45 px; cropped around each tag and enlarged ENLARGE times (the camera 3 times closer)
+their tags are the robots' size at 0.5-1.5 m (60-135 px). Each crop is then degraded with the
+render mode's image formation (caves_sim.render.degrade) at a chosen transmission e^(-c r).
+"""
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterator, List, Sequence, Tuple
+
+import cv2
+import numpy as np
+
+from caves_sim.render import degrade, patch_field
+from caves_sim.sim_config import RenderParams
+from caves_sim.water import Water, parse_water
+
+ENLARGE = 3
+WIDTH, HEIGHT = 640, 480
+RANGE_M = 1.0            # the whole scene at this range; c = -ln(T) / RANGE_M
+VEIL_GREY = 150.0        # B_inf, between the two robots' views (config/sim.yaml)
+FX = 533.0               # config/vet.yaml: the halo's width in pixels
+
+
+@dataclass(frozen=True)
+class Shot:
+    name: str
+    image: np.ndarray                       # mono8, WIDTH x HEIGHT, in air
+    tags: List[np.ndarray]                  # reference corners (4 x 2, pixel centres), each tag
+
+
+def _reference(path: Path) -> List[np.ndarray]:
+    tags = []
+    for line in path.read_text().splitlines():
+        numbers = [float(v) for v in line.replace("(", " ").replace(")", " ").replace(",", " ")
+                   .split()]
+        if len(numbers) == 9:
+            # the library's corners put the top-left pixel's centre at (0.5, 0.5)
+            tags.append(np.array(numbers[1:]).reshape(4, 2) - 0.5)
+    return tags
+
+
+def shots(directory: Path, alone: bool = False) -> List[Shot]:
+    """One crop per reference tag, centred on it, with every reference tag inside it; ``alone``:
+    the other tags painted over (the robots' case: one tag of the whitelisted id in view)."""
+    out = []
+    for jpg in sorted(directory.glob("*.jpg")):
+        grey = cv2.imread(str(jpg), cv2.IMREAD_GRAYSCALE)
+        if grey is None:
+            raise OSError("cannot read %s" % jpg)
+        tags = _reference(jpg.with_suffix(".txt"))
+        w, h = WIDTH // ENLARGE, HEIGHT // ENLARGE
+        for k, tag in enumerate(tags):
+            cx, cy = tag.mean(axis=0)
+            x0 = int(min(max(0, round(cx - w / 2)), grey.shape[1] - w))
+            y0 = int(min(max(0, round(cy - h / 2)), grey.shape[0] - h))
+            crop = cv2.resize(grey[y0:y0 + h, x0:x0 + w], (WIDTH, HEIGHT),
+                              interpolation=cv2.INTER_CUBIC)
+            # pixel centres: x' = (x - x0 + 0.5) * ENLARGE - 0.5
+            inside = [(t - [x0, y0] + 0.5) * ENLARGE - 0.5 for t in tags]
+            if alone:
+                mine = inside[k]
+                for other in inside[:k] + inside[k + 1:]:
+                    # the other tag with its white border, in the grey of its surroundings
+                    centre = other.mean(axis=0)
+                    outer = np.round(centre + (other - centre) * 1.4).astype(np.int32)
+                    cv2.fillConvexPoly(crop, outer, int(np.median(crop)))
+                inside = [mine]
+            inside = [t for t in inside if np.all((t >= 4) & (t <= [WIDTH - 5, HEIGHT - 5]))]
+            out.append(Shot("%s#%d" % (jpg.stem, k), crop, inside))
+    return out
+
+
+def water_for(transmission: float) -> Water:
+    return parse_water({"beam_attenuation_per_m": -math.log(transmission) / RANGE_M}, "water",
+                       "T=%g" % transmission)
+
+
+def murky(shot: Shot, transmission: float, params: RenderParams, seed: int) -> np.ndarray:
+    return degrade(shot.image, RANGE_M, water_for(transmission), VEIL_GREY, params, FX,
+                   np.random.default_rng(seed))
+
+
+def murky_video(shot: Shot, transmission: float, params: RenderParams, seed: int,
+                frames: int) -> Iterator[np.ndarray]:
+    """The shot filmed through still water: the medium's patches fixed, the sensor's noise and
+    the compression new in every frame."""
+    rng = np.random.default_rng(seed)
+    water = water_for(transmission)
+    c = patch_field(water, rng, HEIGHT, WIDTH)
+    for _ in range(frames):
+        yield degrade(shot.image, RANGE_M, water, VEIL_GREY, params, FX, rng, c)
+
+
+def tag_free(seed: int, params: RenderParams, transmission: float) -> Iterator[np.ndarray]:
+    """Murky frames without a tag: clutter (random rectangles and lines), a checkerboard and a
+    textured floor, each through the water."""
+    rng = np.random.default_rng(seed)
+    clutter = np.full((HEIGHT, WIDTH), 120, np.uint8)
+    for _ in range(60):
+        x, y = rng.integers(0, WIDTH), rng.integers(0, HEIGHT)
+        cv2.rectangle(clutter, (int(x), int(y)), (int(x + rng.integers(8, 90)),
+                                                  int(y + rng.integers(8, 90))),
+                      int(rng.integers(0, 255)), -1 if rng.random() < 0.6 else 2)
+        cv2.line(clutter, (int(rng.integers(0, WIDTH)), int(rng.integers(0, HEIGHT))),
+                 (int(rng.integers(0, WIDTH)), int(rng.integers(0, HEIGHT))),
+                 int(rng.integers(0, 255)), int(rng.integers(1, 4)))
+    yy, xx = np.mgrid[0:HEIGHT, 0:WIDTH]
+    board = np.where(((xx // 40) + (yy // 40)) % 2 == 0, 30, 220).astype(np.uint8)
+    floor = np.clip(100 + cv2.GaussianBlur(rng.normal(0, 60, (HEIGHT, WIDTH)), (0, 0), 2.0),
+                    0, 255).astype(np.uint8)
+    water = water_for(transmission)
+    for scene in (clutter, board, floor):
+        yield degrade(scene, RANGE_M, water, VEIL_GREY, params, FX, rng)
+
+
+def found(reference: np.ndarray, detections: Sequence[Tuple[int, Sequence[Tuple[float, float]]]],
+          tolerance_px: float) -> bool:
+    """Whether a detection of id 0 has the reference's corners within the tolerance (the
+    library's p[0..3] run the other way round from a, b, c, d; any starting corner)."""
+    ours = reference[::-1]
+    for tag_id, corners in detections:
+        c = np.array(corners)
+        if tag_id != 0 or c.shape != (4, 2):
+            continue
+        for shift in range(4):
+            if np.max(np.hypot(*(np.roll(c, shift, axis=0) - ours).T)) <= tolerance_px:
+                return True
+    return False
