@@ -6,7 +6,8 @@ import cv2
 import numpy as np
 import pytest
 
-from caves_sim.cameras import Camera, Renderer
+from caves_sim.cameras import Camera
+from caves_sim.render import Renderer
 from caves_sim.scenario import Dropout
 
 from conftest import ROOT
@@ -68,10 +69,10 @@ def test_geometric_detections_carry_noise_and_the_other_tag(cams, config):
 
 
 @pytest.mark.parametrize("robot", ["auv", "asv"])
-def test_rendered_frame_is_read_by_the_real_detector(cams, tmp_path, robot):
+def test_rendered_frame_is_read_by_the_real_detector(cams, sim_config, tmp_path, robot):
     viewer, target = (U, s_at(0.15, 0.1, 0.3)) if robot == "auv" else (s_at(0.15, 0.1, 0.3), U)
     view = cams[robot].view(viewer, target)
-    image = Renderer(cams[robot], 3).render(view, dropped=False)
+    image = Renderer(cams[robot], sim_config, sim_config.water(), 3).render(view, dropped=False)
     path = tmp_path / "frame.png"
     cv2.imwrite(str(path), image)
     out = subprocess.run([str(ROOT / "caves"), "detect", str(path)], capture_output=True,
@@ -80,7 +81,7 @@ def test_rendered_frame_is_read_by_the_real_detector(cams, tmp_path, robot):
     detection = json.loads(out[0])
     assert detection["id"] == cams[robot].target.tag_id
     assert np.max(np.abs(np.array(detection["corners"]) - view.corners)) < 1.0
-    blind = Renderer(cams[robot], 3).render(view, dropped=True)
+    blind = Renderer(cams[robot], sim_config, sim_config.water(), 3).render(view, dropped=True)
     cv2.imwrite(str(path), blind)
     assert subprocess.run([str(ROOT / "caves"), "detect", str(path)], capture_output=True,
                           text=True, check=True).stdout == ""

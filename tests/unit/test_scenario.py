@@ -40,6 +40,11 @@ def exp2():
     ("perturbations.0.duration", 0.0, "perturbations[0].duration: must be > 0"),
     ("perturbations.0.force", [1.0, 2.0], "perturbations[0].force: expected a list of 3"),
     ("colour", "blue", "colour: unknown key"),
+    ("water", {"visibility_m": 4.0}, "water.visibility_m: unknown key"),
+    ("water", {"beam_attenuation_per_m": 3.0, "halo": 1}, "water.halo: unknown key"),
+    ("water", {"beam_attenuation_per_m": 3.0, "scattering_albedo": 1.5},
+     "water.scattering_albedo: must be in [0, 1]"),
+    ("water", "murky pond", "water: expected a preset name or a mapping"),
     ("dropouts", [{"camera": "auv", "probability": 1.5}],
      "dropouts[0].probability: must be in [0, 1]"),
     ("dropouts", [{"camera": "auv", "start": 1.0}], "dropouts[0].duration: missing"),
@@ -76,11 +81,32 @@ def sim_tree():
     ("auv.mass", 0.0, "auv.mass: must be > 0"),
     ("asv.thrusters", [], "asv.thrusters: expected a non-empty list"),
     ("tank.x", [2.0, 1.0], "tank.x: expected [low, high]"),
-    ("cameras.render.washout", 1.5, "cameras.render.washout"),
+    ("cameras.render.jpeg_quality", 101, "cameras.render.jpeg_quality: must be in [0, 100]"),
+    ("cameras.render.scene.auv.tag_white_grey", 5.0, "cameras.render.scene.auv: tag_white_grey"),
+    ("cameras.render.visibility_m", 4.0, "cameras.render.visibility_m: unknown key"),
+    ("water.default", "lake", "water.default: unknown water 'lake'"),
+    ("water.presets.tank.beam_attenuation_per_m", 0.0, "beam_attenuation_per_m: must be > 0"),
+    ("water.presets.tank.turbidity", 1.0, "water.presets.tank.turbidity: unknown key"),
     ("sensors.gps", 1.0, "sensors.gps: unknown key"),
 ])
 def test_bad_sim_configs_are_refused_naming_the_key(sim_tree, key, value, message):
     assert_refused(parse_sim_config, sim_tree, key, value, message)
+
+
+def test_water_is_a_preset_by_name_or_a_mapping(exp2, sim_config):
+    assert parse_scenario(exp2).water is None
+    assert sim_config.water(None).name == "tank"
+    exp2["water"] = "murky_pond"
+    scenario = parse_scenario(exp2)
+    murky = sim_config.water(scenario.water)
+    assert murky.beam_attenuation_per_m == 3.0
+    assert murky.sighting_range_m == pytest.approx(1.6)
+    exp2["water"] = {"beam_attenuation_per_m": 2.0, "patchiness": 0.0}
+    own = sim_config.water(parse_scenario(exp2).water)
+    assert (own.beam_attenuation_per_m, own.patchiness, own.backscatter_per_m) == (2.0, 0.0, 2.0)
+    exp2["water"] = "lake"
+    with pytest.raises(ConfigError, match="water: unknown water 'lake' \\(presets: tank, "):
+        sim_config.water(parse_scenario(exp2).water)
 
 
 def test_thruster_direction_must_be_a_unit_vector(sim_tree):

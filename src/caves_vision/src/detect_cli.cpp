@@ -16,9 +16,13 @@
 namespace {
 
 const char* kUsage =
-    "usage: caves detect [--family F] [--decimate D] [--min-white-black-diff N]\n"
-    "                    [--refine-edges | --no-refine-edges] IMAGE...\n"
-    "(libapriltag's defaults: decimate 2, min-white-black-diff 5; the nodelet's config uses 25)\n"
+    "usage: caves detect [--config DETECTOR.yaml] [--param KEY=VALUE]... [--family F]\n"
+    "                    [--decimate D] [--min-white-black-diff N]\n"
+    "                    [--refine-edges | --no-refine-edges] [--track] IMAGE...\n"
+    "--config: the robots' detector exactly (config/detector.yaml, all its stages); --param: one\n"
+    "of its keys; without them the core's defaults (decimate 2, min-white-black-diff 5, the\n"
+    "low-contrast stage on). --track: the images are one video (tracking and the mean of\n"
+    "frames carry over); otherwise each image is searched on its own.\n"
     "Prints one JSON object per detection per line: image, id, corners (a, b, c, d as [x, y],\n"
     "pixel-centre coordinates), centre, side_px, diagonal_px, yaw_rad, decision_margin, hamming.\n";
 
@@ -64,7 +68,7 @@ std::string point(const caves_vision::Point& p) {
 int main(int argc, char** argv) {
   cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);  // we report errors
   caves_vision::DetectorParams params;
-  params.roi_tracking = false;  // independent images
+  bool track = false;
   std::vector<std::string> images;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
@@ -76,6 +80,15 @@ int main(int argc, char** argv) {
       if (arg == "-h" || arg == "--help") {
         std::cout << kUsage;
         return 0;
+      } else if (arg == "--param") {
+        const std::string pair = value("--param");
+        const size_t eq = pair.find('=');
+        if (eq == std::string::npos) throw std::invalid_argument("--param needs KEY=VALUE");
+        const std::string error = caves_vision::set_param(params, pair.substr(0, eq),
+                                                          pair.substr(eq + 1));
+        if (!error.empty()) throw std::invalid_argument(error);
+      } else if (arg == "--track") {
+        track = true;
       } else if (arg == "--family") {
         params.family = value("--family");
       } else if (arg == "--decimate") {
@@ -110,6 +123,7 @@ int main(int argc, char** argv) {
   caves_vision::TagDetectorCore core(params);
   int status = 0;
   for (const auto& path : images) {
+    if (!track) core.reset_tracking();
     const cv::Mat image = cv::imread(path, cv::IMREAD_GRAYSCALE);
     if (image.empty()) {
       std::cerr << "caves detect: cannot read image " << path << "\n";

@@ -149,7 +149,8 @@ class Renderer:
         self.noise = [rng.normal(0.0, 1.0, (self.h, self.w)).astype(np.float32)
                       for _ in range(NOISE_BANK)]
         self._bank: List[np.ndarray] = []      # finished frames without the tag
-        self._formed = self._halo_source = self._empty = np.zeros(0, np.float32)
+        # the background formed: direct signal and veil, its halo, the halo's source
+        self._direct = self._halo = self._halo_source = np.zeros(0, np.float32)
         self._bank_range = -1.0
         self._frame = 0
         self._last: Optional[np.ndarray] = None   # the tag's corners in the last frame
@@ -159,8 +160,9 @@ class Renderer:
             return
         t, halo_w, veil = self.form.weights(self.c_map, range_m)
         self._halo_source = halo_w * self.radiance
-        self._formed = self.radiance * t + veil + self.form.halo(self._halo_source)
-        self._bank = [self.form.finish(self._formed, n) for n in self.noise]
+        self._direct = self.radiance * t + veil
+        self._halo = self.form.halo(self._halo_source)
+        self._bank = [self.form.finish(self._direct + self._halo, n) for n in self.noise]
         self._bank_range = range_m
 
     def background(self, range_m: float) -> np.ndarray:
@@ -213,9 +215,10 @@ class Renderer:
         ring = image[hy0:hy1, hx0:hx1]
         ring[...] = np.clip(ring + halo + 0.5, 0.0, 255.0).astype(np.uint8)
         # near it, the whole formation: coverage-weighted radiances, each through its range
-        formed = self._formed[y0:y1, x0:x1] + halo[y0 - hy0:y1 - hy0, x0 - hx0:x1 - hx0]
+        formed = self._direct[y0:y1, x0:x1].copy()
         inner = (slice(ty0 - y0, ty1 - y0), slice(tx0 - x0, tx1 - x0))
         formed[inner] = radiance * t + cover * veil + (1.0 - cover) * formed[inner]
+        formed += self._halo[y0:y1, x0:x1] + halo[y0 - hy0:y1 - hy0, x0 - hx0:x1 - hx0]
         image[y0:y1, x0:x1] = self.form.finish(self._motion_blur(formed, streak),
                                            noise[y0:y1, x0:x1])
         return image

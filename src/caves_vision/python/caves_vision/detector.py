@@ -3,8 +3,9 @@ simulator's render path, `caves detect` and the tests. Its parameters are config
 read here as the nodelet reads them (the nodelet-only diagnostics keys aside)."""
 import ctypes
 import functools
+import sys
 from dataclasses import dataclass
-from typing import Any, Dict, List, Mapping, Tuple
+from typing import Any, Dict, List, Mapping, Optional, Tuple
 
 import numpy as np
 
@@ -98,3 +99,25 @@ class Detector:
         self.full_frame = bool(rows[0, 11]) if len(rows) else True
         return [Found(int(r[0]), [(float(r[1 + 2 * k]), float(r[2 + 2 * k])) for k in range(4)],
                       float(r[9]), int(r[10])) for r in rows]
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    """python -m caves_vision.detector FILE: the file's parameters as caves_detect's arguments,
+    one per line (--param, KEY=VALUE, ...), or one line of error and exit status 2."""
+    args = sys.argv[1:] if argv is None else argv
+    if len(args) != 1:
+        print("usage: python -m caves_vision.detector DETECTOR.yaml", file=sys.stderr)
+        return 2
+    try:
+        params = load_params(args[0])
+        Detector(params)   # refused here, naming the parameter, as the nodelet would
+    except (ConfigError, OSError) as error:
+        print("caves detect: %s" % error, file=sys.stderr)
+        return 2
+    for key, value in params.items():
+        print("--param\n%s=%s" % (key, value))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
