@@ -54,8 +54,15 @@ void ContrastNormaliser::run(const cv::Mat& src, double noise, const ContrastSta
   cv::GaussianBlur(hi_, hi_, cv::Size(), r / 2.0, 0.0, cv::BORDER_REPLICATE);
   cv::resize(lo_, up_lo_, src.size(), 0.0, 0.0, cv::INTER_LINEAR);
   cv::resize(hi_, up_hi_, src.size(), 0.0, 0.0, cv::INTER_LINEAR);
-  const float k = static_cast<float>(stage.compress);
-  const float scale = 255.0f / std::log1p(k);
+  if (stage.compress != lut_compress_) {   // 255 log(1 + k x) / log(1 + k) on kLutSize steps
+    const double k = stage.compress;
+    for (int i = 0; i < kLutSize; ++i) {
+      lut_[i] = static_cast<uint8_t>(255.0 * std::log1p(k * i / (kLutSize - 1.0)) / std::log1p(k)
+                                     + 0.5);
+    }
+    lut_compress_ = stage.compress;
+  }
+  const float steps = kLutSize - 1.0f;
   for (int y = 0; y < height; ++y) {
     const float* v = smooth_.ptr<float>(y);
     const float* lo = up_lo_.ptr<float>(y);
@@ -63,7 +70,7 @@ void ContrastNormaliser::run(const cv::Mat& src, double noise, const ContrastSta
     uint8_t* o = out.data() + static_cast<size_t>(y) * width;
     for (int x = 0; x < width; ++x) {
       const float t = std::clamp((v[x] - lo[x]) / std::max(hi[x] - lo[x], floor), 0.0f, 1.0f);
-      o[x] = static_cast<uint8_t>(scale * std::log1p(k * t) + 0.5f);
+      o[x] = lut_[static_cast<int>(t * steps + 0.5f)];
     }
   }
 }

@@ -314,6 +314,7 @@ int TagDetectorCore::search(const uint8_t* data, int w, int h, int stride, int x
       free_matrix(pose.t);
     }
     detections_.push_back(d);
+    passes_.push_back(pass_);
   }
   apriltag_detections_destroy(found);
   return static_cast<int>(detections_.size() - before);
@@ -335,6 +336,7 @@ int TagDetectorCore::search_average(const GrayView& image, ContrastStage stage) 
   // as 1/sqrt(frames) while the tag stays, which affords the stronger compression of a backlit
   // view (contrast.hpp).
   stage.compress = kBacklitCompress;
+  pass_ = Pass::kBacklit;
   const cv::Mat frame(image.height, image.width, CV_8U, const_cast<uint8_t*>(image.data),
                       static_cast<size_t>(image.stride));
   if (average_.size() != frame.size()) average_frames_ = 0;
@@ -358,6 +360,30 @@ int TagDetectorCore::search_average(const GrayView& image, ContrastStage stage) 
                 params_.decimate);
 }
 
+int TagDetectorCore::search_window(const GrayView& image, const Window& w) {
+  // The pass that found the tag last frame first (the water and the light change slowly), then
+  // the others in order: plain, the low-contrast stage, the same for a backlit tag (contrast.hpp).
+  const int ww = w.x1 - w.x0, wh = w.y1 - w.y0;
+  const Pass order[] = {w.pass, Pass::kPlain, Pass::kContrast, Pass::kBacklit};
+  bool tried[3] = {false, false, false};
+  for (const Pass p : order) {
+    if (tried[static_cast<int>(p)] || (p != Pass::kPlain && !params_.low_contrast)) continue;
+    tried[static_cast<int>(p)] = true;
+    pass_ = p;
+    int added = 0;
+    if (p == Pass::kPlain) {
+      added = search(image.data + static_cast<size_t>(w.y0) * image.stride + w.x0, ww, wh,
+                     image.stride, w.x0, w.y0, w.decimate);
+    } else {
+      ContrastStage stage = window_stage(w);
+      if (p == Pass::kBacklit) stage.compress = kBacklitCompress;
+      added = search_normalised(image, w.x0, w.y0, ww, wh, w.decimate, stage);
+    }
+    if (added > 0) return added;
+  }
+  return 0;
+}
+
 ContrastStage TagDetectorCore::window_stage(const Window& w) const {
   // A tag36h11's black square is 8 bit cells wide: smooth over a quarter of a cell (the bits
   // stay readable); black and white within two cells (a cell and its neighbours).
@@ -371,6 +397,7 @@ ContrastStage TagDetectorCore::window_stage(const Window& w) const {
 
 const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
   detections_.clear();
+  passes_.clear();
   stats_ = FrameStats{};
   // Intrinsics calibrated at another size would give a pose at the wrong distance (half of it
   // for 640x480 intrinsics on 1280x720 images): no pose then, and the frame says why.
@@ -404,6 +431,7 @@ const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
       Window w;
       w.id = t.id;
       w.side_px = t.side_px;
+      w.pass = i < track_passes_.size() ? track_passes_[i] : Pass::kPlain;
       w.x0 = std::max(0, static_cast<int>(std::floor(cx - half)));
       w.y0 = std::max(0, static_cast<int>(std::floor(cy - half)));
       w.x1 = std::min(image.width, static_cast<int>(std::ceil(cx + half)) + 1);
@@ -422,20 +450,9 @@ const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
                    window_cost < 0.5 * full_cost;
   if (all_found) {
     for (const Window& w : windows_) {
-      const int ww = w.x1 - w.x0, wh = w.y1 - w.y0;
-      const int added =
-          search(image.data + static_cast<size_t>(w.y0) * image.stride + w.x0, ww, wh,
-                 image.stride, w.x0, w.y0, w.decimate);
-      if (added == 0 && params_.low_contrast) {
-        // contrast.hpp: a third, then (a backlit tag) a fifth of the local span reads half way
-        ContrastStage stage = window_stage(w);
-        if (search_normalised(image, w.x0, w.y0, ww, wh, w.decimate, stage) == 0) {
-          stage.compress = kBacklitCompress;
-          search_normalised(image, w.x0, w.y0, ww, wh, w.decimate, stage);
-        }
-      }
+      search_window(image, w);
       stats_.roi_searches++;
-      stats_.roi_area_px += static_cast<double>(ww) * wh;
+      stats_.roi_area_px += static_cast<double>(w.x1 - w.x0) * (w.y1 - w.y0);
     }
     // Every tracked tag must be found again inside its window (ids may repeat: match by place).
     for (const Window& w : windows_) {
@@ -449,12 +466,14 @@ const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
   }
   if (!params_.roi_tracking || !all_found) {
     stats_.full_frame = true;
+    pass_ = Pass::kPlain;
     search(image.data, image.width, image.height, image.stride, 0, 0, params_.decimate);
     if (params_.low_contrast && !every_wanted_id_found()) {
       ContrastStage stage;
       stage.smoothing_px = params_.low_contrast_smoothing_px;
       stage.scale_px = params_.low_contrast_scale_px;
       stage.noise_sigmas = params_.low_contrast_noise_sigmas;
+      pass_ = Pass::kContrast;
       search_normalised(image, 0, 0, image.width, image.height, params_.decimate, stage);
       if (detections_.empty() && params_.low_contrast_frames > 1) search_average(image, stage);
     }
@@ -476,6 +495,7 @@ const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
     motion_.push_back(m);
   }
   tracks_ = detections_;
+  track_passes_ = passes_;
   return detections_;
 }
 

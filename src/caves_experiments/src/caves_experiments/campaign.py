@@ -1,5 +1,5 @@
 """./caves campaign SCENARIO.yaml --trials N --jobs J --out DIR [--seed S] [--engine E]
-                   [--cluster A]
+                   [--cluster A] [--camera-mode render] [--water PRESET]
 
 The evidence the paper's single runs lack: N randomised variants of a scenario (perturbation
 magnitude, direction and timing; a camera-dropout burst on U in half of them; the world's seed),
@@ -11,7 +11,9 @@ DIR/campaign.csv (one row per run, failed runs with their log path), DIR/surviva
 interval, recovery time median and p90). Reproducible from --seed: each trial carries its own
 seed, so the results are the same whatever the engine, the worker count or the order runs finish
 in. --cluster tcp://HOST:PORT sends the runs to a Dask scheduler. Rerun with the same --out to
-resume an interrupted campaign: finished runs are kept, not rerun.
+resume an interrupted campaign: finished runs are kept, not rerun. --camera-mode render
+--water PRESET: every frame rendered through that water and read by the robots' detector (the
+C++ core, in process; docs/simulation.md).
 """
 import argparse
 import csv
@@ -48,6 +50,7 @@ from caves_experiments.runner import (
 from caves_sim import closed_loop
 from caves_sim.scenario import load_scenario, parse_scenario
 from caves_sim.sim_config import load_sim_config
+from caves_vision.detector import load_params
 
 # label -> (controller, recovery on): VET as shipped, the paper's VET, the paper's baseline
 # a campaign's labels: (controller, recovery on)
@@ -56,6 +59,7 @@ COLOURS = {"vet": "tab:blue", "vet_paper": "tab:green", "baseline": "tab:red"}
 ENGINES = ("inprocess", "ros")
 VET_CONFIG = ROOT / "config" / "vet.yaml"
 SIM_CONFIG = ROOT / "config" / "sim.yaml"
+DETECTOR_CONFIG = ROOT / "config" / "detector.yaml"
 FORCE_RANGE_N = (5.0, 25.0)
 FIELDS = ("trial", "controller", "force_n", "direction_rad", "time_s", "dropout_s", "seed",
           "formation_broken", "max_projected_distance_m", "recovery_time_s", "status")
@@ -112,7 +116,11 @@ def inprocess_metrics(scenario_file: Union[Path, Dict], label: str) -> Dict:
     scenario = parse_scenario(scenario_file) if isinstance(scenario_file, dict) \
         else load_scenario(str(scenario_file))
     config = parse_config(tree)
-    trace = closed_loop.run(config, load_sim_config(str(SIM_CONFIG)), scenario, LABELS[label][0])
+    sim = load_sim_config(str(SIM_CONFIG))
+    render = scenario.camera_mode == "render"
+    trace = closed_loop.run(config, sim, scenario, LABELS[label][0], scenario.camera_mode,
+                            sim.water(scenario.water),
+                            load_params(str(DETECTOR_CONFIG)) if render else None)
     return metrics_of(run_data_of(trace), MetricParams.of(config, scenario.break_distance_m))
 
 
@@ -370,23 +378,29 @@ def local_jobs(jobs: int, runs: int) -> int:
 
 
 def run_campaign(scenario: Path, trials: int, jobs: int, out: Path, seed: int = 1,
-                 engine: str = "inprocess", cluster: Optional[str] = None
+                 engine: str = "inprocess", cluster: Optional[str] = None,
+                 camera_mode: str = "", water: str = ""
                  ) -> Tuple[List[Dict], Dict[str, Dict]]:
     """The campaign's rows and summary; writes campaign.csv (row by row as runs finish, so an
     interrupted campaign resumes from it without rerunning finished runs), summary.json and
-    survival.png to ``out`` and prints progress. A bad scenario is a ConfigError."""
+    survival.png to ``out`` and prints progress. A bad scenario is a ConfigError.
+    ``camera_mode``, ``water``: set in every variant ('' = the scenario's)."""
     if cluster and engine != "inprocess":
         raise ConfigError("--cluster runs the in-process engine only (ros runs need a roscore "
                           "and shared storage per worker)")
+    base = load_yaml(str(scenario), "scenario")
+    if camera_mode:
+        base["camera_mode"] = camera_mode
+    if water:
+        base["water"] = water
+    load_sim_config(str(SIM_CONFIG)).water(parse_scenario(base).water)   # refused here
     with exclusive(prepare_out(out)):
-        return _locked_campaign(scenario, trials, jobs, out, seed, engine, cluster)
+        return _locked_campaign(base, trials, jobs, out, seed, engine, cluster)
 
 
-def _locked_campaign(scenario: Path, trials: int, jobs: int, out: Path, seed: int, engine: str,
+def _locked_campaign(base: Dict, trials: int, jobs: int, out: Path, seed: int, engine: str,
                      cluster: Optional[str]) -> Tuple[List[Dict], Dict[str, Dict]]:
     """run_campaign() once it holds out/.lock (two campaigns on one directory would mix)."""
-    base = load_yaml(str(scenario), "scenario")
-    parse_scenario(base)
     trees = variants(base, trials, seed)
     rows = _resume(out, {"scenario": base, "seed": seed}, trees)
     done: Set[Tuple[int, str]] = {(r["trial"], r["controller"]) for r in rows}
@@ -467,6 +481,12 @@ def parser() -> argparse.ArgumentParser:
                      help="inprocess: the pure loop (fast); ros: full ROS runs with bags")
     cli.add_argument("--cluster", metavar="tcp://HOST:PORT",
                      help="a running Dask scheduler (docs/campaigns.md); default: local processes")
+    cli.add_argument("--camera-mode", choices=("geometric", "render"), default="",
+                     help="override the scenario's: render draws each frame through the water "
+                          "and runs the robots' detector on it")
+    cli.add_argument("--water", default="", metavar="PRESET",
+                     help="a water preset of config/sim.yaml (tank, clear_pond, murky_pond, "
+                          "very_murky); default: the scenario's")
     return cli
 
 
@@ -479,7 +499,8 @@ def main(argv=None) -> int:
     try:
         with terminating_signals():
             rows, result = run_campaign(args.scenario, args.trials, args.jobs, args.out,
-                                        args.seed, args.engine, args.cluster)
+                                        args.seed, args.engine, args.cluster, args.camera_mode,
+                                        args.water)
     except (ConfigError, OSError, RunError) as error:
         print("caves campaign: %s" % error, file=sys.stderr)
         return 1

@@ -2,7 +2,8 @@
 
 geometric  the tag's corners projected with the pinhole model and the configured mountings, with
            Gaussian corner noise; seen only if every corner is `border_px` inside the image, the
-           tag faces the camera and its mean side is at least `min_side_px`;
+           tag faces the camera and its mean side is at least `min_side_px`, and then detected
+           with the render mode's measured rate at the water's optical depth c r;
 render     a mono8 image through the water (caves_sim.render); the detector decides.
 Dropouts (scheduled bursts or random per-frame loss) blank the geometric detections and, in
 render mode, wash the whole frame out, so that the detector fails for real.
@@ -17,6 +18,13 @@ from caves_common.frames import Pose, project_tag, rotation_from_rpy
 from caves_control.tag_geometry import tag_geometry
 from caves_sim.scenario import Dropout
 from caves_sim.sim_config import CameraParams
+from caves_sim.water import Water
+
+def rate_at(curve: Sequence[Sequence[float]], depth: float) -> float:
+    """The detection rate at an optical depth c r, interpolated (flat beyond the table's ends)."""
+    xs, ys = zip(*curve)
+    return float(np.interp(depth, xs, ys))
+
 
 def body_pose(eta: Sequence[float]) -> Pose:
     return Pose(rotation_from_rpy(eta[3], eta[4], eta[5]), np.array(eta[:3], dtype=float))
@@ -33,8 +41,9 @@ class View:
 
 class Camera:
     def __init__(self, vet: VetConfig, params: CameraParams, robot: str,
-                 dropouts: Sequence[Dropout]) -> None:
+                 dropouts: Sequence[Dropout], water: Optional[Water] = None) -> None:
         self.vet = vet
+        self.water = water
         self.params = params
         self.robot: RobotConfig = vet.robot(robot)
         self.target: RobotConfig = vet.other(robot)
@@ -76,5 +85,10 @@ class Camera:
         noise = rng.normal(0.0, self.params.corner_noise_px, (4, 2))
         if dropped or view.corners is None or not self.visible(view):
             return []
+        if self.water is not None:
+            rate = rate_at(self.params.water_detection[self.robot.name],
+                           self.water.beam_attenuation_per_m * view.range_m)
+            if rate < 1.0 and rng.random() >= rate:   # drawn only in water that hides the tag
+                return []
         corners = view.corners + noise
         return [(self.target.tag_id, [(float(x), float(y)) for x, y in corners])]

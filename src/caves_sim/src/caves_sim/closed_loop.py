@@ -86,8 +86,8 @@ def run(vet: VetConfig, sim: SimConfig, scenario: Scenario, controller: str,
     """``camera_mode`` render needs the detector's parameters (caves_vision.detector.load_params);
     ``water``: None for the scenario's (or the sim's default)."""
     world = World(sim, scenario)
-    cameras = {r: Camera(vet, sim.cameras, r, scenario.dropouts) for r in ROBOTS}
     water = water or sim.water(scenario.water)
+    cameras = {r: Camera(vet, sim.cameras, r, scenario.dropouts, water) for r in ROBOTS}
     rendered = None
     if camera_mode == "render":
         if detector is None:

@@ -1,9 +1,10 @@
 """config/sim.yaml: vehicles, tank, sensors and cameras of the stub simulator, validated."""
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Dict, Tuple
 
 from caves_common.config import ROBOTS
-from caves_common.validation import ConfigError, integer, load_yaml, mapping, number, vector
+from caves_common.validation import (ConfigError, brief, integer, load_yaml, mapping, number,
+                                     vector)
 from caves_sim.vehicles import Thruster, VehicleParams
 from caves_sim.water import Water, parse_presets, resolve
 
@@ -56,6 +57,8 @@ class CameraParams:
     min_side_px: float
     border_px: float
     render: RenderParams
+    # per robot's camera: ((c r, detection rate), ...) rising in c r (caves_sim.detection_curve)
+    water_detection: Dict[str, Tuple[Tuple[float, float], ...]] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -120,6 +123,25 @@ def _vehicle(node: Any, path: str, dof: Tuple[bool, ...]) -> VehicleParams:
                          non_negative["lambda_k"], dof)
 
 
+def _curves(node: Any) -> Dict[str, Tuple[Tuple[float, float], ...]]:
+    path = "cameras.water_detection"
+    node = mapping(node, path, ROBOTS)
+    curves = {}
+    for robot in ROBOTS:
+        points = node[robot]
+        if not isinstance(points, list) or len(points) < 2:
+            raise ConfigError("%s.%s: expected a list of at least 2 [c r, rate]" % (path, robot))
+        pairs = tuple(vector({"p": p}, "p", "%s.%s[%d]" % (path, robot, i), 2)
+                      for i, p in enumerate(points))
+        depths = [d for d, _ in pairs]
+        if depths != sorted(set(depths)) or depths[0] < 0.0 or not all(
+                0.0 <= rate <= 1.0 for _, rate in pairs):
+            raise ConfigError("%s.%s: c r must rise from >= 0 and rates lie in [0, 1], got %s"
+                              % (path, robot, brief(points)))
+        curves[robot] = pairs
+    return curves
+
+
 def _render(node: Any) -> RenderParams:
     path = "cameras.render"
     node = mapping(node, path, ("lens_blur_px", "read_noise_grey", "shot_noise_gain", "exposure_s",
@@ -153,7 +175,7 @@ def parse_sim_config(tree: Any) -> SimConfig:
     sensors = mapping(tree["sensors"], "sensors",
                       ("depth_noise_m", "attitude_noise_rad", "pose_noise_m", "pose_noise_rad"))
     cams = mapping(tree["cameras"], "cameras",
-                   ("corner_noise_px", "min_side_px", "border_px", "render"))
+                   ("corner_noise_px", "min_side_px", "border_px", "render", "water_detection"))
     water = mapping(tree["water"], "water", ("default", "presets"))
     waters = parse_presets(water["presets"], "water.presets")
     config = SimConfig(
@@ -171,7 +193,7 @@ def parse_sim_config(tree: Any) -> SimConfig:
             number(cams, "corner_noise_px", "cameras", 0.0),
             number(cams, "min_side_px", "cameras", 1.0),
             number(cams, "border_px", "cameras", 0.0),
-            _render(cams["render"])),
+            _render(cams["render"]), _curves(cams["water_detection"])),
         waters=waters,
         default_water=water["default"],
     )

@@ -36,7 +36,10 @@ class ContrastNormaliser {
            std::vector<uint8_t>& out);
 
  private:
+  static constexpr int kLutSize = 1024;
   cv::Mat smooth_, small_, lo_, hi_, up_lo_, up_hi_;
+  uint8_t lut_[kLutSize] = {};
+  double lut_compress_ = -1.0;
 };
 
 }  // namespace caves_vision

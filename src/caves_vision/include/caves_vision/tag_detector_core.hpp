@@ -149,11 +149,17 @@ class TagDetectorCore {
   std::vector<Detection> detections_;
   std::vector<Detection> tracks_;
   std::vector<Point> motion_;
+  // How a detection was found: plainly, by the low-contrast stage, or by it for a backlit tag.
+  enum class Pass { kPlain = 0, kContrast = 1, kBacklit = 2 };
   struct Window {
     int id, x0, y0, x1, y1;
     double decimate, side_px;  // side_px: the tracked tag's
+    Pass pass;                 // how it was found last frame
   };
   ContrastStage window_stage(const Window& window) const;
+  int search_window(const GrayView& image, const Window& window);
+  Pass pass_ = Pass::kPlain;             // of the search under way
+  std::vector<Pass> passes_, track_passes_;  // of detections_ and tracks_
   int search_average(const GrayView& image, ContrastStage stage);
   cv::Mat average_;
   int average_frames_ = 0;

@@ -88,8 +88,8 @@ class PhysicsNode:
             self.fcus = SimulatedFcus(urls)
         self.real_time = rospy.get_param("~real_time", False) or self.fcus is not None
         self.timeout = rospy.get_param("~answer_timeout_s", 10.0)
-        self.cameras = {r: Camera(self.vet, self.sim.cameras, r,
-                                  self.scenario.dropouts) for r in ROBOTS}
+        self.cameras = {r: Camera(self.vet, self.sim.cameras, r, self.scenario.dropouts,
+                                  self.water) for r in ROBOTS}
         self.renderers = ({r: Renderer(self.cameras[r], self.sim, self.water, self.scenario.seed + i)
                            for i, r in enumerate(ROBOTS)} if self.mode == "render" else {})
         ns = {r: "/" + self.vet.robot(r).namespace for r in ROBOTS}
