@@ -14,5 +14,13 @@ threads: 1                # libapriltag worker threads
 roi_tracking: true        # search windows around the last frame's tags first
 estimate_pose: false      # tag pose from camera_info and tag_size_m (ground truth of real runs)
 tag_size_m: 0.15          # edge of the black square
+# murky water (docs/vision.md, "Murky water"): a tracked window the plain search missed, and a
+# full frame without the whitelisted ids, are searched again smoothed and stretched between
+# their local black and white; a full frame still without a tag, in the mean of recent frames
+low_contrast: true
+low_contrast_smoothing_px: 1.5   # full frames' Gaussian against noise (windows: a quarter cell)
+low_contrast_scale_px: 24.0      # full frames' radius of the local black and white
+low_contrast_noise_sigmas: 4.0   # contrast under this many noise sigmas is not amplified
+low_contrast_frames: 8           # frames in the mean while searching (1: none)
 diagnostics_min_rate_hz: 20.0   # input and detection rate expected by diagnostics
 diagnostics_max_rate_hz: 60.0

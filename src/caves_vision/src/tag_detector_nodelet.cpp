@@ -55,6 +55,7 @@ class TagDetectorNodelet : public nodelet::Nodelet {
   std::unique_ptr<diagnostic_updater::FrequencyStatus> input_rate_, detection_rate_;
   double time_sum_ms_ = 0.0, time_max_ms_ = 0.0;
   int time_count_ = 0, skipped_ = 0, debug_images_ = 0, too_small_ = 0, pose_refused_ = 0;
+  int low_contrast_ = 0, averaged_ = 0;
   std::pair<int, int> camera_size_{0, 0};
 };
 
@@ -93,6 +94,13 @@ DetectorParams read_params(ros::NodeHandle& pnh) {
   p.roi_tracking = param(pnh, "roi_tracking", p.roi_tracking);
   p.estimate_pose = param(pnh, "estimate_pose", p.estimate_pose);
   p.tag_size_m = param(pnh, "tag_size_m", p.tag_size_m);
+  p.low_contrast = param(pnh, "low_contrast", p.low_contrast);
+  p.low_contrast_smoothing_px = param(pnh, "low_contrast_smoothing_px",
+                                      p.low_contrast_smoothing_px);
+  p.low_contrast_scale_px = param(pnh, "low_contrast_scale_px", p.low_contrast_scale_px);
+  p.low_contrast_noise_sigmas = param(pnh, "low_contrast_noise_sigmas",
+                                      p.low_contrast_noise_sigmas);
+  p.low_contrast_frames = param(pnh, "low_contrast_frames", p.low_contrast_frames);
   return p;
 }
 
@@ -204,6 +212,8 @@ void TagDetectorNodelet::on_image(const sensor_msgs::ImageConstPtr& msg) {
                           view.height, caves_vision::kMinImageSidePx,
                           caves_vision::kMinDecimatedSidePx);
   }
+  low_contrast_ += core_->stats().low_contrast_searches > 0;
+  averaged_ += core_->stats().averaged_frames > 0;
   if (core_->stats().pose_refused) {
     ++pose_refused_;
     NODELET_WARN_THROTTLE(5.0, "TagDetector: camera_info is for %dx%d images but this one is "
@@ -266,8 +276,11 @@ void TagDetectorNodelet::processing_status(diagnostic_updater::DiagnosticStatusW
   status.add("debug images", debug_images_);
   status.add("frames too small for a tag", too_small_);
   status.add("frames without pose (camera_info of another size)", pose_refused_);
+  status.add("frames through the low-contrast stage", low_contrast_);
+  status.add("frames searched in the mean of frames", averaged_);
   time_sum_ms_ = time_max_ms_ = 0.0;
   time_count_ = skipped_ = debug_images_ = too_small_ = pose_refused_ = 0;
+  low_contrast_ = averaged_ = 0;
 }
 
 }  // namespace caves_vision

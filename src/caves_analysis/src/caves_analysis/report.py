@@ -64,9 +64,11 @@ def _metrics_rows(rows: Sequence[Tuple[str, Optional[dict]]]) -> str:
 def write_report(path: Path, scenarios: Dict[str, str],
                  runs: Dict[Key, Tuple[Path, Optional[dict]]],
                  claims: List[Tuple[str, Optional[bool], str]], failures: Dict[Key, str],
-                 campaign: Optional[Tuple[Path, List[str], Dict]] = None) -> Path:
+                 campaign: Optional[Tuple[Path, List[str], Dict]] = None,
+                 waters: Optional[Tuple[Path, List[str]]] = None) -> Path:
     """scenarios: name -> description; runs: (scenario, controller) -> (run directory, metrics);
-    campaign: (its survival figure, its summary lines, its settings)."""
+    campaign: (its survival figure, its summary lines, its settings); waters: the campaign in
+    every water (its figure and summary lines)."""
     parts = ["<!doctype html><html><head><meta charset='utf-8'><title>CAVES: the paper's "
              "experiments in simulation</title><style>%s</style></head><body>" % STYLE,
              "<h1>CAVES: the paper's experiments in simulation, VET against the baseline</h1>",
@@ -98,6 +100,14 @@ def write_report(path: Path, scenarios: Dict[str, str],
                      "of them a 1-5 s blackout of U's camera; each run with VET and its recovery, "
                      "the paper's VET (recovery off) and the baseline.</p>"
                      % (settings["trials"], html.escape(settings["scenario"]), settings["seed"]))
+        parts.append("<pre>%s</pre>%s" % (html.escape("\n".join(lines)),
+                                          _img(png) if Path(png).exists() else "no figure"))
+    if waters is not None:
+        png, lines = waters
+        parts.append("<h2>Survival against the water</h2><p>The same campaign in each water "
+                     "preset of config/sim.yaml, the geometric cameras detecting at the render "
+                     "mode's measured rate for the water's optical depth (docs/simulation.md)."
+                     "</p>")
         parts.append("<pre>%s</pre>%s" % (html.escape("\n".join(lines)),
                                           _img(png) if Path(png).exists() else "no figure"))
     parts.append("</body></html>")

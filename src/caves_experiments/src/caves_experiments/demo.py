@@ -1,10 +1,12 @@
 """make demo: the paper's simulated experiments, VET beside the baseline, and a report.
 
 Runs exp1-3 and the dropout scenario for both controllers with ./caves run's machinery (each on
-its own master), and exp1 with VET once more through MAVLink (each robot's PX4 bridge and a fake
-PX4, in real time, as on the robots), shows progress with an ETA, keeps going when a run fails
-(reporting its log), analyses each bag (figures, PnP reconstruction) and writes OUT/summary.md,
-OUT/summary.json and the self-contained report OUT/../report.html (out/report.html by default).
+its own master), exp1 with VET once more through MAVLink (each robot's PX4 bridge and a fake
+PX4, in real time, as on the robots), exp2 and exp3 with VET in murky water (rendered cameras,
+the detector nodelets), shows progress with an ETA, keeps going when a run fails (reporting its
+log), analyses each bag (figures, PnP reconstruction), runs the push campaign in every water
+preset, and writes OUT/summary.md, OUT/summary.json and the self-contained report
+OUT/../report.html (out/report.html by default).
 """
 import argparse
 import json
@@ -19,16 +21,21 @@ from caves_common.validation import ConfigError
 from caves_control.controller import CONTROLLERS
 from caves_experiments.campaign import run_campaign, summary_lines
 from caves_experiments.runner import ROOT, RunError, run, stopped_by, terminating_signals
+from caves_experiments.water_campaign import (breaking_water, survival_by_water, water_plot)
+from caves_experiments.water_campaign import summary_lines as water_lines
 from caves_sim.scenario import load_scenario
 
 SCENARIOS = ("exp1_nominal", "exp2_perturbation", "exp2_sideways", "exp3_lawnmower", "dropout")
 MAVLINK = "vet via MAVLink"   # the label of exp1 flown through the bridges
+MURKY_WATER = "murky_pond"
+MURKY = "vet in %s" % MURKY_WATER   # exp2 and exp3 with rendered cameras in murky water
 # the campaign of the report: randomised exp2 pushes, in process (docs/analysis.md)
 CAMPAIGN: Dict[str, Any] = {"scenario": "exp2_perturbation", "trials": 40, "seed": 11}
 SURVIVAL_AIM, RECOVERY_P90_AIM_S = 0.95, 6.0
-# label in the tables -> (controller, fcu, run directory suffix)
-RUNS = {"vet": ("vet", "ros", "vet"), "baseline": ("baseline", "ros", "baseline"),
-        MAVLINK: ("vet", "mavlink", "vet_mavlink")}
+# label in the tables -> (controller, fcu, run directory suffix, camera mode, water)
+RUNS = {"vet": ("vet", "ros", "vet", "", ""), "baseline": ("baseline", "ros", "baseline", "", ""),
+        MAVLINK: ("vet", "mavlink", "vet_mavlink", "", ""),
+        MURKY: ("vet", "ros", "vet_murky", "render", MURKY_WATER)}
 
 
 def held_text(held: Optional[bool]) -> str:
@@ -36,8 +43,8 @@ def held_text(held: Optional[bool]) -> str:
     return "n/a" if held is None else ("yes" if held else "NO")
 
 
-def claims(results: Dict[Tuple[str, str], Optional[dict]], campaign: Optional[Dict] = None
-           ) -> List[Tuple[str, Optional[bool], str]]:
+def claims(results: Dict[Tuple[str, str], Optional[dict]], campaign: Optional[Dict] = None,
+           waters: Optional[Dict[str, Dict]] = None) -> List[Tuple[str, Optional[bool], str]]:
     """The paper's claims, checked literally against our runs: (claim, held, the numbers); held
     is None where the run cannot test the claim."""
     def get(s, c):
@@ -104,6 +111,32 @@ def claims(results: Dict[Tuple[str, str], Optional[dict]], campaign: Optional[Di
                     v["recovery_p90_s"] is not None and v["recovery_p90_s"] <= RECOVERY_P90_AIM_S,
                     "median %s, p90 %s" % tuple("-" if x is None else "%.1f s" % x for x in
                                                 (v["recovery_median_s"], v["recovery_p90_s"]))))
+    murky, lawn = get("exp2_perturbation", MURKY), get("exp3_lawnmower", MURKY)
+    if murky:
+        out.append(("ours: in %s water VET keeps exp2's formation, its cameras rendered through "
+                    "the water and read by the detector nodelets" % MURKY_WATER,
+                    not murky["formation_broken"],
+                    "max %.2f m, recovered %s, LoS lost U %.1f s / S %.1f s" % (
+                        murky["max_projected_distance_m"],
+                        "never" if murky["recovery_time_s"] is None
+                        else "in %.1f s" % murky["recovery_time_s"],
+                        murky["los_lost_s"]["auv"], murky["los_lost_s"]["asv"])))
+    if lawn:
+        out.append(("ours: exp3 completes in %s water (rendered cameras)" % MURKY_WATER,
+                    lawn["mission_completed"] and not lawn["formation_broken"],
+                    "max %.3f m, completed %s" % (lawn["max_projected_distance_m"],
+                                                  lawn["mission_completed"])))
+    if waters and MURKY_WATER in waters:
+        v = waters[MURKY_WATER]["vet"]
+        broken = breaking_water(waters)
+        out.append(("ours: with the recovery VET keeps >= %.0f %% of %d randomised pushes in %s "
+                    "water" % (100 * SURVIVAL_AIM, v["runs"], MURKY_WATER),
+                    v["survival"] is not None and v["survival"] >= SURVIVAL_AIM,
+                    "%d of %d (95 %% CI %.0f-%.0f %%); breaks: VET %s, the paper's VET %s, the "
+                    "baseline %s" % (v["kept"], v["runs"], 100 * v["survival_ci95"][0],
+                                     100 * v["survival_ci95"][1],
+                                     *(broken[k] or "never" for k in ("vet", "vet_paper",
+                                                                      "baseline")))))
     mav = get("exp1_nominal", MAVLINK)
     if mav:
         out.append(("ours: exp1 flown through MAVLink (PX4 bridges, fake PX4s) completes too",
@@ -116,7 +149,7 @@ def claims(results: Dict[Tuple[str, str], Optional[dict]], campaign: Optional[Di
 
 
 def table(results: Dict[Tuple[str, str], Optional[dict]], failures: Dict[Tuple[str, str], str],
-          campaign: Optional[Dict] = None) -> str:
+          campaign: Optional[Dict] = None, waters: Optional[Dict[str, Dict]] = None) -> str:
     lines = ["| scenario | controller | max distance m | final m | formation | recovery s | "
              "mission | LoS lost U / S s | real-time factor | recorded |",
              "|---|---|---|---|---|---|---|---|---|---|"]
@@ -131,7 +164,7 @@ def table(results: Dict[Tuple[str, str], Optional[dict]], failures: Dict[Tuple[s
             "done" if m["mission_completed"] else "not done", m["los_lost_s"]["auv"],
             m["los_lost_s"]["asv"], m["real_time_factor"], gaps_text(m)))
     lines += ["", "| the paper's claim | held | ours |", "|---|---|---|"]
-    for claim, held, numbers in claims(results, campaign):
+    for claim, held, numbers in claims(results, campaign, waters):
         lines.append("| %s | %s | %s |" % (claim, held_text(held), numbers))
     return "\n".join(lines) + "\n"
 
@@ -157,7 +190,8 @@ def main(argv=None) -> int:
 
 def demo(args: argparse.Namespace) -> int:
     """Every run, the campaign, the table and the report."""
-    cases = [(s, c) for s in SCENARIOS for c in CONTROLLERS] + [("exp1_nominal", MAVLINK)]
+    cases = [(s, c) for s in SCENARIOS for c in CONTROLLERS] + [("exp1_nominal", MAVLINK)] + \
+        [("exp2_perturbation", MURKY), ("exp3_lawnmower", MURKY)]
     durations = {s: load_scenario(str(ROOT / "config" / "scenarios" / (s + ".yaml"))).duration
                  for s in SCENARIOS}
     total_sim = sum(durations[s] for s, _ in cases)
@@ -171,10 +205,10 @@ def demo(args: argparse.Namespace) -> int:
         print("[%d/%d] %s with %s (%.0f s simulated)%s" % (i, len(cases), s, c, durations[s], eta),
               flush=True)
         directory = args.out / directory_name(s, c)
-        controller, fcu, _ = RUNS[c]
+        controller, fcu, _, camera_mode, water = RUNS[c]
         try:
             metrics = run(ROOT / "config" / "scenarios" / (s + ".yaml"), controller, directory,
-                          figures_title="%s, %s" % (s, c), fcu=fcu)
+                          camera_mode, figures_title="%s, %s" % (s, c), fcu=fcu, water=water)
             results[s, c] = metrics
         except RunError as error:
             results[s, c], failures[s, c] = None, str(error)
@@ -191,7 +225,18 @@ def demo(args: argparse.Namespace) -> int:
         campaign = None
         failures["campaign", "all"] = str(error)
         print("    campaign FAILED: %s" % error, flush=True)
-    text = table(results, failures, campaign)
+    waters, water_png = None, args.out / "campaign_water" / "survival_water.png"
+    try:
+        waters = survival_by_water(
+            ROOT / "config" / "scenarios" / (CAMPAIGN["scenario"] + ".yaml"), CAMPAIGN["trials"],
+            2, args.out / "campaign_water", CAMPAIGN["seed"],
+            known={"tank": campaign} if campaign else None)
+        water_plot(waters, water_png)
+        print("\n".join(water_lines(waters)))
+    except ConfigError as error:
+        failures["water campaign", "all"] = str(error)
+        print("    water campaign FAILED: %s" % error, flush=True)
+    text = table(results, failures, campaign, waters)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "summary.md").write_text(text)
     (args.out / "summary.json").write_text(json.dumps(
@@ -200,9 +245,10 @@ def demo(args: argparse.Namespace) -> int:
                  for s in SCENARIOS}
     report = write_report(args.report, scenarios,
                           {k: (args.out / directory_name(*k), v) for k, v in results.items()},
-                          claims(results, campaign), failures,
+                          claims(results, campaign, waters), failures,
                           None if campaign is None else (campaign_dir / "survival.png",
-                                                         summary_lines(campaign), CAMPAIGN))
+                                                         summary_lines(campaign), CAMPAIGN),
+                          None if waters is None else (water_png, water_lines(waters)))
     print("\n" + text)
     print("runs, bags and metrics in %s; report %s (%.0f s)" % (args.out, report,
                                                              time.monotonic() - started))

@@ -261,21 +261,24 @@ def verify_frames(run_data: RunData, topics: Topics, bag: Path, frames: int, rat
 
 def run(scenario_path: Path, controller: str, out: Path, camera_mode: str = "",
         real_time: bool = False, figures_title: Optional[str] = None, fcu: str = "ros",
-        vet_config: Path = ROOT / "config" / "vet.yaml") -> Dict:
+        vet_config: Path = ROOT / "config" / "vet.yaml", water: str = "") -> Dict:
     """One scenario run; metrics.json from its bag. With ``figures_title`` the bag's full analysis
     (figures and PnP reconstruction, caves_analysis.analysis) comes with it, from the same reading.
-    With fcu="mavlink" the robots fly through their PX4 bridges and fake PX4s, in real time."""
+    With fcu="mavlink" the robots fly through their PX4 bridges and fake PX4s, in real time.
+    ``water``: a preset of config/sim.yaml instead of the scenario's."""
     scenario = load_scenario(str(scenario_path))   # refuses a bad file before anything starts
-    check_in_tank(scenario, load_sim_config(str(ROOT / "config" / "sim.yaml")))
+    sim = load_sim_config(str(ROOT / "config" / "sim.yaml"))
+    check_in_tank(scenario, sim)
+    chosen = sim.water(water or scenario.water)
     config = load_config(str(vet_config))
     with exclusive(prepare_out(out)):
         return _locked_run(scenario_path, scenario, config, controller, out, camera_mode,
-                           real_time, figures_title, fcu, vet_config)
+                           real_time, figures_title, fcu, vet_config, water, chosen.name)
 
 
 def _locked_run(scenario_path: Path, scenario: Scenario, config: VetConfig, controller: str,
                 out: Path, camera_mode: str, real_time: bool, figures_title: Optional[str],
-                fcu: str, vet_config: Path) -> Dict:
+                fcu: str, vet_config: Path, water: str, water_name: str) -> Dict:
     """run() once its inputs are valid and it holds out/.lock."""
     logs = out / "logs"
     logs.mkdir(exist_ok=True)
@@ -288,7 +291,7 @@ def _locked_run(scenario_path: Path, scenario: Scenario, config: VetConfig, cont
     args = ["scenario:=%s" % scenario_path.resolve(), "controller:=%s" % controller,
             "camera_mode:=%s" % mode, "bag:=%s" % bag.resolve(),
             "real_time:=%s" % ("true" if real_time else "false"), "fcu:=%s" % fcu,
-            "vet_config:=%s" % Path(vet_config).resolve()]
+            "vet_config:=%s" % Path(vet_config).resolve(), "water:=%s" % water]
     args += ["%s_namespace:=%s" % (r, config.robot(r).namespace) for r in ROBOTS]
     if fcu == "mavlink":
         real_time = True
@@ -306,6 +309,7 @@ def _locked_run(scenario_path: Path, scenario: Scenario, config: VetConfig, cont
             keep_partial_bag(bag)
     metrics.update({
         "scenario": scenario.name, "controller": controller, "camera_mode": mode,
+        "water": water_name,
         "wall_time_s": result["wall_time_s"],
         "real_time_factor": metrics["sim_time_s"] / max(result["wall_time_s"], 1e-9),
         "run_wall_time_s": time.monotonic() - started,
@@ -339,6 +343,9 @@ def parser() -> argparse.ArgumentParser:
     cli.add_argument("--out", type=Path, required=True, help="output directory")
     cli.add_argument("--camera-mode", choices=("geometric", "render"), default="",
                      help="override the scenario's camera mode")
+    cli.add_argument("--water", default="", metavar="PRESET",
+                     help="a water preset of config/sim.yaml (tank, clear_pond, murky_pond, "
+                          "very_murky) instead of the scenario's")
     cli.add_argument("--real-time", action="store_true", help="keep pace with the wall clock")
     cli.add_argument("--fcu", choices=("ros", "mavlink"), default="ros",
                      help="mavlink: through each robot's PX4 bridge and a fake PX4 (real time)")
@@ -352,7 +359,7 @@ def main(argv=None) -> int:
     try:
         with terminating_signals():
             m = run(args.scenario, args.controller, args.out, args.camera_mode, args.real_time,
-                    fcu=args.fcu, vet_config=args.config)
+                    fcu=args.fcu, vet_config=args.config, water=args.water)
     except (BagError, ConfigError, RunError, ValueError) as error:
         partial = args.out / "run.partial.bag"
         print("caves run: %s%s" % (error, " (the bag is kept as %s)" % partial
