@@ -116,20 +116,81 @@ INSTANTIATE_TEST_SUITE_P(Degradations, DegradedTag,
 
 // The contrast floor of the shipped configuration (25 grey levels) keeps a washed-out tag of 40
 // levels and drops one of 15, which the library's default (5) still finds.
-TEST(ContrastFloor, TagsBelowMinWhiteBlackDiffAreNotSearched) {
+TEST(ContrastFloor, TagsBelowMinWhiteBlackDiffAreFoundByTheLowContrastStageOnly) {
   const Quad quad = caves_test::square(300.4, 260.2, 80, 0.3);
-  for (const auto& [levels, floor, found] : std::vector<std::tuple<double, int, bool>>{
-           {40.0, 25, true}, {15.0, 25, false}, {15.0, 5, true}}) {
+  for (const auto& [levels, floor, stage, found] :
+       std::vector<std::tuple<double, int, bool, bool>>{{40.0, 25, false, true},
+                                                        {15.0, 25, false, false},
+                                                        {15.0, 5, false, true},
+                                                        {15.0, 25, true, true},
+                                                        {4.0, 25, true, true}}) {
     cv::Mat image = caves_test::blank(170);
     caves_test::draw_tag(image, 3, quad);
     // black 0 / white 255 squeezed to `levels` grey levels around 128
     image.convertTo(image, CV_8UC1, levels / 255.0, 128.0 - levels / 2.0);
     DetectorParams p = untracked();
     p.min_white_black_diff = floor;
+    p.low_contrast = stage;
     TagDetectorCore core(p);
-    EXPECT_EQ(find_id(core.detect(caves_test::view(image)), 3) != nullptr, found)
-        << levels << " levels, floor " << floor;
+    const auto& found_now = core.detect(caves_test::view(image));
+    EXPECT_EQ(find_id(found_now, 3) != nullptr, found)
+        << levels << " levels, floor " << floor << ", low-contrast stage " << stage;
+    EXPECT_EQ(core.stats().low_contrast_searches > 0, stage && levels < 20.0);
   }
+}
+
+// A tag whose white border is darker than what lies behind it (U's view of S's hull against the
+// bright surface): the cut between black and white lands above the border, which reads black.
+TEST(LowContrast, BacklitTagIsFoundByTheCompressedStretchOnly) {
+  const Quad quad = caves_test::square(320.0, 240.0, 90, 0.1);
+  cv::Mat tag = caves_test::blank(255);
+  caves_test::draw_tag(tag, 0, quad);
+  cv::Mat white_mask = caves_test::blank(0);
+  caves_test::draw_tag(white_mask, 0, quad);   // libapriltag's bitmap over black: the tag's area
+  cv::Mat image(tag.size(), CV_8UC1);
+  for (int y = 0; y < image.rows; ++y) {
+    for (int x = 0; x < image.cols; ++x) {
+      const bool inside = tag.at<uint8_t>(y, x) < 255 || white_mask.at<uint8_t>(y, x) > 0;
+      // surface 225 behind; the tag's white 110 and black 12 in the hull's shade
+      image.at<uint8_t>(y, x) = inside ? static_cast<uint8_t>(12 + tag.at<uint8_t>(y, x) * 98 / 255)
+                                       : 225;
+    }
+  }
+  for (const bool stage : {false, true}) {
+    DetectorParams p = untracked();
+    p.low_contrast = stage;
+    TagDetectorCore core(p);
+    EXPECT_EQ(find_id(core.detect(caves_test::view(image)), 0) != nullptr, stage)
+        << "low-contrast stage " << stage;
+  }
+}
+
+// Two grey levels of contrast under noise of sigma 3: no single frame holds the tag, the mean
+// of the last frames does (the noise falls as 1 / sqrt(frames)).
+TEST(LowContrast, TheMeanOfFramesFindsWhatNoFrameHolds) {
+  const Quad quad = caves_test::square(300.0, 250.0, 100, 0.2);
+  cv::Mat clean = caves_test::blank(255);
+  caves_test::draw_tag(clean, 5, quad);
+  clean.convertTo(clean, CV_32F, 2.0 / 255.0, 127.0);   // black 127, white 129
+  std::mt19937 rng(3);
+  std::normal_distribution<float> noise(0.0f, 3.0f);
+  DetectorParams p = untracked();
+  p.id_whitelist = {5};
+  TagDetectorCore core(p);
+  int first = -1, averaged = 0;
+  constexpr int kFrames = 32;
+  for (int frame = 0; frame < kFrames && first < 0; ++frame) {
+    cv::Mat image(clean.size(), CV_8UC1);
+    for (int y = 0; y < image.rows; ++y)
+      for (int x = 0; x < image.cols; ++x)
+        image.at<uint8_t>(y, x) = cv::saturate_cast<uint8_t>(clean.at<float>(y, x) + noise(rng));
+    if (find_id(core.detect(caves_test::view(image)), 5)) {
+      first = frame;
+      averaged = core.stats().averaged_frames;
+    }
+  }
+  EXPECT_GE(first, 1) << "never found in " << kFrames << " frames";
+  EXPECT_GE(averaged, 2) << "found in frame " << first << " on its own";
 }
 
 TEST(NoTag, TexturedImageHasNoDetection) {
