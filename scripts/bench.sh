@@ -6,7 +6,9 @@
 #     sees it (recall, latency, CPU per frame of the manager), for the configurations below;
 #  3. the simulator's real-time factor on exp3 (the lawnmower) in both camera modes, through ROS
 #     (the median of three runs) and in process (the campaigns' engine, bench_inprocess.py);
-#  4. the PX4 bridge: cmd_vel to setpoint latency, setpoint rate and jitter, CPU (bench_bridge.py).
+#  4. the PX4 bridge: cmd_vel to setpoint latency, setpoint rate and jitter, CPU (bench_bridge.py);
+#  5. murky water: detection rate and CPU against c r, ours beside stock libapriltag, and the
+#     render campaigns' speed (bench_water.py).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/ros_env.sh
@@ -53,4 +55,6 @@ echo "== in-process loop, real-time factor per core (out/bench/inprocess.json)"
 python scripts/bench_inprocess.py out/bench/inprocess.json > /dev/null
 echo "== PX4 bridge against a fake PX4 over UDP (out/bench/bridge.json)"
 python scripts/bench_bridge.py out/bench/bridge.json > /dev/null
+echo "== murky water: detection against c r, ours and stock libapriltag (out/bench/water.json)"
+python scripts/bench_water.py out/bench/water.json > /dev/null
 /usr/bin/python3 scripts/bench_table.py out/bench | tee out/bench/summary.md

@@ -1,0 +1,74 @@
+#!/usr/bin/env python3
+"""make bench, murky water: the robots' detector (config/detector.yaml) beside libapriltag at its
+stock settings, detection rate and CPU per frame against the water's optical depth c r:
+  - rendered: each robot's camera filming the other's tag (caves_sim.detection_curve);
+  - photographs: the repository's photographs through the same water (caves_sim.photographs),
+    a still 10-frame video of each of 24 crops;
+and the render campaigns' engine: exp2 in process with rendered cameras, real-time factor per
+core, in each water preset. Writes the JSON given as argument; prints a summary."""
+import dataclasses
+import json
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+TRANSMISSIONS = (0.3, 0.2, 0.1, 0.05, 0.03, 0.02)
+
+
+def main(out: str) -> int:
+    import math
+    from caves_common.config import load_config
+    from caves_sim import detection_curve, photographs
+    from caves_sim.closed_loop import run
+    from caves_sim.scenario import load_scenario
+    from caves_sim.sim_config import load_sim_config
+    from caves_vision.detector import Detector, load_params
+    vet = load_config(str(ROOT / "config" / "vet.yaml"))
+    sim = load_sim_config(str(ROOT / "config" / "sim.yaml"))
+    ours = load_params(str(ROOT / "config" / "detector.yaml"))
+    stock = dict(ours, min_white_black_diff="5", min_decision_margin="0", low_contrast="false")
+    result = {"rendered": {}, "photographs": {}, "render_engine": {}}
+    for name, params in (("ours", ours), ("stock libapriltag", stock)):
+        for robot, points in detection_curve.curves(vet, sim, params, frames=60).items():
+            result["rendered"]["%s/%s" % (name, robot)] = [dataclasses.asdict(p) for p in points]
+        shots = photographs.shots(ROOT / "tests" / "data" / "apriltag-upstream", alone=True)[::2]
+        rows = []
+        for t in TRANSMISSIONS:
+            found = frames = 0
+            cpu = 0.0
+            for i, shot in enumerate(shots):
+                detector = Detector(dict(params, id_whitelist="0"))
+                for image in photographs.murky_video(shot, t, sim.cameras.render, i, 10):
+                    start = time.process_time()
+                    seen = detector.detect(image)
+                    cpu += time.process_time() - start
+                    found += photographs.found(shot.tags[0], [(f.id, f.corners) for f in seen],
+                                               4.0)
+                    frames += 1
+            rows.append({"transmission": t, "depth": -math.log(t), "rate": found / frames,
+                         "cpu_ms": 1e3 * cpu / frames})
+        result["photographs"][name] = rows
+    scenario = load_scenario(str(ROOT / "config" / "scenarios" / "exp2_perturbation.yaml"))
+    for water in ("tank", "murky_pond"):
+        start = time.process_time()
+        trace = run(vet, sim, scenario, "vet", "render", sim.water(water), ours)
+        cpu = time.process_time() - start
+        result["render_engine"][water] = {"sim_s": scenario.duration, "cpu_s": cpu,
+                                          "real_time_factor_per_core": scenario.duration / cpu,
+                                          "frames": len(trace.time)}
+    Path(out).write_text(json.dumps(result, indent=2) + "\n")
+    for key, rows in result["photographs"].items():
+        print("photographs %-18s %s" % (key, "  ".join("T %.2f: %.2f (%.1f ms)" % (
+            r["transmission"], r["rate"], r["cpu_ms"]) for r in rows)))
+    for key, points in result["rendered"].items():
+        print("rendered %-22s %s" % (key, "  ".join("%.2f: %.2f (%.1f ms)" % (
+            p["depth"], p["rate"], p["cpu_ms"]) for p in points)))
+    for water, r in result["render_engine"].items():
+        print("render engine, exp2 in %s: %.1fx real time per core" % (
+            water, r["real_time_factor_per_core"]))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1]))
