@@ -157,6 +157,47 @@ class DetectorNodeletTest(unittest.TestCase):
         shown = debug.snapshot()[-1]
         self.assertEqual((shown.encoding, shown.width, shown.height), ("bgr8", W, H))
 
+    def test_4b_a_rendered_murky_sequence_is_tracked(self) -> None:
+        """S's camera filming U's tag (id 1) through murky_pond water (c 3/m, 8 % of the
+        contrast left at 0.85 m): the frames as the physics node renders them, at 30 Hz; the
+        nodelet (config/detector.yaml through detector.launch) finds the tag in nearly every
+        frame through its low-contrast stage (counted in its diagnostics)."""
+        from caves_common.config import load_config
+        from caves_sim.cameras import Camera
+        from caves_sim.render import Renderer
+        from caves_sim.sim_config import load_sim_config
+        root = roslib.packages.get_pkg_dir("caves_tests") + "/../.."
+        vet = load_config(root + "/config/vet.yaml")
+        sim = load_sim_config(root + "/config/sim.yaml")
+        camera = Camera(vet, sim.cameras, "asv", [])
+        renderer = Renderer(camera, sim, sim.water("murky_pond"), 4)
+        views = [camera.view((0.1 + 0.002 * i, 0.001 * i, 0.0, 0.0, 0.0, 0.01 * i),
+                             (0.1, 0.0, -1.0, 0.0, 0.0, 0.0)) for i in range(60)]
+        n = len(self.diagnostics.snapshot())
+        rate = rospy.Rate(30)
+        stamps = []
+        for view in views:
+            stamps.append(rospy.Time.now())
+            self.pub.publish(image_msg(renderer.render(view, False), stamps[-1]))
+            rate.sleep()
+        self.assertTrue(self.detections.wait_for(
+            lambda m: all(answered(m, s) is not None for s in stamps), 10.0))
+        messages = self.detections.snapshot()
+        found = 0
+        for stamp, view in zip(stamps, views):
+            m = answered(messages, stamp)
+            found += any(d.id == TAG and max(np.hypot(p.x - x, p.y - y) for p, (x, y) in
+                                              zip(d.corners, view.corners)) < 3.0
+                         for d in m.detections)
+        self.assertGreaterEqual(found, 54, "the tag in %d of 60 murky frames" % found)
+        deadline = rospy.get_time() + 10.0
+        while not any(kv.key == "frames through the low-contrast stage" and int(kv.value) > 0
+                      for d in self.diagnostics.snapshot()[n:] for st in d.status
+                      for kv in st.values):
+            self.pub.publish(image_msg(renderer.render(views[-1], False), rospy.Time.now()))
+            self.assertLess(rospy.get_time(), deadline, "no low-contrast frames in diagnostics")
+            rospy.rostime.wallsleep(0.05)
+
     def test_5_invalid_parameter_refuses_the_load(self) -> None:
         if rospy.get_param("~standalone", False):
             # the standalone node refuses to start, naming the parameter
