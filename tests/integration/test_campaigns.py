@@ -198,3 +198,23 @@ def test_sigterm_stops_a_campaign_whose_csv_then_resumes(short_scenario, tmp_pat
                               "2", "--seed", "5", "--out", str(out)],
                              capture_output=True, text=True, timeout=300)
     assert resumed.returncode == 0, resumed.stdout + resumed.stderr
+
+
+def test_a_rendered_campaign_in_murky_water(short_scenario, tmp_path):
+    """--camera-mode render --water murky_pond: every variant renders its frames through that
+    water and reads them with the robots' detector (in process); an unknown water is refused
+    before anything runs."""
+    out = tmp_path / "murky"
+    result = subprocess.run([str(ROOT / "caves"), "campaign", str(short_scenario), "--trials", "1",
+                             "--jobs", "2", "--seed", "5", "--out", str(out), "--camera-mode",
+                             "render", "--water", "murky_pond"],
+                            capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert [r["status"] for r in rows(out)] == ["ok"] * 3
+    variant = yaml.safe_load((out / "trials" / "trial_000" / "scenario.yaml").read_text())
+    assert (variant["camera_mode"], variant["water"]) == ("render", "murky_pond")
+    bad = subprocess.run([str(ROOT / "caves"), "campaign", str(short_scenario), "--trials", "1",
+                          "--out", str(tmp_path / "lake"), "--water", "lake"],
+                         capture_output=True, text=True, timeout=120)
+    assert bad.returncode == 1 and "unknown water 'lake'" in bad.stderr
+    assert not (tmp_path / "lake" / "campaign.csv").exists()
