@@ -18,6 +18,7 @@ TRANSMISSIONS = (0.3, 0.2, 0.1, 0.05, 0.03, 0.02)
 
 def main(out: str) -> int:
     import math
+
     from caves_common.config import load_config
     from caves_sim import detection_curve, photographs
     from caves_sim.closed_loop import run

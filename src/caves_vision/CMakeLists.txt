@@ -27,7 +27,7 @@ catkin_package(
 include_directories(include ${catkin_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
 
 # The core: libapriltag without ROS.
-add_library(${PROJECT_NAME}_core src/tag_detector_core.cpp src/contrast.cpp)
+add_library(${PROJECT_NAME}_core src/contrast.cpp src/tag_detector_core.cpp)
 target_link_libraries(${PROJECT_NAME}_core apriltag::apriltag ${OpenCV_LIBS})
 
 # The core for ctypes (caves_vision.detector): the simulator's render path and caves detect.
@@ -50,7 +50,7 @@ add_executable(bench_detector bench/bench_detector.cpp)
 target_include_directories(bench_detector PRIVATE test)
 target_link_libraries(bench_detector ${PROJECT_NAME}_core apriltag::apriltag ${OpenCV_LIBS})
 
-install(TARGETS ${PROJECT_NAME}_core ${PROJECT_NAME}_c ${PROJECT_NAME}_nodelet
+install(TARGETS ${PROJECT_NAME}_c ${PROJECT_NAME}_core ${PROJECT_NAME}_nodelet
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 install(TARGETS bench_detector caves_detect tag_detector_node

@@ -121,9 +121,10 @@ bool parse_number(const std::string& text, double& out) {
 }
 
 bool parse_bool(const std::string& text, bool& out) {
-  if (text == "true" || text == "True" || text == "1") return (out = true), true;
-  if (text == "false" || text == "False" || text == "0") return (out = false), true;
-  return false;
+  const bool yes = text == "true" || text == "True" || text == "1";
+  const bool no = text == "false" || text == "False" || text == "0";
+  if (yes || no) out = yes;
+  return yes || no;
 }
 
 }  // namespace

@@ -21,7 +21,7 @@ from caves_common.validation import ConfigError
 from caves_control.controller import CONTROLLERS
 from caves_experiments.campaign import run_campaign, summary_lines
 from caves_experiments.runner import ROOT, RunError, run, stopped_by, terminating_signals
-from caves_experiments.water_campaign import (breaking_water, survival_by_water, water_plot)
+from caves_experiments.water_campaign import breaking_water, survival_by_water, water_plot
 from caves_experiments.water_campaign import summary_lines as water_lines
 from caves_sim.scenario import load_scenario
 

@@ -44,8 +44,8 @@ def summary_lines(results: Dict[str, Dict]) -> List[str]:
         c = sim.water(water).beam_attenuation_per_m
         lines.append("%-11s c %.2f/m: %s" % (water, c, ", ".join(
             "%s %d/%d" % (label, s[label]["kept"], s[label]["runs"]) for label in LABELS)))
-    for label, water in breaking_water(results).items():
-        lines.append("%s breaks %s" % (label, "in %s" % water if water else "in none of them"))
+    for label, broken in breaking_water(results).items():
+        lines.append("%s breaks %s" % (label, "in %s" % broken if broken else "in none of them"))
     return lines
 
 

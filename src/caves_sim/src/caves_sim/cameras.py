@@ -20,6 +20,7 @@ from caves_sim.scenario import Dropout
 from caves_sim.sim_config import CameraParams
 from caves_sim.water import Water
 
+
 def rate_at(curve: Sequence[Sequence[float]], depth: float) -> float:
     """The detection rate at an optical depth c r, interpolated (flat beyond the table's ends)."""
     xs, ys = zip(*curve)

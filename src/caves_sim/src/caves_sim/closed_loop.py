@@ -64,8 +64,8 @@ class RenderedCameras:
 
     def __init__(self, vet: VetConfig, sim: SimConfig, scenario: Scenario,
                  cameras: Dict[str, Camera], water: Water, detector: Mapping[str, str]) -> None:
-        from caves_sim.render import Renderer          # OpenCV and libapriltag
-        from caves_vision.detector import Detector      # the C++ core
+        from caves_sim.render import Renderer  # OpenCV and libapriltag
+        from caves_vision.detector import Detector  # the C++ core
         self.renderers = {r: Renderer(cameras[r], sim, water, scenario.seed + i)
                           for i, r in enumerate(ROBOTS)}
         self.detectors = {r: Detector(dict(detector, id_whitelist=str(vet.other(r).tag_id)))

@@ -34,7 +34,7 @@ class Point:
 def _poses(frames: int, rng: np.random.Generator) -> List[Tuple[float, ...]]:
     """S above U, swaying a few centimetres and turning a little (a slow random walk)."""
     x = y = yaw = 0.0
-    out = []
+    out: List[Tuple[float, ...]] = []
     for _ in range(frames):
         x, y = x + rng.normal(0, 0.004), y + rng.normal(0, 0.004)
         yaw += rng.normal(0, 0.01)

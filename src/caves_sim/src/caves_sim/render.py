@@ -156,7 +156,8 @@ class Renderer:
         self._last: Optional[np.ndarray] = None   # the tag's corners in the last frame
 
     def _background(self, range_m: float) -> None:
-        if self._bank and abs(range_m - self._bank_range) <= BACKGROUND_TOLERANCE * self._bank_range:
+        if self._bank and abs(range_m - self._bank_range) <= \
+                BACKGROUND_TOLERANCE * self._bank_range:
             return
         t, halo_w, veil = self.form.weights(self.c_map, range_m)
         self._halo_source = halo_w * self.radiance

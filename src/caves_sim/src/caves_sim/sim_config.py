@@ -3,8 +3,7 @@ from dataclasses import dataclass, field
 from typing import Any, Dict, Tuple
 
 from caves_common.config import ROBOTS
-from caves_common.validation import (ConfigError, brief, integer, load_yaml, mapping, number,
-                                     vector)
+from caves_common.validation import ConfigError, brief, integer, load_yaml, mapping, number, vector
 from caves_sim.vehicles import Thruster, VehicleParams
 from caves_sim.water import Water, parse_presets, resolve
 
@@ -131,14 +130,16 @@ def _curves(node: Any) -> Dict[str, Tuple[Tuple[float, float], ...]]:
         points = node[robot]
         if not isinstance(points, list) or len(points) < 2:
             raise ConfigError("%s.%s: expected a list of at least 2 [c r, rate]" % (path, robot))
-        pairs = tuple(vector({"p": p}, "p", "%s.%s[%d]" % (path, robot, i), 2)
-                      for i, p in enumerate(points))
+        pairs = []
+        for i, point in enumerate(points):
+            depth, rate = vector({"p": point}, "p", "%s.%s[%d]" % (path, robot, i), 2)
+            pairs.append((depth, rate))
         depths = [d for d, _ in pairs]
         if depths != sorted(set(depths)) or depths[0] < 0.0 or not all(
                 0.0 <= rate <= 1.0 for _, rate in pairs):
             raise ConfigError("%s.%s: c r must rise from >= 0 and rates lie in [0, 1], got %s"
                               % (path, robot, brief(points)))
-        curves[robot] = pairs
+        curves[robot] = tuple(pairs)
     return curves
 
 

@@ -15,7 +15,8 @@ Subscribes <ns>/cmd_vel (~fcu:=ros) and <ns>/tether_state of both robots, S's pa
 Records   with ~bag: the run's bag, written here (caves_sim.ros.recorder): every frame of what
            it publishes (not the images) and what the robots publish (RECORDED_FROM_ROBOTS).
 Parameters ~scenario (file), ~sim_config (file), ~vet (config/vet.yaml via rosparam),
-           ~camera_mode (override), ~water (a preset of sim.yaml; '' = the scenario's), ~real_time (false), ~answer_timeout_s (10, wall),
+           ~camera_mode (override), ~water (a preset of sim.yaml; '' = the scenario's),
+           ~real_time (false), ~answer_timeout_s (10, wall),
            ~fcu (ros | mavlink), ~fcu_urls ({auv: udpout:HOST:PORT, asv: ...}, mavlink only),
            ~bag ('' = none).
 """
@@ -45,9 +46,9 @@ from caves_common.frames import quaternion_from_rotation, rotation_from_rpy
 from caves_control.ros.startup import release_clock
 from caves_msgs.msg import Depth, ImagePoint, TagDetection, TagDetectionArray, TetherState
 from caves_sim.cameras import Camera
-from caves_sim.render import Renderer
 from caves_sim.fcu import SimulatedFcus
 from caves_sim.frame import observe
+from caves_sim.render import Renderer
 from caves_sim.ros.markers import world_markers
 from caves_sim.ros.recorder import RunRecorder
 from caves_sim.scenario import load_scenario
@@ -90,7 +91,8 @@ class PhysicsNode:
         self.timeout = rospy.get_param("~answer_timeout_s", 10.0)
         self.cameras = {r: Camera(self.vet, self.sim.cameras, r, self.scenario.dropouts,
                                   self.water) for r in ROBOTS}
-        self.renderers = ({r: Renderer(self.cameras[r], self.sim, self.water, self.scenario.seed + i)
+        seed = self.scenario.seed
+        self.renderers = ({r: Renderer(self.cameras[r], self.sim, self.water, seed + i)
                            for i, r in enumerate(ROBOTS)} if self.mode == "render" else {})
         ns = {r: "/" + self.vet.robot(r).namespace for r in ROBOTS}
         self.ns = ns
