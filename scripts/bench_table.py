@@ -73,26 +73,25 @@ def main(directory: str) -> None:
         water(json.loads(path.read_text()))
 
 
+def _rate_table(lead: str, series: dict, first) -> None:
+    """One row per point: ``first(point)`` then each series' "rate (CPU ms)"."""
+    names = list(series)
+    print("| %s | %s |" % (lead, " | ".join(names)))
+    print("|%s" % ("---|" * (lead.count("|") + 1 + len(names))))
+    for i, point in enumerate(series[names[0]]):
+        print("| %s | %s |" % (first(point), " | ".join(
+            "%.2f (%.1f)" % (series[n][i]["rate"], series[n][i]["cpu_ms"]) for n in names)))
+
+
 def water(r: dict) -> None:
     """Murky water: detection rate (CPU ms per frame) against c r, ours beside stock."""
     print("\nMurky water, photographs through the render mode's water (scripts/bench_water.py): "
           "detection rate (CPU ms per frame)\n")
-    names = list(r["photographs"])
-    print("| transmission | c r | %s |" % " | ".join(names))
-    print("|---|---|%s" % ("---|" * len(names)))
-    for i, row in enumerate(r["photographs"][names[0]]):
-        print("| %.2f | %.2f | %s |" % (row["transmission"], row["depth"], " | ".join(
-            "%.2f (%.1f)" % (r["photographs"][n][i]["rate"], r["photographs"][n][i]["cpu_ms"])
-            for n in names)))
+    _rate_table("transmission | c r", r["photographs"],
+                lambda p: "%.2f | %.2f" % (p["transmission"], p["depth"]))
     print("\nRendered: each camera filming the other robot's tag, detection rate (CPU ms per "
           "frame)\n")
-    keys = list(r["rendered"])
-    print("| c r | %s |" % " | ".join(keys))
-    print("|---|%s" % ("---|" * len(keys)))
-    for i, point in enumerate(r["rendered"][keys[0]]):
-        print("| %.2f | %s |" % (point["depth"], " | ".join(
-            "%.2f (%.1f)" % (r["rendered"][k][i]["rate"], r["rendered"][k][i]["cpu_ms"])
-            for k in keys)))
+    _rate_table("c r", r["rendered"], lambda p: "%.2f" % p["depth"])
     print("\nRender campaigns' engine (exp2 in process, rendered cameras, the C++ detector): "
           + ", ".join("%s %.1fx real time per core" % (w, e["real_time_factor_per_core"])
                       for w, e in r["render_engine"].items()))
