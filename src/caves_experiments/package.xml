@@ -16,6 +16,7 @@
   <exec_depend>caves_common</exec_depend>
   <exec_depend>caves_control</exec_depend>
   <exec_depend>caves_sim</exec_depend>
+  <exec_depend>caves_vision</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>rosgraph</exec_depend>

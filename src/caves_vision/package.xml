@@ -23,6 +23,7 @@
   <depend>sensor_msgs</depend>
   <depend>libapriltag-dev</depend>
   <depend>libopencv-dev</depend>
+  <exec_depend>caves_common</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-opencv</exec_depend>
   <test_depend>rostest</test_depend>
