@@ -91,3 +91,31 @@ def test_campaign_summary_wilson_interval_and_its_claims():
     held = {c: h for c, h, _ in claims({}, s)}
     assert held["ours: with the recovery VET keeps the formation in >= 95 % of 5 randomised pushes"]
     assert held["ours: recovery time p90 <= 6 s over those pushes"] is False
+
+
+def test_murky_water_claims_and_the_water_at_which_each_controller_breaks():
+    from caves_experiments.demo import MURKY
+    from caves_experiments.water_campaign import breaking_water, summary_lines
+
+    def point(vet, paper, base):
+        return {label: {"kept": k, "runs": 40, "survival": k / 40, "survival_ci95": (0.0, 1.0)}
+                for label, k in (("vet", vet), ("vet_paper", paper), ("baseline", base))}
+    waters = {"tank": point(40, 25, 22), "clear_pond": point(40, 25, 19),
+              "murky_pond": point(39, 12, 22), "very_murky": point(10, 2, 0)}
+    assert breaking_water(waters) == {"vet": "very_murky", "vet_paper": "murky_pond",
+                                      "baseline": "clear_pond"}
+    assert summary_lines(waters)[-3:] == ["vet breaks in very_murky",
+                                          "vet_paper breaks in murky_pond",
+                                          "baseline breaks in clear_pond"]
+    results = {("exp2_perturbation", MURKY): metrics(recovery_time_s=6.0),
+               ("exp3_lawnmower", MURKY): metrics(mission_completed=False)}
+    held = {c: h for c, h, _ in claims(results, None, waters)}
+    assert held["ours: in murky_pond water VET keeps exp2's formation, its cameras rendered "
+                "through the water and read by the detector nodelets"] is True
+    assert held["ours: exp3 completes in murky_pond water (rendered cameras)"] is False
+    assert held["ours: with the recovery VET keeps >= 95 % of 40 randomised pushes in "
+                "murky_pond water"] is True     # 39 of 40
+    waters["murky_pond"] = point(37, 12, 22)
+    held = {c: h for c, h, _ in claims(results, None, waters)}
+    assert held["ours: with the recovery VET keeps >= 95 % of 40 randomised pushes in "
+                "murky_pond water"] is False
