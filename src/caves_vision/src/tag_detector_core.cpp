@@ -53,6 +53,10 @@ constexpr double kPixelOrigin = 0.5;
 // after the default's, and for the mean of frames.
 constexpr double kBacklitCompress = 15.0;
 
+// The low-contrast passes' window: this many tag diagonals (the tag, its white border of a
+// cell on each side, 10/8 of the black square, and some room) plus the motion.
+constexpr double kContrastWindowScale = 1.6;
+
 // Below this many decimated pixels a search runs single-threaded (thread start-up costs more).
 constexpr double kThreadedMinPixels = 40000.0;
 
@@ -378,7 +382,8 @@ int TagDetectorCore::search_window(const GrayView& image, const Window& w) {
     } else {
       ContrastStage stage = window_stage(w);
       if (p == Pass::kBacklit) stage.compress = kBacklitCompress;
-      added = search_normalised(image, w.x0, w.y0, ww, wh, w.decimate, stage);
+      added = search_normalised(image, w.nx0, w.ny0, w.nx1 - w.nx0, w.ny1 - w.ny0, w.decimate,
+                                stage);
     }
     if (added > 0) return added;
   }
@@ -440,6 +445,14 @@ const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
       // Decimation suited to the tag's size: keep it roi_target_side_px wide after decimation.
       w.decimate = std::clamp(std::floor(t.side_px / params_.roi_target_side_px), 1.0,
                               std::max(1.0, params_.decimate * 2.0));
+      // The low-contrast passes cost per pixel: their window holds the tag with its white border
+      // (half a diagonal and a quarter) and the motion, not roi_scale diagonals.
+      const double near = std::max(params_.roi_min_px / 2.0, kContrastWindowScale *
+                                   t.diagonal_px / 2.0 + std::hypot(motion.x, motion.y));
+      w.nx0 = std::max(w.x0, static_cast<int>(std::floor(cx - near)));
+      w.ny0 = std::max(w.y0, static_cast<int>(std::floor(cy - near)));
+      w.nx1 = std::min(w.x1, static_cast<int>(std::ceil(cx + near)) + 1);
+      w.ny1 = std::min(w.y1, static_cast<int>(std::ceil(cy + near)) + 1);
       if (w.x1 - w.x0 < 16 || w.y1 - w.y0 < 16) continue;
       window_cost += static_cast<double>(w.x1 - w.x0) * (w.y1 - w.y0) / (w.decimate * w.decimate);
       windows_.push_back(w);

@@ -153,6 +153,7 @@ class TagDetectorCore {
   enum class Pass { kPlain = 0, kContrast = 1, kBacklit = 2 };
   struct Window {
     int id, x0, y0, x1, y1;
+    int nx0, ny0, nx1, ny1;    // the smaller window of the low-contrast passes
     double decimate, side_px;  // side_px: the tracked tag's
     Pass pass;                 // how it was found last frame
   };
