@@ -93,8 +93,11 @@ def long_scenario(tmp_path: Path) -> Path:
 
 def started_run(tmp_path: Path, out: Path) -> subprocess.Popen:
     """./caves run on a long scenario, once its physics node is stepping frames."""
+    # SIGINT as a terminal delivers it: a suite started in a shell's background job would hand
+    # its children SIGINT ignored, and Python keeps an inherited SIG_IGN
     run = subprocess.Popen([str(ROOT / "caves"), "run", str(long_scenario(tmp_path)), "--out",
-                            str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                           preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     launch_log = out / "logs" / "launch.log"
     deadline = time.monotonic() + 120.0
     while not (launch_log.exists() and " frames" in launch_log.read_text()):
