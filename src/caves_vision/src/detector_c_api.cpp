@@ -15,12 +15,14 @@ void copy_error(const std::string& message, char* error, int size) {
   error[size - 1] = '\0';
 }
 
+// Values per detection in caves_detector_detect's output: id, a..d as x y, margin, hamming.
+constexpr int kValues = 11;
+
 }  // namespace
 
 extern "C" {
 
-// Values per detection in caves_detector_detect's output.
-int caves_detector_stride() { return 13; }
+int caves_detector_stride() { return kValues; }
 
 // A detector from `n` (key, value) pairs of config/detector.yaml's names (set_param); NULL and
 // the reason in `error` if a pair or the whole is invalid.
@@ -51,20 +53,25 @@ void caves_detector_destroy(void* detector) {
   delete static_cast<caves_vision::TagDetectorCore*>(detector);
 }
 
+// Whether the last frame was searched whole (not only in tracked windows): 1 or 0.
+int caves_detector_full_frame(void* detector) {
+  return static_cast<caves_vision::TagDetectorCore*>(detector)->stats().full_frame ? 1 : 0;
+}
+
 void caves_detector_reset(void* detector) {
   static_cast<caves_vision::TagDetectorCore*>(detector)->reset_tracking();
 }
 
 // Detects in a mono8 image; writes up to `capacity` detections of caves_detector_stride()
-// values (id, a..d as x y, decision margin, hamming, full frame searched) and returns how
-// many were found (which may exceed capacity).
+// values (id, a..d as x y, decision margin, hamming) and returns how many were found (which
+// may exceed capacity).
 int caves_detector_detect(void* detector, const uint8_t* data, int width, int height, int stride,
                           double* out, int capacity) {
   auto* core = static_cast<caves_vision::TagDetectorCore*>(detector);
   const auto& found = core->detect({data, width, height, stride});
   const int n = static_cast<int>(found.size());
   for (int i = 0; i < n && i < capacity; ++i) {
-    double* row = out + static_cast<size_t>(i) * 13;
+    double* row = out + static_cast<size_t>(i) * kValues;
     row[0] = found[i].id;
     for (int k = 0; k < 4; ++k) {
       row[1 + 2 * k] = found[i].corners[k].x;
@@ -72,8 +79,6 @@ int caves_detector_detect(void* detector, const uint8_t* data, int width, int he
     }
     row[9] = found[i].decision_margin;
     row[10] = found[i].hamming;
-    row[11] = core->stats().full_frame ? 1.0 : 0.0;
-    row[12] = core->stats().roi_searches;
   }
   return n;
 }

@@ -38,6 +38,8 @@ def _library() -> ctypes.CDLL:
                                           ctypes.POINTER(ctypes.c_double), ctypes.c_int]
     lib.caves_detector_detect.restype = ctypes.c_int
     lib.caves_detector_stride.restype = ctypes.c_int
+    lib.caves_detector_full_frame.argtypes = [ctypes.c_void_p]
+    lib.caves_detector_full_frame.restype = ctypes.c_int
     return lib
 
 
@@ -77,7 +79,7 @@ class Detector:
             raise ConfigError("detector: invalid parameter %s" % error.value.decode())
         self._stride = self._lib.caves_detector_stride()
         self._out = (ctypes.c_double * (CAPACITY * self._stride))()
-        self.full_frame = False
+        self.full_frame = False   # the last frame was searched whole
 
     def __del__(self) -> None:
         handle, self._handle = getattr(self, "_handle", None), None
@@ -96,7 +98,7 @@ class Detector:
                                             image.shape[0], image.strides[0], self._out, CAPACITY)
         rows = np.ctypeslib.as_array(self._out)[:min(n, CAPACITY) * self._stride].reshape(
             -1, self._stride)
-        self.full_frame = bool(rows[0, 11]) if len(rows) else True
+        self.full_frame = bool(self._lib.caves_detector_full_frame(self._handle))
         return [Found(int(r[0]), [(float(r[1 + 2 * k]), float(r[2 + 2 * k])) for k in range(4)],
                       float(r[9]), int(r[10])) for r in rows]
 
