@@ -5,6 +5,7 @@
 <launch>
   <arg name="namespace" default="mallard"
        doc="S's namespace: asv.namespace of vet_config (roslaunch refuses any other)"/>
+  <arg name="autopilot" default="" doc="px4_velocity | ardurover; '' = config/bridge.yaml's (docs/robots.md)"/>
   <arg name="fcu_url" default="/dev/ttyAMA0:921600"
        doc="PX4 link: /dev/tty...[:BAUD], udpin:HOST:PORT (e.g. udpin:0.0.0.0:14540), tcp:HOST:PORT"/>
   <arg name="parameter_set" default="tank" doc="sim | tank: the paper's two gain sets"/>
@@ -45,6 +46,7 @@
     <arg name="robot" value="asv"/>
     <arg name="namespace" value="$(arg namespace)"/>
     <arg name="fcu_url" value="$(arg fcu_url)"/>
+    <arg name="autopilot" value="$(arg autopilot)"/>
     <arg name="config" value="$(arg vet_config)"/>
     <arg name="respawn" value="$(arg respawn)"/>
   </include>

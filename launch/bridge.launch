@@ -1,5 +1,5 @@
-<!-- One robot's bridge to its PX4 (caves_bridge/fcu_bridge), in the robot's namespace.
-     roslaunch launch/bridge.launch robot:=auv namespace:=bluerov fcu_url:=/dev/ttyAMA0:921600 -->
+<!-- One robot's bridge to its autopilot (caves_bridge/fcu_bridge), in the robot's namespace.
+     roslaunch launch/bridge.launch robot:=auv namespace:=bluerov fcu_url:=/dev/ttyAMA0:921600 autopilot:=ardusub -->
 <launch>
   <arg name="robot" doc="auv (U, BlueROV2) or asv (S, MallARD)"/>
   <arg name="fcu_url" doc="udpin:HOST:PORT, udpout:HOST:PORT, tcp:HOST:PORT or /dev/tty...[:BAUD]"/>
@@ -7,6 +7,7 @@
   <arg name="namespace" doc="the robot's namespace, as the configuration gives it (checked)"/>
   <arg name="config" default="$(dirname)/../config/vet.yaml" doc="VET configuration (u_max)"/>
   <arg name="bridge_config" default="$(dirname)/../config/bridge.yaml"/>
+  <arg name="autopilot" default="" doc="px4_velocity | px4_uuv | ardusub (U) | ardurover (S); '' = bridge_config's (docs/robots.md)"/>
   <arg name="respawn" default="false" doc="restart the bridge if it dies (true on the robots)"/>
   <arg name="surface_pressure_hpa" default="" doc="'' = the configuration's (0: calibrate at start)"/>
 
@@ -21,6 +22,7 @@
       <param name="robot" value="$(arg robot)"/>
       <param name="fcu_url" value="$(arg fcu_url)"/>
       <param name="baud" value="$(arg baud)"/>
+      <param name="autopilot" value="$(arg autopilot)"/>
       <rosparam command="load" file="$(arg config)" ns="vet"/>
       <rosparam command="load" file="$(arg bridge_config)" ns="bridge"/>
       <param if="$(eval surface_pressure_hpa != '')" name="bridge/surface_pressure_hpa" type="double"

@@ -20,6 +20,8 @@
        each robot's bridge and a fake PX4 over loopback UDP (real time)"/>
   <arg name="auv_fcu_port" default="14540" doc="mavlink: U's bridge listens on this UDP port"/>
   <arg name="asv_fcu_port" default="14541" doc="mavlink: S's bridge listens on this UDP port"/>
+  <arg name="auv_autopilot" default="px4_velocity" doc="mavlink: U's autopilot profile (px4_velocity | px4_uuv | ardusub)"/>
+  <arg name="asv_autopilot" default="px4_velocity" doc="mavlink: S's autopilot profile (px4_velocity | ardurover)"/>
   <arg name="mavlink" default="$(eval fcu == 'mavlink')"/>
   <arg name="vet_config" default="$(dirname)/../config/vet.yaml"/>
   <arg name="sim_config" default="$(dirname)/../config/sim.yaml"/>
@@ -41,6 +43,9 @@
     <param name="fcu" value="$(arg fcu)"/>
     <rosparam if="$(arg mavlink)" param="fcu_urls" subst_value="true">
       {auv: "udpout:127.0.0.1:$(arg auv_fcu_port)", asv: "udpout:127.0.0.1:$(arg asv_fcu_port)"}
+    </rosparam>
+    <rosparam if="$(arg mavlink)" param="autopilots" subst_value="true">
+      {auv: "$(arg auv_autopilot)", asv: "$(arg asv_autopilot)"}
     </rosparam>
     <rosparam command="load" file="$(arg vet_config)" ns="vet"/>
   </node>
@@ -87,12 +92,13 @@
     </node>
   </group>
 
-  <!-- fcu:=mavlink: each robot's PX4 bridge, and the operator's OFFBOARD + arm -->
+  <!-- fcu:=mavlink: each robot's bridge, and the operator's external-control mode + arm -->
   <group if="$(arg mavlink)">
     <include file="$(dirname)/bridge.launch">
       <arg name="robot" value="auv"/>
       <arg name="namespace" value="$(arg auv_namespace)"/>
       <arg name="fcu_url" value="udpin:127.0.0.1:$(arg auv_fcu_port)"/>
+      <arg name="autopilot" value="$(arg auv_autopilot)"/>
       <arg name="config" value="$(arg vet_config)"/>
       <arg name="surface_pressure_hpa" value="1013.25"/>   <!-- U starts under water -->
     </include>
@@ -100,6 +106,7 @@
       <arg name="robot" value="asv"/>
       <arg name="namespace" value="$(arg asv_namespace)"/>
       <arg name="fcu_url" value="udpin:127.0.0.1:$(arg asv_fcu_port)"/>
+      <arg name="autopilot" value="$(arg asv_autopilot)"/>
       <arg name="config" value="$(arg vet_config)"/>
     </include>
     <node ns="$(arg auv_namespace)" pkg="caves_bridge" type="engage" name="engage" output="screen"/>

@@ -19,7 +19,8 @@ from xmlrpc.client import ServerProxy
 
 import numpy as np
 
-from caves_bridge.fake_px4 import FakePx4, Telemetry
+from caves_bridge.fake_fcu import Telemetry
+from caves_bridge.fake_px4 import FakePx4
 from caves_experiments.runner import _stop, free_port, ros_master
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -116,7 +116,7 @@ class Rig:
     def start_fake(self) -> None:
         with open(self.tmp / "fake.log", "a") as log:
             self.fake = subprocess.Popen(
-                [str(ROOT / "devel" / "lib" / "caves_bridge" / "fake_px4"), "--url",
+                [str(ROOT / "devel" / "lib" / "caves_bridge" / "fake_fcu"), "--url",
                  "udpout:127.0.0.1:%d" % self.port, "--record", str(self.record.path)]
                 + self.fake_args, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
 

@@ -76,7 +76,7 @@ def test_no_cmd_vel_for_half_a_second_streams_zero_velocity(rig):
 
 
 def test_offboard_handshake_arming_and_the_loss_of_the_stream(rig):
-    response = rig.call("offboard")
+    response = rig.call("external_control")
     assert response.success, response.message
     first = rig.record.events("setpoint")[0]["t"]
     entered = rig.record.last("mode")
@@ -111,7 +111,7 @@ def test_the_bridge_asks_px4_for_its_telemetry_rates(rig):
 def test_the_fake_refuses_offboard_without_a_setpoint_stream(ros, tmp_path):
     """A ground station asks the fake for OFFBOARD with no setpoints: DENIED, as PX4 does."""
     port = free_udp_port()
-    fake = subprocess.Popen([str(ROOT / "devel" / "lib" / "caves_bridge" / "fake_px4"), "--url",
+    fake = subprocess.Popen([str(ROOT / "devel" / "lib" / "caves_bridge" / "fake_fcu"), "--url",
                              "udpout:127.0.0.1:%d" % port], start_new_session=True)
     gcs = px4.connect("udpin:127.0.0.1:%d" % port, 0, 255, 190)
     try:
@@ -153,7 +153,7 @@ def test_depth_and_attitude_follow_the_vehicle_with_rep103_signs(rig):
     (the hull's SCALED_PRESSURE stays at the surface pressure) and yaw from ATTITUDE, in REP 103."""
     await_true(lambda: "depth" in rig.latest, 10.0, "the first depth (after calibration)")
     assert abs(rig.latest["depth"].z) < 1e-3
-    assert rig.call("offboard").success and rig.call("arm").success
+    assert rig.call("external_control").success and rig.call("arm").success
     rig.command((0.0, 0.0, -0.1), (0.0, 0.0, 0.15))   # down, yaw CCW
     await_true(lambda: rig.latest["depth"].z < -0.2, 10.0, "the depth to pass -0.2 m")
     rig.command()

@@ -7,11 +7,13 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-PURE = {"caves_common": ["angles", "validation", "config", "frames", "limits", "files"],
+PURE = {"caves_common": ["angles", "validation", "config", "frames", "limits", "files",
+                         "actuation"],
         "caves_control": ["connectivity", "controller", "planner", "rate", "recovery", "subtask",
                           "tag_geometry", "tether", "tether_law"],
         "caves_bridge": ["ned", "px4", "depth", "command_gate", "link_monitor", "bridge_config",
-                         "bridge", "fake_px4", "udp_pin"]}
+                         "bridge", "fake_fcu", "fake_px4", "fake_ardusub", "fake_ardurover",
+                         "fakes", "ardupilot", "profiles", "low_level", "udp_pin"]}
 
 
 @pytest.mark.parametrize("package", sorted(PURE))

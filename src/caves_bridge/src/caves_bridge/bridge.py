@@ -1,8 +1,9 @@
-"""FcuBridge: the MAVLink side of one robot's bridge to PX4, without ROS.
+"""FcuBridge: the MAVLink side of one robot's bridge to its autopilot, without ROS.
 
 The shell (caves_bridge.ros.bridge_node) calls spin_once() in a loop and feeds cmd_vel to the gate;
-this class streams the setpoints and heartbeats, decodes telemetry into REP 103 callbacks, watches
-the link and reconnects, and runs the arm/disarm/OFFBOARD commands (blocking, from service threads).
+this class streams the profile's control messages (caves_bridge.profiles) and heartbeats, decodes
+telemetry into REP 103 callbacks, watches the link and reconnects, and runs the arm, disarm and
+external-control mode commands (blocking, from service threads).
 """
 import threading
 import time
@@ -12,6 +13,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from caves_bridge import ned, px4
 from caves_bridge.bridge_config import BridgeConfig
+from caves_bridge.profiles import PROFILES, Px4Velocity
 from caves_bridge.command_gate import CommandGate
 from caves_bridge.depth import DepthFromPressure
 from caves_bridge.link_monitor import LOST, UP, LinkMonitor
@@ -40,6 +42,13 @@ class FcuBridge:
         self.foreign_messages = 0                      # MAVLink from any other system, ignored
         self.unsigned_rejected = 0                     # with signing: refused messages
         self.fcu_mode, self.armed = "", False
+        profile = PROFILES[config.autopilot]
+        self.profile = profile(config.firmware, config.thrust_per_velocity,
+                               config.offboard_stream_s) if issubclass(profile, Px4Velocity) \
+            else profile(config.firmware, config.thrust_per_velocity)
+        self.wrong_autopilot: Optional[int] = None     # the FCU's HEARTBEAT is another firmware
+        self.yaw_ned = float("nan")                    # the FCU's heading, for px4_uuv
+        self.texts: list = []                          # (time, STATUSTEXT) from the FCU, recent
         self.start = clock()
         self._next_setpoint = self._next_heartbeat = self._next_open = self.start
         self._send_lock = threading.Lock()
@@ -123,12 +132,15 @@ class FcuBridge:
                      "returns, reconnecting" % (self.config.fcu_timeout_s, self.config.fcu_url))
         if now >= self._next_heartbeat:
             self._next_heartbeat = now + 1.0 / self.config.heartbeat_rate_hz
+            # as the profile's GCS (whose heartbeat keeps ArduPilot's GCS failsafe quiet) or as
+            # an onboard computer
+            kind = mavlink.MAV_TYPE_GCS if self.profile.as_gcs else \
+                mavlink.MAV_TYPE_ONBOARD_CONTROLLER
             self._send(lambda mav: mav.heartbeat_send(
-                mavlink.MAV_TYPE_ONBOARD_CONTROLLER, mavlink.MAV_AUTOPILOT_INVALID, 0, 0,
-                mavlink.MAV_STATE_ACTIVE))
+                kind, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, mavlink.MAV_STATE_ACTIVE))
         if now >= self._next_setpoint:
             self._next_setpoint = max(self._next_setpoint + 1.0 / self.config.setpoint_rate_hz, now)
-            if self.link.state == UP:
+            if self.link.state == UP and self.wrong_autopilot is None:
                 self._send_setpoint(now)
 
     def _send(self, write: Callable) -> None:
@@ -141,14 +153,14 @@ class FcuBridge:
                 self.open_error = str(error)
 
     def _send_setpoint(self, now: float) -> None:
-        """cmd_vel (FLU, REP 103) -> SET_POSITION_TARGET_LOCAL_NED in MAV_FRAME_BODY_NED (FRD)."""
-        vx, vy, vz, yaw_rate = self.gate.setpoint(now)
-        fx, fy, fz = ned.flu_frd(vx, vy, vz)
-        _, _, f_yaw_rate = ned.body_rates_flu_frd(0.0, 0.0, yaw_rate)
+        """cmd_vel (FLU, REP 103, gated) -> the profile's control message."""
+        setpoint = self.gate.setpoint(now)
         boot_ms = int((now - self.start) * 1000.0) & 0xFFFFFFFF
-        self._send(lambda mav: mav.set_position_target_local_ned_send(
-            boot_ms, self.target[0], self.target[1], px4.SETPOINT_FRAME,
-            px4.VELOCITY_YAW_RATE_MASK, 0.0, 0.0, 0.0, fx, fy, fz, 0.0, 0.0, 0.0, 0.0, f_yaw_rate))
+        self._send(lambda mav: self.profile.send(mav, self.target, setpoint, self.yaw_ned, now,
+                                                 boot_ms))
+        self.setpoints_sent += 1
+        if self.stream_start is None:
+            self.stream_start = now
         self.setpoints_sent += 1
         if self.stream_start is None:
             self.stream_start = now
@@ -169,8 +181,17 @@ class FcuBridge:
         if kind == "HEARTBEAT":
             if msg.autopilot == mavlink.MAV_AUTOPILOT_INVALID:   # a GCS or another computer
                 return
+            if msg.autopilot != self.profile.autopilot:
+                if self.wrong_autopilot != msg.autopilot:
+                    self.log("error", "the FCU is %s, not what autopilot:=%s flies (%s): no "
+                             "control messages sent; choose the profile of its firmware"
+                             % (autopilot_name(msg.autopilot), self.profile.name,
+                                autopilot_name(self.profile.autopilot)))
+                self.wrong_autopilot = msg.autopilot
+            else:
+                self.wrong_autopilot = None
             with self._changed:
-                self.fcu_mode = px4.mode_name(msg.custom_mode)
+                self.fcu_mode = self.profile.mode_name(msg.custom_mode)
                 self.armed = px4.is_armed(msg.base_mode)
                 was_up = self.link.state == UP
                 if self.pin is not None and self.pin.source is not None:
@@ -191,16 +212,24 @@ class FcuBridge:
                 self.attitude_rejected += 1
                 return
             self._last_published[kind] = now
+            self.yaw_ned = msg.yaw
             self.on_attitude(ned.attitude_enu_ned(*angles), ned.body_rates_flu_frd(*rates))
         elif kind == self.config.pressure_message and self._due(kind, now):
             z = self.depth.depth(msg.press_abs)
             if z is not None:
                 self._last_published[kind] = now
                 self.on_depth(z)
+        elif kind == "STATUSTEXT":
+            text = msg.text if isinstance(msg.text, str) else msg.text.decode(errors="replace")
+            with self._changed:
+                self.texts = [(t, x) for t, x in self.texts if now - t < 10.0][-4:] + \
+                    [(now, text.rstrip("\x00"))]
+            self.log("warn" if msg.severity <= mavlink.MAV_SEVERITY_WARNING else "info",
+                     "FCU says: %s" % text.rstrip("\x00"))
         elif kind == "COMMAND_ACK":
             if msg.command == mavlink.MAV_CMD_SET_MESSAGE_INTERVAL and \
                     msg.result != mavlink.MAV_RESULT_ACCEPTED:
-                self.log("warn", "PX4 refused a telemetry rate (%s): attitude or depth may be slow"
+                self.log("warn", "the FCU refused a telemetry rate (%s): attitude or depth may be slow"
                          % _result(msg.result))
             with self._changed:
                 self._acks[msg.command] = msg.result
@@ -222,53 +251,73 @@ class FcuBridge:
                 m, 1e6 / r, 0, 0, 0, 0, 0))
 
     # -- services (blocking; called from other threads) --------------------------------------
-    def _command(self, command: int, *params: float) -> Optional[int]:
-        """COMMAND_LONG and its COMMAND_ACK result, None on no answer within command_timeout_s."""
+    def _command(self, command: int, *params: float) -> Tuple[Optional[int], str]:
+        """COMMAND_LONG: its COMMAND_ACK result (None on no answer within command_timeout_s)
+        and what the FCU said about it in STATUSTEXT meanwhile ("" if nothing)."""
         values = list(params) + [0.0] * (7 - len(params))
         with self._changed:
             self._acks.pop(command, None)
+            asked = self.clock()
         self._send(lambda mav: mav.command_long_send(self.target[0], self.target[1], command, 0,
                                                      *values))
         with self._changed:
-            if self._changed.wait_for(lambda: command in self._acks, self.config.command_timeout_s):
-                return self._acks[command]
-        return None
+            answered = self._changed.wait_for(lambda: command in self._acks,
+                                              self.config.command_timeout_s)
+            # ArduPilot sends its reason just before the ack: allow it a moment to arrive
+            if answered and self._acks[command] != mavlink.MAV_RESULT_ACCEPTED:
+                self._changed.wait_for(lambda: any(t >= asked for t, _ in self.texts), 0.2)
+            said = "; ".join(x for t, x in self.texts if t >= asked)
+            return (self._acks[command] if answered else None), said
 
     def _await(self, condition: Callable[[], bool]) -> bool:
         with self._changed:
             return self._changed.wait_for(condition, self.config.command_timeout_s)
 
+    def _refused(self, what: str, result: Optional[int], said: str) -> str:
+        return "%s (%s) refused %s: %s%s" % (
+            autopilot_name(self.profile.autopilot), self.profile.name, what, _result(result),
+            " (it says: %s)" % said if said else "")
+
+    def _ready(self, what: str) -> Optional[str]:
+        if self.link.state != UP:
+            return "cannot %s: no heartbeat from the FCU on %s" % (what, self.config.fcu_url)
+        if self.wrong_autopilot is not None:
+            return "cannot %s: the FCU is %s but autopilot:=%s" % (
+                what, autopilot_name(self.wrong_autopilot), self.profile.name)
+        return None
+
     def set_armed(self, arm: bool) -> Tuple[bool, str]:
         word = "arm" if arm else "disarm"
-        if self.link.state != UP:
-            return False, "cannot %s: no heartbeat from the FCU on %s" % (word, self.config.fcu_url)
-        result = self._command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1.0 if arm else 0.0)
+        not_ready = self._ready(word)
+        if not_ready:
+            return False, not_ready
+        result, said = self._command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1.0 if arm else 0.0)
         if result != mavlink.MAV_RESULT_ACCEPTED:
-            return False, "PX4 refused to %s: %s" % (word, _result(result))
+            return False, self._refused("to " + word, result, said)
         if not self._await(lambda: self.armed == arm):
-            return False, "PX4 accepted %s but its heartbeat does not show it" % word
+            return False, "the FCU accepted %s but its heartbeat does not show it" % word
         return True, "armed" if arm else "disarmed"
 
-    def offboard(self) -> Tuple[bool, str]:
-        """OFFBOARD once the setpoints have streamed for over offboard_stream_s (PX4's rule)."""
-        if self.link.state != UP:
-            return False, ("cannot enter OFFBOARD: no heartbeat from the FCU on %s"
-                           % self.config.fcu_url)
-        # PX4 counts from the first setpoint it received: a margin of a few periods for the link
-        needed = self.config.offboard_stream_s + 4.0 / self.config.setpoint_rate_hz
+    def external_control(self) -> Tuple[bool, str]:
+        """The profile's external-control mode (OFFBOARD, ALT_HOLD, MANUAL); for PX4 once the
+        setpoints have streamed for over offboard_stream_s (its rule)."""
+        mode = self.profile.external_mode
+        not_ready = self._ready("enter " + mode)
+        if not_ready:
+            return False, not_ready
+        # the FCU counts from the first setpoint it received: a margin of a few periods
+        needed = self.profile.stream_before_mode_s + 4.0 / self.config.setpoint_rate_hz
         deadline = self.clock() + needed + self.config.command_timeout_s
         while self.stream_start is None or self.clock() - self.stream_start <= needed:
             if self.clock() > deadline:
-                return False, "cannot enter OFFBOARD: the setpoint stream did not start"
+                return False, "cannot enter %s: the setpoint stream did not start" % mode
             time.sleep(0.02)
-        result = self._command(mavlink.MAV_CMD_DO_SET_MODE,
-                               mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
-                               px4.MAIN_MODE_OFFBOARD, 0.0)
+        result, said = self._command(mavlink.MAV_CMD_DO_SET_MODE, *self.profile.mode_command())
         if result != mavlink.MAV_RESULT_ACCEPTED:
-            return False, "PX4 refused OFFBOARD: %s" % _result(result)
-        if not self._await(lambda: self.fcu_mode == "OFFBOARD"):
-            return False, "PX4 accepted OFFBOARD but its heartbeat does not show it"
-        return True, "OFFBOARD"
+            return False, self._refused(mode, result, said)
+        if not self._await(lambda: self.fcu_mode == mode):
+            return False, "the FCU accepted %s but its heartbeat does not show it" % mode
+        return True, mode
 
     # -- diagnostics -------------------------------------------------------------------------
     def status(self) -> Tuple[str, str, Dict[str, str]]:
@@ -289,18 +338,28 @@ class FcuBridge:
                   "surface_pressure_hpa": ("calibrating" if self.depth.surface_hpa is None
                                            else "%.2f" % self.depth.surface_hpa),
                   "heartbeat_losses": str(self.link.losses), "reconnects": str(self.reconnects),
-                  "fcu": "%d/%d" % self.target, "foreign_messages": str(self.foreign_messages),
+                  "fcu": "%d/%d" % self.target, "autopilot": self.profile.name,
+                  "foreign_messages": str(self.foreign_messages),
                   "signing": "on" if self.config.signing_key else "off",
                   "unsigned_rejected": str(self.unsigned_rejected)}
         if self.open_error:
             return "error", "cannot open the FCU link: %s" % self.open_error, values
         if self.link.state != UP:
             return "error", "no FCU heartbeat (%s)" % self.link.state, values
-        if self.fcu_mode == "OFFBOARD" and self.gate.timed_out(now):
-            return "warn", "OFFBOARD without cmd_vel: zero-velocity setpoints", values
+        if self.wrong_autopilot is not None:
+            return "error", "the FCU is %s but autopilot:=%s: nothing sent" % (
+                autopilot_name(self.wrong_autopilot), self.profile.name), values
+        if self.fcu_mode == self.profile.external_mode and self.gate.timed_out(now):
+            return "warn", "%s without cmd_vel: zero-velocity setpoints" % self.fcu_mode, values
         if not self.depth.calibrated:
             return "warn", "calibrating the surface pressure", values
         return "ok", "%s, %s" % (self.fcu_mode, "armed" if self.armed else "disarmed"), values
+
+
+def autopilot_name(autopilot: int) -> str:
+    return {mavlink.MAV_AUTOPILOT_PX4: "PX4",
+            mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA: "ArduPilot"}.get(autopilot,
+                                                                 "autopilot %d" % autopilot)
 
 
 def _result(result: Optional[int]) -> str:

@@ -1,6 +1,7 @@
-"""The bridge's configuration (config/bridge.yaml plus the launch's FCU URL), validated at start."""
+"""The bridge's configuration (config/bridge.yaml plus the launch's FCU URL and autopilot),
+validated at start."""
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Dict, Mapping, Optional
 
 from caves_common.limits import MAX_PRESSURE_HPA, MIN_PRESSURE_HPA
@@ -11,7 +12,10 @@ KEYS = ("setpoint_rate_hz", "heartbeat_rate_hz", "cmd_vel_timeout_s", "fcu_timeo
         "reconnect_period_s", "offboard_stream_s", "command_timeout_s", "pressure_message",
         "attitude_rate_hz", "pressure_rate_hz",
         "water_density_kg_m3", "surface_pressure_hpa", "surface_samples", "system_id",
-        "component_id", "fcu_system_id", "fcu_component_id", "signing_key")
+        "component_id", "fcu_system_id", "fcu_component_id", "signing_key", "autopilot",
+        "profiles", "thrust_per_velocity")
+PROFILE_KEYS = ("system_id", "component_id", "fcu_system_id", "fcu_component_id", "firmware")
+ROBOT_AXES = {"auv": ("x", "y", "z", "yaw"), "asv": ("x", "y", "yaw")}
 _NETWORK = re.compile(r"^(udpin|udpout|udp|tcp|tcpin):[^:]+:(\d+)$")
 _SERIAL = re.compile(r"^(/dev/[^:,]+)(?:[:,](\d+))?$")
 
@@ -38,6 +42,9 @@ class BridgeConfig:
     fcu_system_id: int         # the only system and component whose MAVLink is used
     fcu_component_id: int
     signing_key: Optional[bytes]   # MAVLink 2 signing key, None: unsigned
+    autopilot: str = "px4_velocity"   # the profile (caves_bridge.profiles)
+    firmware: Dict[str, float] = field(default_factory=dict)   # the FCU parameters it assumes
+    thrust_per_velocity: Dict[str, float] = field(default_factory=dict)   # this robot's
 
 
 def parse_fcu_url(url: Any, baud: Any) -> tuple:
@@ -61,8 +68,50 @@ def parse_fcu_url(url: Any, baud: Any) -> tuple:
     return serial.group(1), rate
 
 
-def parse_bridge_config(node: Mapping[str, Any], fcu_url: Any, baud: Any = 921600) -> BridgeConfig:
+def _profile(node: Mapping[str, Any], autopilot: Any, robot: str) -> Dict[str, Any]:
+    """The chosen profile's block, checked: known, for this robot, only known keys."""
+    from caves_bridge.profiles import PROFILES
+    name = node["autopilot"] if autopilot in (None, "") else autopilot
+    if name not in PROFILES:
+        raise ConfigError("autopilot: expected one of %s, got %r"
+                          % (", ".join(sorted(PROFILES)), name))
+    if robot and robot not in PROFILES[name].robots:
+        raise ConfigError("autopilot: %s flies %s, not the %s robot (choose one of %s)"
+                          % (name, " and ".join(PROFILES[name].robots), robot,
+                             ", ".join(sorted(p for p, c in PROFILES.items() if robot in c.robots))))
+    profiles = mapping(node["profiles"], "bridge.profiles", (), tuple(PROFILES))
+    block = profiles.get(name) or {}
+    block = mapping(block, "bridge.profiles.%s" % name, (), PROFILE_KEYS)
+    firmware = block.get("firmware", {})
+    if not isinstance(firmware, dict) or not all(
+            isinstance(k, str) and isinstance(v, (int, float)) and not isinstance(v, bool)
+            for k, v in firmware.items()):
+        raise ConfigError("bridge.profiles.%s.firmware: expected a mapping of parameter names "
+                          "to numbers, got %r" % (name, firmware))
+    missing = [k for k in PROFILES[name].firmware_keys if k not in firmware]
+    if missing:
+        raise ConfigError("bridge.profiles.%s.firmware: missing %s (the FCU parameters the "
+                          "profile's mapping uses)" % (name, ", ".join(missing)))
+    return dict(block, autopilot=name, firmware=dict(firmware))
+
+
+def _thrust_per_velocity(node: Any, robot: str) -> Dict[str, float]:
+    tree = mapping(node, "bridge.thrust_per_velocity", (), tuple(ROBOT_AXES))
+    if not robot:
+        return {}
+    values = mapping(tree.get(robot, {}), "bridge.thrust_per_velocity.%s" % robot,
+                     ROBOT_AXES[robot])
+    return {axis: number(values, axis, "bridge.thrust_per_velocity.%s" % robot, minimum=0.0)
+            for axis in ROBOT_AXES[robot]}
+
+
+def parse_bridge_config(node: Mapping[str, Any], fcu_url: Any, baud: Any = 921600,
+                        autopilot: Any = None, robot: str = "") -> BridgeConfig:
+    """config/bridge.yaml for one robot ("" when not known) and the launch's autopilot (None or
+    "": the file's); the profile's own keys override the top-level ones."""
     node = mapping(node, "bridge", KEYS)
+    profile = _profile(node, autopilot, robot)
+    node = dict(node, **{k: v for k, v in profile.items() if k in PROFILE_KEYS[:4]})
     device, rate = parse_fcu_url(fcu_url, baud)
     values = {k: number(node, k, "bridge", positive=True) for k in
               ("heartbeat_rate_hz", "cmd_vel_timeout_s", "fcu_timeout_s", "reconnect_period_s",
@@ -90,6 +139,9 @@ def parse_bridge_config(node: Mapping[str, Any], fcu_url: Any, baud: Any = 92160
                                       if isinstance(key, str) else repr(key)))
     fields: Dict[str, Any] = {**ids, **values}
     return BridgeConfig(fcu_url=device, baud=rate, pressure_message=node["pressure_message"],
+                        autopilot=profile["autopilot"], firmware=profile["firmware"],
+                        thrust_per_velocity=_thrust_per_velocity(node["thrust_per_velocity"],
+                                                                 robot),
                         signing_key=bytes.fromhex(key) if key else None,
                         surface_pressure_hpa=surface or None,
                         surface_samples=integer(node, "surface_samples", "bridge", minimum=1),

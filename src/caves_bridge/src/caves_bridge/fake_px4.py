@@ -1,49 +1,32 @@
-"""A fake PX4 vehicle on pymavlink, for tests and the MAVLink simulation: the bridge's other end.
+"""Fake PX4s (caves_bridge.fake_fcu): `px4_velocity`, a PX4 that honours body velocity setpoints
+(the paper's modified stack), and `px4_uuv`, stock PX4's UUV modules flown in OFFBOARD attitude.
 
-It speaks what CAVES uses of PX4 over a real MAVLink link: HEARTBEAT (mode, armed) at 1 Hz,
-ATTITUDE, SCALED_PRESSURE (the hull's barometer) and SCALED_PRESSURE2 (the Bar30 in the water)
-from the vehicle behind it; COMMAND_LONG arm/disarm and DO_SET_MODE with COMMAND_ACK; velocity
-setpoints in MAV_FRAME_BODY_NED; SET_MESSAGE_INTERVAL for its telemetry (slow until asked, as
-PX4's defaults on a link may be). It enforces PX4's offboard rules: OFFBOARD is refused unless
-setpoints have streamed for over offboard_stream_s, and left for HOLD when they stop for
-offboard_loss_s. Only while armed in OFFBOARD does it pass the setpoint on as a command.
+Both enforce PX4's offboard rules (Commander, offboardCheck.cpp): OFFBOARD is refused unless
+setpoints have streamed for over offboard_stream_s, and left for the COM_OBL_RC_ACT fallback when
+they stop for COM_OF_LOSS_T. Only while armed in OFFBOARD is a setpoint acted on.
+- px4_velocity: SET_POSITION_TARGET_LOCAL_NED velocity and yaw rate in MAV_FRAME_BODY_NED, passed
+  on as the body twist (its velocity loop taken as ideal, tau = Lambda_K u).
+- px4_uuv: SET_ATTITUDE_TARGET with thrust_body (type mask bit 32; roll and pitch rates ignored):
+  uuv_att_control's attitude loop with its default gains gives the torques, thrust_body is passed
+  on clipped to UUV_THRUST_SAT. Velocity setpoints are ignored (uuv_pos_control reads positions
+  only), and counted.
 
-`fake_px4 --url udpout:127.0.0.1:14540` runs one with an ideal velocity-tracking vehicle behind
-it; the physics node embeds one per robot with the stub physics behind them (caves_sim).
+`fake_fcu --autopilot px4_velocity --url udpout:127.0.0.1:14540` runs one with an ideal vehicle
+behind it; the physics node embeds one per robot with the stub physics behind them (caves_sim).
 """
-import argparse
-import json
 import math
-import signal
-import time
-from dataclasses import dataclass
-from typing import IO, Callable, Optional, Tuple
+from typing import Optional, Tuple
 
 from pymavlink.dialects.v20 import common as mavlink
 
 from caves_bridge import ned, px4
-from caves_bridge.depth import DepthFromPressure
+from caves_bridge.fake_fcu import STILL, Command, FakeFcu, MixerInput, NEUTRAL, finite
+from caves_bridge.low_level import UuvAttitudeGains, uuv_attitude
 from caves_common.angles import wrap_angle
 
-Twist6 = Tuple[float, float, float, float, float, float]
-STILL: Twist6 = (0.0,) * 6
-VEHICLE_TYPES = {"auv": mavlink.MAV_TYPE_SUBMARINE, "asv": mavlink.MAV_TYPE_SURFACE_BOAT}
 HOLD = px4.custom_mode(px4.MAIN_MODE_AUTO, px4.SUB_MODE_AUTO_LOITER)
-STREAMS = {mavlink.MAVLINK_MSG_ID_ATTITUDE: "attitude",
-           mavlink.MAVLINK_MSG_ID_SCALED_PRESSURE: "pressure",
-           mavlink.MAVLINK_MSG_ID_SCALED_PRESSURE2: "pressure"}   # SET_MESSAGE_INTERVAL targets
-
-
-@dataclass
-class Telemetry:
-    """The vehicle's state as REP 103 sees it: attitude of FLU in ENU, body rates, world z."""
-    roll: float = 0.0
-    pitch: float = 0.0
-    yaw: float = 0.0
-    p: float = 0.0
-    q: float = 0.0
-    r: float = 0.0
-    z: float = 0.0
+ALTCTL = px4.custom_mode(px4.MAIN_MODE_ALTCTL)
+STABILIZED = px4.custom_mode(px4.MAIN_MODE_STABILIZED)
 
 
 class OffboardRules:
@@ -67,178 +50,144 @@ class OffboardRules:
             now - self.stream_since > self.stream_s
 
 
-class FakePx4:
-    def __init__(self, url: str, vehicle: str = "auv", system_id: int = 1,
-                 surface_hpa: float = 1013.25, water_density: float = 997.0,
-                 offboard_stream_s: float = 1.0, offboard_loss_s: float = 0.5,
-                 attitude_rate_hz: float = 10.0, pressure_rate_hz: float = 1.0,
-                 record: Optional[IO[str]] = None, clock: Callable[[], float] = time.monotonic,
-                 signing_key: Optional[bytes] = None) -> None:
-        self.conn = px4.connect(url, 0, system_id, mavlink.MAV_COMP_ID_AUTOPILOT1, signing_key)
-        self.vehicle_type = VEHICLE_TYPES[vehicle]
-        self.water = DepthFromPressure(water_density, surface_hpa)
-        self.rules = OffboardRules(offboard_stream_s, offboard_loss_s)
-        self.clock, self.record = clock, record
-        self.start = clock()
-        self.mode, self.armed = px4.custom_mode(px4.MAIN_MODE_MANUAL), False
-        self.setpoint: Tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)   # FRD, last valid
-        self.ignored_setpoints = 0     # wrong frame or type mask: PX4 would do something else
-        self.periods = {"heartbeat": 1.0, "attitude": 1.0 / attitude_rate_hz,
-                        "pressure": 1.0 / pressure_rate_hz, "truth": 0.1}
-        self.due = {k: self.start for k in self.periods}
+
+# COM_OBL_RC_ACT -> the mode PX4 falls back to when the offboard signal is lost
+# (failsafe.cpp fromOffboardLossActParam); None: disarm (6 Terminate, 7 Disarm)
+LOSS_ACTIONS = {0: px4.custom_mode(px4.MAIN_MODE_POSCTL), 1: ALTCTL, 2: STABILIZED,
+                3: px4.custom_mode(px4.MAIN_MODE_AUTO, px4.SUB_MODE_AUTO_RTL),
+                4: px4.custom_mode(px4.MAIN_MODE_AUTO, px4.SUB_MODE_AUTO_LAND), 5: HOLD,
+                6: None, 7: None}
+NEEDS_POSITION = {px4.MAIN_MODE_POSCTL, px4.MAIN_MODE_AUTO}
+
+
+class FakePx4(FakeFcu):
+    """px4_velocity: a PX4 that flies body velocity setpoints (it has the local velocity estimate
+    offboardCheck.cpp demands for them, and a position for its loss action)."""
+    AUTOPILOT = mavlink.MAV_AUTOPILOT_PX4
+    VERSION = (1, 15, 4)
+    PARAMS = {"MAV_SYS_ID": 1, "COM_OF_LOSS_T": 1.0, "COM_OBL_RC_ACT": 5, "UUV_STAB_MODE": 1,
+              "UUV_THRUST_SAT": 0.1, "UUV_TORQUE_SAT": 0.3}
+    INT_PARAMS = frozenset({"MAV_SYS_ID", "COM_OBL_RC_ACT", "UUV_STAB_MODE"})
+    HAS_POSITION = True
+
+    def __init__(self, url: str, vehicle: str = "auv", offboard_stream_s: float = 1.0,
+                 **kwargs) -> None:
+        super().__init__(url, vehicle, **kwargs)
+        self.rules_offboard = OffboardRules(offboard_stream_s, self.params["COM_OF_LOSS_T"])
+        self.mode = px4.custom_mode(px4.MAIN_MODE_MANUAL)
+        self.setpoint: Tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)   # FRD
 
     @property
     def in_offboard(self) -> bool:
         return px4.main_mode(self.mode) == px4.MAIN_MODE_OFFBOARD
 
-    def _log(self, event: str, **fields) -> None:
-        if self.record is not None:
-            self.record.write(json.dumps(dict(t=round(self.clock() - self.start, 4), event=event,
-                                              **fields)) + "\n")
-            self.record.flush()
+    @property
+    def engaged(self) -> bool:
+        return self.armed and self.in_offboard
 
-    def _set_mode(self, mode: int, why: str) -> None:
-        if mode != self.mode:
-            self.mode = mode
-            self._log("mode", mode=px4.mode_name(mode), why=why)
+    def mode_name(self, mode: Optional[int] = None) -> str:
+        return px4.mode_name(self.mode if mode is None else mode)
 
-    def command(self) -> Twist6:
+    def set_mode(self, mode: int, now: float) -> Tuple[int, str]:
+        if px4.main_mode(mode) == px4.MAIN_MODE_OFFBOARD and not self.rules_offboard.may_enter(now):
+            self.log("refused", mode="OFFBOARD", why="no setpoint stream for over %.1f s"
+                     % self.rules_offboard.stream_s)
+            return mavlink.MAV_RESULT_DENIED, "Switching to Offboard is currently not available"
+        if px4.main_mode(mode) in NEEDS_POSITION and not self.HAS_POSITION:
+            return mavlink.MAV_RESULT_TEMPORARILY_REJECTED, "No valid local position"
+        self.change_mode(mode, "DO_SET_MODE")
+        return mavlink.MAV_RESULT_ACCEPTED, ""
+
+    def rules(self, now: float, dt: float) -> None:
+        self.rules_offboard.loss_s = self.params["COM_OF_LOSS_T"]
+        if self.in_offboard and self.rules_offboard.lost(now):
+            fallback = LOSS_ACTIONS.get(int(self.params["COM_OBL_RC_ACT"]), HOLD)
+            why = "setpoints stopped for over %.1f s" % self.rules_offboard.loss_s
+            if fallback is None:
+                self.disarm(why)
+                fallback = px4.custom_mode(px4.MAIN_MODE_MANUAL)
+            elif px4.main_mode(fallback) in NEEDS_POSITION and not self.HAS_POSITION:
+                fallback = ALTCTL          # the cascade: POSCTL/Hold cannot run -> ALTCTL
+            self.change_mode(fallback, why)
+
+    def targeted(self, msg) -> bool:
+        """mavlink_receiver: a setpoint counts only aimed at us (or at everyone)."""
+        return msg.target_system in (0, self.system_id)
+
+    def handle_control(self, msg, now: float) -> bool:
+        if msg.get_type() != "SET_POSITION_TARGET_LOCAL_NED" or not self.targeted(msg):
+            return msg.get_type() == "SET_ATTITUDE_TARGET" and self._ignore(msg)
+        self.log("setpoint", frame=msg.coordinate_frame, type_mask=msg.type_mask,
+                 v=[msg.vx, msg.vy, msg.vz], yaw_rate=msg.yaw_rate)
+        values = (msg.vx, msg.vy, msg.vz, msg.yaw_rate)
+        if msg.coordinate_frame != px4.SETPOINT_FRAME \
+                or msg.type_mask != px4.VELOCITY_YAW_RATE_MASK or not finite(*values):
+            self.ignored += 1
+            return True
+        self.setpoint = values
+        self.rules_offboard.setpoint(now)
+        return True
+
+    def _ignore(self, msg) -> bool:
+        self.ignored += 1
+        self.log("ignored", message=msg.get_type())
+        return True
+
+    def command(self) -> Command:
         """The body twist (FLU) the vehicle is to follow: the setpoint while armed in OFFBOARD."""
-        if not (self.armed and self.in_offboard):
+        if not self.engaged:
             return STILL
         vx, vy, vz = ned.flu_frd(*self.setpoint[:3])
         _, _, yaw_rate = ned.body_rates_flu_frd(0.0, 0.0, self.setpoint[3])
         return (vx, vy, vz, 0.0, 0.0, yaw_rate)
 
-    def poll(self, state: Telemetry) -> None:
-        """Handle what arrived, apply the offboard loss rule, send the telemetry that is due."""
-        while True:
-            msg = self.conn.recv_match(blocking=False)
-            if msg is None:
-                break
-            self._handle(msg)
-        now = self.clock()
-        if self.in_offboard and self.rules.lost(now):
-            self._set_mode(HOLD, "setpoints stopped for over %.1f s" % self.rules.loss_s)
-        boot_ms = int((now - self.start) * 1000.0) & 0xFFFFFFFF
-        mav = self.conn.mav
-        if now >= self.due["heartbeat"]:
-            base = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (
-                mavlink.MAV_MODE_FLAG_SAFETY_ARMED if self.armed else 0)
-            system_status = mavlink.MAV_STATE_ACTIVE if self.armed else mavlink.MAV_STATE_STANDBY
-            mav.heartbeat_send(self.vehicle_type, mavlink.MAV_AUTOPILOT_PX4, base, self.mode,
-                               system_status)
-        if now >= self.due["attitude"]:
-            roll, pitch, yaw = ned.attitude_enu_ned(state.roll, state.pitch, state.yaw)
-            p, q, r = ned.body_rates_flu_frd(state.p, state.q, state.r)
-            mav.attitude_send(boot_ms, roll, pitch, yaw, p, q, r)
-        if now >= self.due["pressure"]:
-            water = self.water.pressure(min(state.z, 0.0))
-            mav.scaled_pressure_send(boot_ms, self.water.surface_hpa, 0.0, 2500)   # dry hull
-            mav.scaled_pressure2_send(boot_ms, water, 0.0, 1500)                    # Bar30
-        if now >= self.due["truth"]:
-            self._log("truth", z=state.z, yaw=state.yaw)
-        for k, period in self.periods.items():
-            if now >= self.due[k]:
-                self.due[k] = max(self.due[k] + period, now)
 
-    def _handle(self, msg) -> None:
-        kind, now = msg.get_type(), self.clock()
+class FakePx4Uuv(FakePx4):
+    """px4_uuv: stock PX4 (main) with the UUV modules; no position estimate (U's premise)."""
+    HAS_POSITION = False
+    PARAMS = dict(FakePx4.PARAMS, COM_OBL_RC_ACT=0)     # PX4's default: Position (-> ALTCTL)
+
+    def __init__(self, url: str, vehicle: str = "auv", **kwargs) -> None:
+        super().__init__(url, vehicle, **kwargs)
+        self.q_d: Tuple[float, float, float] = (0.0, 0.0, 0.0)      # roll, pitch, yaw NED
+        self.thrust: Tuple[float, float, float] = (0.0, 0.0, 0.0)   # FRD
+        self.output = NEUTRAL
+
+    def handle_control(self, msg, now: float) -> bool:
+        kind = msg.get_type()
         if kind == "SET_POSITION_TARGET_LOCAL_NED":
-            self._log("setpoint", frame=msg.coordinate_frame, type_mask=msg.type_mask,
-                      v=[msg.vx, msg.vy, msg.vz], yaw_rate=msg.yaw_rate)
-            values = (msg.vx, msg.vy, msg.vz, msg.yaw_rate)
-            if msg.coordinate_frame != px4.SETPOINT_FRAME \
-                    or msg.type_mask != px4.VELOCITY_YAW_RATE_MASK \
-                    or not all(math.isfinite(v) for v in values):
-                self.ignored_setpoints += 1
-                return
-            self.setpoint = values
-            self.rules.setpoint(now)
-        elif kind == "COMMAND_LONG":
-            result = self._command(msg, now)
-            self._log("command", command=msg.command, result=px4.RESULTS.get(result, str(result)))
-            self.conn.mav.command_ack_send(msg.command, result)
+            # uuv_pos_control never reads the velocity fields; NaN positions: thrust zeroed
+            return self._ignore(msg)
+        if kind != "SET_ATTITUDE_TARGET" or not self.targeted(msg):
+            return False
+        mask = msg.type_mask
+        thrust = tuple(getattr(msg, "thrust_body", (math.nan,) * 3))
+        self.log("setpoint", type_mask=mask, q=list(msg.q), thrust_body=list(thrust))
+        attitude = not mask & mavlink.ATTITUDE_TARGET_TYPEMASK_ATTITUDE_IGNORE
+        rates = not mask & (mavlink.ATTITUDE_TARGET_TYPEMASK_BODY_ROLL_RATE_IGNORE
+                            | mavlink.ATTITUDE_TARGET_TYPEMASK_BODY_PITCH_RATE_IGNORE)
+        if not attitude or rates or not finite(*msg.q):
+            return self._ignore(msg)     # rates only: the attitude is not held, no thrust_body
+        self.q_d = px4.euler_from_quaternion(msg.q)
+        # without bit 32, fill_thrust gives a submarine the scalar thrust on x only
+        self.thrust = thrust if mask & px4.THRUST_BODY_SET else (msg.thrust, 0.0, 0.0)
+        self.rules_offboard.setpoint(now)
+        return True
 
-    def _command(self, msg, now: float) -> int:
-        if msg.command == mavlink.MAV_CMD_COMPONENT_ARM_DISARM:
-            self.armed = msg.param1 == 1.0
-            self._log("armed", armed=self.armed)
-            return mavlink.MAV_RESULT_ACCEPTED
-        if msg.command == mavlink.MAV_CMD_SET_MESSAGE_INTERVAL:
-            stream = STREAMS.get(int(msg.param1))
-            if stream is None or not msg.param2 > 0:
-                return mavlink.MAV_RESULT_DENIED
-            self.periods[stream] = msg.param2 * 1e-6
-            self._log("interval", message=int(msg.param1), period_s=self.periods[stream])
-            return mavlink.MAV_RESULT_ACCEPTED
-        if msg.command == mavlink.MAV_CMD_DO_SET_MODE:
-            if not int(msg.param1) & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
-                return mavlink.MAV_RESULT_UNSUPPORTED
-            mode = px4.custom_mode(int(msg.param2), int(msg.param3))
-            if px4.main_mode(mode) == px4.MAIN_MODE_OFFBOARD and not self.rules.may_enter(now):
-                self._log("refused", mode="OFFBOARD", why="no setpoint stream for over %.1f s"
-                          % self.rules.stream_s)
-                return mavlink.MAV_RESULT_DENIED
-            self._set_mode(mode, "DO_SET_MODE")
-            return mavlink.MAV_RESULT_ACCEPTED
-        return mavlink.MAV_RESULT_UNSUPPORTED
+    def rules(self, now: float, dt: float) -> None:
+        super().rules(now, dt)
+        if not self.engaged:
+            self.output = NEUTRAL
+            return
+        s = self.state
+        attitude = ned.attitude_enu_ned(s.roll, s.pitch, s.yaw)
+        rates = ned.body_rates_flu_frd(s.p, s.q, s.r)
+        gains = UuvAttitudeGains(torque_sat=self.params["UUV_TORQUE_SAT"],
+                                 thrust_sat=self.params["UUV_THRUST_SAT"])
+        torque, thrust = uuv_attitude(gains, attitude, rates, self.q_d, self.thrust)
+        fx, fy, fz = ned.flu_frd(*thrust)
+        tx, ty, tz = ned.body_rates_flu_frd(*torque)
+        self.output = MixerInput((fx, fy, fz, tx, ty, tz))
 
-    def close(self) -> None:
-        self.conn.close()
-
-
-class IdealVehicle:
-    """Behind the standalone fake: tracks the commanded body velocity exactly (PX4's velocity loop
-    taken as perfect), z <= 0 (the surface), planar for the surface robot."""
-
-    def __init__(self, vehicle: str, z: float = 0.0) -> None:
-        self.planar = vehicle == "asv"
-        self.x = self.y = self.yaw = 0.0
-        self.z = 0.0 if self.planar else min(z, 0.0)
-        self.twist: Twist6 = STILL
-
-    def step(self, dt: float, twist: Twist6) -> None:
-        self.twist = twist
-        c, s = math.cos(self.yaw), math.sin(self.yaw)
-        self.x += (c * twist[0] - s * twist[1]) * dt
-        self.y += (s * twist[0] + c * twist[1]) * dt
-        if not self.planar:
-            self.z = min(self.z + twist[2] * dt, 0.0)
-        self.yaw = wrap_angle(self.yaw + twist[5] * dt)
-
-    def telemetry(self) -> Telemetry:
-        return Telemetry(yaw=self.yaw, r=self.twist[5], z=self.z)
-
-
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--url", required=True, help="pymavlink URL, e.g. udpout:127.0.0.1:14540")
-    parser.add_argument("--vehicle", choices=sorted(VEHICLE_TYPES), default="auv")
-    parser.add_argument("--system-id", type=int, default=1)
-    parser.add_argument("--start-depth", type=float, default=0.0, help="world z at start (<= 0)")
-    parser.add_argument("--surface-hpa", type=float, default=1013.25)
-    parser.add_argument("--record", help="write what arrives and the vehicle's truth as JSON lines")
-    parser.add_argument("--rate-hz", type=float, default=100.0, help="loop rate")
-    parser.add_argument("--signing-key", default="", help="MAVLink 2 signing key, 64 hex digits")
-    args = parser.parse_args(argv)
-    stop = []
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: stop.append(True))
-    record = open(args.record, "a", encoding="utf-8") if args.record else None
-    try:
-        fake = FakePx4(args.url, args.vehicle, args.system_id, args.surface_hpa, record=record,
-                       signing_key=bytes.fromhex(args.signing_key) if args.signing_key else None)
-        vehicle = IdealVehicle(args.vehicle, args.start_depth)
-        period, last = 1.0 / args.rate_hz, time.monotonic()
-        while not stop:
-            now = time.monotonic()
-            vehicle.step(now - last, fake.command())
-            last = now
-            fake.poll(vehicle.telemetry())
-            time.sleep(max(0.0, period - (time.monotonic() - now)))
-        fake.close()
-    finally:
-        if record is not None:
-            record.close()
-    return 0
+    def command(self) -> Command:
+        return self.output if self.engaged else NEUTRAL

@@ -261,10 +261,12 @@ def verify_frames(run_data: RunData, topics: Topics, bag: Path, frames: int, rat
 
 def run(scenario_path: Path, controller: str, out: Path, camera_mode: str = "",
         real_time: bool = False, figures_title: Optional[str] = None, fcu: str = "ros",
-        vet_config: Path = ROOT / "config" / "vet.yaml", water: str = "") -> Dict:
+        vet_config: Path = ROOT / "config" / "vet.yaml", water: str = "",
+        autopilots: Optional[Dict[str, str]] = None) -> Dict:
     """One scenario run; metrics.json from its bag. With ``figures_title`` the bag's full analysis
     (figures and PnP reconstruction, caves_analysis.analysis) comes with it, from the same reading.
-    With fcu="mavlink" the robots fly through their PX4 bridges and fake PX4s, in real time.
+    With fcu="mavlink" the robots fly through their bridges and fake autopilots, in real time,
+    of the ``autopilots`` profiles ({robot: profile}; px4_velocity for a robot not given).
     ``water``: a preset of config/sim.yaml instead of the scenario's."""
     scenario = load_scenario(str(scenario_path))   # refuses a bad file before anything starts
     sim = load_sim_config(str(ROOT / "config" / "sim.yaml"))
@@ -273,12 +275,14 @@ def run(scenario_path: Path, controller: str, out: Path, camera_mode: str = "",
     config = load_config(str(vet_config))
     with exclusive(prepare_out(out)):
         return _locked_run(scenario_path, scenario, config, controller, out, camera_mode,
-                           real_time, figures_title, fcu, vet_config, water, chosen.name)
+                           real_time, figures_title, fcu, vet_config, water, chosen.name,
+                           {r: (autopilots or {}).get(r, "px4_velocity") for r in ROBOTS})
 
 
 def _locked_run(scenario_path: Path, scenario: Scenario, config: VetConfig, controller: str,
                 out: Path, camera_mode: str, real_time: bool, figures_title: Optional[str],
-                fcu: str, vet_config: Path, water: str, water_name: str) -> Dict:
+                fcu: str, vet_config: Path, water: str, water_name: str,
+                autopilots: Dict[str, str]) -> Dict:
     """run() once its inputs are valid and it holds out/.lock."""
     logs = out / "logs"
     logs.mkdir(exist_ok=True)
@@ -297,6 +301,7 @@ def _locked_run(scenario_path: Path, scenario: Scenario, config: VetConfig, cont
         real_time = True
         args += ["auv_fcu_port:=%d" % free_port(socket.SOCK_DGRAM),
                  "asv_fcu_port:=%d" % free_port(socket.SOCK_DGRAM)]
+        args += ["%s_autopilot:=%s" % (r, autopilots[r]) for r in ROBOTS]
     finished = False
     try:
         with ros_master(logs) as (env, master):
@@ -315,7 +320,7 @@ def _locked_run(scenario_path: Path, scenario: Scenario, config: VetConfig, cont
         "run_wall_time_s": time.monotonic() - started,
         "unanswered_frames": result["unanswered_frames"], "fcu": fcu,
     })
-    for key in ("fcu_inactive_frames", "fcu_ignored_setpoints"):
+    for key in ("fcu_inactive_frames", "fcu_ignored_setpoints", "autopilots"):
         if key in result:
             metrics[key] = result[key]
     write_atomically(out / "metrics.json", json.dumps(metrics, indent=2) + "\n")
@@ -348,7 +353,11 @@ def parser() -> argparse.ArgumentParser:
                           "very_murky) instead of the scenario's")
     cli.add_argument("--real-time", action="store_true", help="keep pace with the wall clock")
     cli.add_argument("--fcu", choices=("ros", "mavlink"), default="ros",
-                     help="mavlink: through each robot's PX4 bridge and a fake PX4 (real time)")
+                     help="mavlink: through each robot's bridge and a fake autopilot (real time)")
+    for robot, choices in (("auv", ("px4_velocity", "px4_uuv", "ardusub")),
+                           ("asv", ("px4_velocity", "ardurover"))):
+        cli.add_argument("--%s-autopilot" % robot, choices=choices, default="px4_velocity",
+                         help="with --fcu mavlink: the %s's autopilot profile" % robot)
     cli.add_argument("--config", type=Path, default=ROOT / "config" / "vet.yaml",
                      help="the VET configuration (e.g. with recovery.enabled: false)")
     return cli
@@ -359,7 +368,8 @@ def main(argv=None) -> int:
     try:
         with terminating_signals():
             m = run(args.scenario, args.controller, args.out, args.camera_mode, args.real_time,
-                    fcu=args.fcu, vet_config=args.config, water=args.water)
+                    fcu=args.fcu, vet_config=args.config, water=args.water,
+                    autopilots={"auv": args.auv_autopilot, "asv": args.asv_autopilot})
     except (BagError, ConfigError, RunError, ValueError) as error:
         partial = args.out / "run.partial.bag"
         print("caves run: %s%s" % (error, " (the bag is kept as %s)" % partial

@@ -1,10 +1,12 @@
-"""The simulated robots' flight controllers over MAVLink: one fake PX4 (caves_bridge.fake_px4) per
-robot with the stub physics behind it, so that a simulated run goes controller -> cmd_vel -> bridge
--> MAVLink -> fake PX4 -> physics, and back through ATTITUDE and SCALED_PRESSURE2, as on the robots.
-Runs in real time (the bridges keep wall-clock time)."""
-from typing import Dict, Mapping, Sequence
+"""The simulated robots' flight controllers over MAVLink: one fake autopilot (caves_bridge.fakes)
+per robot, of the profile its bridge flies, with the stub physics behind it. A simulated run goes
+controller -> cmd_vel -> bridge -> MAVLink -> fake autopilot (its own low-level loops) -> physics,
+and back through ATTITUDE and SCALED_PRESSURE2, as on the robots. Runs in real time (the bridges
+keep wall-clock time)."""
+from typing import Dict, Mapping
 
-from caves_bridge.fake_px4 import FakePx4, Telemetry
+from caves_bridge.fake_fcu import Command, Telemetry
+from caves_bridge.fakes import FAKES
 from caves_common.config import ROBOTS
 from caves_sim.world import World
 
@@ -12,8 +14,10 @@ SURFACE_HPA = 1013.25   # the bridges are told this surface pressure (U starts u
 
 
 class SimulatedFcus:
-    def __init__(self, urls: Mapping[str, str]) -> None:
-        self.fakes = {r: FakePx4(urls[r], r, system_id=1, surface_hpa=SURFACE_HPA) for r in ROBOTS}
+    def __init__(self, urls: Mapping[str, str], autopilots: Mapping[str, str]) -> None:
+        self.autopilots = dict(autopilots)
+        self.fakes = {r: FAKES[autopilots[r]](urls[r], r, system_id=1, surface_hpa=SURFACE_HPA)
+                      for r in ROBOTS}
         self.inactive_frames = {r: 0 for r in ROBOTS}
 
     def poll(self, world: World) -> None:
@@ -22,16 +26,17 @@ class SimulatedFcus:
         for r, fake in self.fakes.items():
             v = world.vehicle(r)
             fake.poll(Telemetry(roll=v.eta[3], pitch=v.eta[4], yaw=v.eta[5], p=v.nu[3], q=v.nu[4],
-                                r=v.nu[5], z=v.eta[2]))
+                                r=v.nu[5], z=v.eta[2], w=v.world_velocity()[2], u=v.nu[0],
+                                v=v.nu[1]))
 
     def engaged(self) -> bool:
-        """Both armed in OFFBOARD: the operator's (or the engage node's) part is done."""
-        return all(f.armed and f.in_offboard for f in self.fakes.values())
+        """Both armed in their external-control mode: the operator's (or engage node's) part."""
+        return all(f.engaged for f in self.fakes.values())
 
-    def commands(self) -> Dict[str, Sequence[float]]:
-        """Each vehicle's body twist from its setpoints; zero (and counted) while not engaged."""
+    def commands(self) -> Dict[str, Command]:
+        """What each vehicle's thrusters get; neutral (and counted) while not engaged."""
         for r, fake in self.fakes.items():
-            self.inactive_frames[r] += not (fake.armed and fake.in_offboard)
+            self.inactive_frames[r] += not fake.engaged
         return {r: fake.command() for r, fake in self.fakes.items()}
 
     def close(self) -> None:

@@ -66,9 +66,25 @@ class ThrustAllocator:
         self._limits = np.array([t.max_force for t in params.thrusters])
         self._lambda = np.array(params.lambda_k)
 
+        # axis_max[i]: the largest |tau_i| the thrusters give on axis i alone (0 on axes that do
+        # not move): an autopilot mixer's full input on that axis (thrust())
+        self.axis_max = np.zeros(6)
+        for row, axis in enumerate(active):
+            forces = self._pinv[:, row]
+            self.axis_max[axis] = 1.0 / np.max(np.abs(forces) / self._limits)
+
     def thrust(self, command: Sequence[float]) -> Tuple[Tuple[float, ...], np.ndarray]:
         """Body-frame tau (6) delivered for the command u (6), and the thruster forces."""
-        wanted = self._lambda * np.asarray(command, dtype=float)
+        return self.deliver(self._lambda * np.asarray(command, dtype=float))
+
+    def mixed(self, inputs: Sequence[float]) -> Tuple[Tuple[float, ...], np.ndarray]:
+        """What an autopilot's mixer delivers for its normalised inputs (forward, lateral,
+        throttle, roll, pitch, yaw; each -1..1 of that axis's full thrust, axis_max)."""
+        return self.deliver(self.axis_max * np.clip(np.asarray(inputs, dtype=float), -1.0, 1.0))
+
+    def deliver(self, wanted: np.ndarray) -> Tuple[Tuple[float, ...], np.ndarray]:
+        """Allocate the body wrench wanted to the thrusters, scaled down as a whole if one would
+        exceed its limit: (tau delivered, thruster forces)."""
         forces = self._pinv @ wanted[self._active]
         excess = np.max(np.abs(forces) / self._limits)
         if excess > 1.0:

@@ -3,10 +3,11 @@ time. Deterministic for a seed: all noise comes from one numpy Generator, drawn 
 """
 import math
 from dataclasses import dataclass, field
-from typing import Dict, List, Mapping, Optional, Sequence, Tuple
+from typing import Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
+from caves_common.actuation import MixerInput
 from caves_common.angles import wrap_angle
 from caves_common.config import ROBOTS
 from caves_common.validation import ConfigError
@@ -116,12 +117,19 @@ class World:
         if velocity is not None:
             vehicle.set_world_velocity(velocity)
 
-    def step_frame(self, commands: Mapping[str, Sequence[float]]) -> None:
-        """Advance one camera frame with the robots' body-frame commands held (zero-order hold)."""
+    def step_frame(self, commands: Mapping[str, Union[Sequence[float], MixerInput]]) -> None:
+        """Advance one camera frame with the robots' commands held (zero-order hold): a body
+        velocity command u (tau = Lambda_K u, eq:sys_inputs) or an autopilot's MixerInput."""
         cfg = self.config
         for robot in ROBOTS:
-            command = [v if math.isfinite(v) else 0.0 for v in commands.get(robot, (0.0,) * 6)]
-            self.thrust[robot], _ = self.vehicle(robot).allocator.thrust(command)
+            command = commands.get(robot, (0.0,) * 6)
+            allocator = self.vehicle(robot).allocator
+            if isinstance(command, MixerInput):
+                values = [v if math.isfinite(v) else 0.0 for v in command.inputs]
+                self.thrust[robot], _ = allocator.mixed(values)
+            else:
+                values = [v if math.isfinite(v) else 0.0 for v in command]
+                self.thrust[robot], _ = allocator.thrust(values)
         for _ in range(cfg.steps_per_frame):
             self._fire_triggers()
             for robot, underwater in (("auv", True), ("asv", False)):

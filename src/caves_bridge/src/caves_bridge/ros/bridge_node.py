@@ -1,14 +1,16 @@
-"""fcu_bridge: one robot's link to its PX4, in the robot's namespace (caves_bridge.bridge).
+"""fcu_bridge: one robot's link to its autopilot, in the robot's namespace (caves_bridge.bridge).
 
 Subscribes  cmd_vel (geometry_msgs/Twist, body FLU, REP 103)
 Publishes   imu/data (sensor_msgs/Imu: orientation and body rates from ATTITUDE, FLU in ENU),
             depth (caves_msgs/Depth from SCALED_PRESSURE or SCALED_PRESSURE2),
             /diagnostics (link, mode, armed, counters) at 1 Hz and on link changes
-Services    arm, disarm, offboard (std_srvs/Trigger): blocking until PX4 acknowledges and its
-            heartbeat shows the change, or refused with the reason
+Services    arm, disarm, external_control (std_srvs/Trigger; the profile's mode: OFFBOARD,
+            ALT_HOLD or MANUAL): blocking until the FCU acknowledges and its heartbeat shows the
+            change, or refused with the reason (the ack and what the FCU said)
 Parameters  ~fcu_url (udpin:HOST:PORT | udpout:HOST:PORT | tcp:HOST:PORT | /dev/tty...[:BAUD]),
             ~baud (921600), ~robot (auv | asv: u_max from ~vet), ~vet (config/vet.yaml),
-            ~bridge (config/bridge.yaml)
+            ~bridge (config/bridge.yaml), ~autopilot (a profile of caves_bridge.profiles; '':
+            the file's)
 """
 import sys
 import time
@@ -40,7 +42,9 @@ class BridgeNode:
                 raise ConfigError("~fcu_url: missing "
                                   "(e.g. udpin:0.0.0.0:14540 or /dev/ttyAMA0:921600)")
             config = parse_bridge_config(rospy.get_param("~bridge"), rospy.get_param("~fcu_url"),
-                                         rospy.get_param("~baud", 921600))
+                                         rospy.get_param("~baud", 921600),
+                                         rospy.get_param("~autopilot", ""),
+                                         rospy.get_param("~robot", ""))
             robot = parse_config(rospy.get_param("~vet")).robot(rospy.get_param("~robot", ""))
             if rospy.get_namespace().strip("/") != robot.namespace:
                 raise ConfigError("%s.namespace: the bridge runs in %r but the configuration "
@@ -61,9 +65,10 @@ class BridgeNode:
         rospy.Subscriber("cmd_vel", Twist, self.on_cmd, queue_size=10, tcp_nodelay=True)
         rospy.Service("arm", Trigger, lambda _r: TriggerResponse(*self.bridge.set_armed(True)))
         rospy.Service("disarm", Trigger, lambda _r: TriggerResponse(*self.bridge.set_armed(False)))
-        rospy.Service("offboard", Trigger, lambda _r: TriggerResponse(*self.bridge.offboard()))
-        rospy.loginfo("fcu_bridge: %s, setpoints at %.0f Hz", config.fcu_url,
-                      config.setpoint_rate_hz)
+        rospy.Service("external_control", Trigger,
+                      lambda _r: TriggerResponse(*self.bridge.external_control()))
+        rospy.loginfo("fcu_bridge: %s, autopilot %s, control messages at %.0f Hz",
+                      config.fcu_url, config.autopilot, config.setpoint_rate_hz)
 
     def log(self, level: str, message: str) -> None:
         LOG[level]("fcu_bridge: %s", message)

@@ -1,4 +1,5 @@
-"""engage: asks the robot's bridge for OFFBOARD, then to arm: the operator's step before a run,
+"""engage: asks the robot's bridge for its autopilot's external-control mode (OFFBOARD, ALT_HOLD,
+MANUAL), then to arm: the operator's step before a run,
 which sim.launch fcu:=mavlink takes. Retries while the bridge refuses (e.g. no FCU link yet) and
 exits 0 once both succeeded, 1 after ~timeout_s (60)."""
 import sys
@@ -11,7 +12,7 @@ from std_srvs.srv import Trigger
 def main() -> None:
     rospy.init_node("engage")
     deadline = time.monotonic() + rospy.get_param("~timeout_s", 60.0)
-    for service in ("offboard", "arm"):
+    for service in ("external_control", "arm"):
         name = rospy.resolve_name(service)
         try:
             rospy.wait_for_service(name, max(0.1, deadline - time.monotonic()))

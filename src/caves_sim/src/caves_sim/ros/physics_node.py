@@ -35,6 +35,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, Imu
 from visualization_msgs.msg import MarkerArray
 
+from caves_bridge.fakes import FAKES
 from caves_common.config import (
     ROBOTS,
     SIM_DISTURBANCE_TOPIC,
@@ -86,7 +87,13 @@ class PhysicsNode:
                 rospy.logfatal("physics: ~fcu_urls must map auv and asv to MAVLink URLs, got %r",
                                urls)
                 sys.exit(1)
-            self.fcus = SimulatedFcus(urls)
+            autopilots = rospy.get_param("~autopilots", {})
+            if not isinstance(autopilots, dict) or set(autopilots) != set(ROBOTS) \
+                    or not set(autopilots.values()) <= set(FAKES):
+                rospy.logfatal("physics: ~autopilots must map auv and asv to one of %s, got %r",
+                               ", ".join(sorted(FAKES)), autopilots)
+                sys.exit(1)
+            self.fcus = SimulatedFcus(urls, autopilots)
         self.real_time = rospy.get_param("~real_time", False) or self.fcus is not None
         self.timeout = rospy.get_param("~answer_timeout_s", 10.0)
         self.cameras = {r: Camera(self.vet, self.sim.cameras, r, self.scenario.dropouts,
@@ -390,8 +397,8 @@ class PhysicsNode:
                                      "camera_rate_hz": self.sim.camera_rate_hz}
         if self.fcus is not None:
             result["fcu_inactive_frames"] = dict(self.fcus.inactive_frames)
-            result["fcu_ignored_setpoints"] = {r: f.ignored_setpoints
-                                               for r, f in self.fcus.fakes.items()}
+            result["fcu_ignored_setpoints"] = {r: f.ignored for r, f in self.fcus.fakes.items()}
+            result["autopilots"] = dict(self.fcus.autopilots)
             self.fcus.close()
         rospy.set_param("/sim/result", result)
         rospy.loginfo("physics: done, %.1f s simulated in %.1f s (%.1fx), %d frames unanswered",
