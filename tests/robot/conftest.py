@@ -78,9 +78,11 @@ class Rig:
     """One bridge (roslaunch launch/bridge.launch) and one fake PX4 process on a fresh UDP port."""
 
     def __init__(self, env: Dict[str, str], tmp: Path, fake_args=(), bridge_config: str = "",
-                 fcu_url: str = "", fake: bool = True) -> None:
-        """With fcu_url the bridge uses that link and no fake PX4 is started; with fake=False
-        the fake PX4 is started later, by start_fake()."""
+                 fcu_url: str = "", fake: bool = True, autopilot: str = "px4_velocity",
+                 fake_autopilot: str = "") -> None:
+        """With fcu_url the bridge uses that link and no fake is started; with fake=False the
+        fake is started later, by start_fake(). The bridge flies `autopilot`, the fake is
+        `fake_autopilot` (default: the same); ardurover is S's (namespace mallard)."""
         import rospy
         from diagnostic_msgs.msg import DiagnosticArray
         from geometry_msgs.msg import Twist
@@ -88,15 +90,18 @@ class Rig:
 
         from caves_msgs.msg import Depth
         self.tmp, self.env = tmp, env
+        self.autopilot, self.fake_autopilot = autopilot, fake_autopilot or autopilot
+        self.robot = "asv" if autopilot == "ardurover" else "auv"
+        self.ns = "/mallard/" if self.robot == "asv" else "/bluerov/"
         self.port = free_udp_port()
         self.record = FakeRecord(tmp / "fake.jsonl")
         self.fake_args = list(fake_args)
         self.fake = self.bridge = None
         self.latest: Dict[str, object] = {}
-        self.cmd_pub = rospy.Publisher("/bluerov/cmd_vel", Twist, queue_size=10)
+        self.cmd_pub = rospy.Publisher(self.ns + "cmd_vel", Twist, queue_size=10)
         self.subs = [rospy.Subscriber("/diagnostics", DiagnosticArray, self._on_diag),
-                     rospy.Subscriber("/bluerov/depth", Depth, self._store, "depth"),
-                     rospy.Subscriber("/bluerov/imu/data", Imu, self._store, "imu")]
+                     rospy.Subscriber(self.ns + "depth", Depth, self._store, "depth"),
+                     rospy.Subscriber(self.ns + "imu/data", Imu, self._store, "imu")]
         self.diagnostics: List = []
         self._command: Optional[tuple] = None
         self._stop_commanding = threading.Event()
@@ -104,8 +109,8 @@ class Rig:
         self._commander.start()
         if not fcu_url and fake:
             self.start_fake()
-        args = ["roslaunch", str(ROOT / "launch" / "bridge.launch"), "robot:=auv",
-                "namespace:=bluerov",
+        args = ["roslaunch", str(ROOT / "launch" / "bridge.launch"), "robot:=%s" % self.robot,
+                "namespace:=%s" % self.ns.strip("/"), "autopilot:=%s" % autopilot,
                 "fcu_url:=%s" % (fcu_url or "udpin:127.0.0.1:%d" % self.port)]
         if bridge_config:
             args.append("bridge_config:=%s" % bridge_config)
@@ -117,12 +122,13 @@ class Rig:
         with open(self.tmp / "fake.log", "a") as log:
             self.fake = subprocess.Popen(
                 [str(ROOT / "devel" / "lib" / "caves_bridge" / "fake_fcu"), "--url",
-                 "udpout:127.0.0.1:%d" % self.port, "--record", str(self.record.path)]
+                 "udpout:127.0.0.1:%d" % self.port, "--record", str(self.record.path),
+                 "--autopilot", self.fake_autopilot]
                 + self.fake_args, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
 
     def _on_diag(self, msg) -> None:
         for status in msg.status:
-            if status.name.startswith("bluerov/fcu_bridge"):
+            if status.name.startswith(self.ns.lstrip("/") + "fcu_bridge"):
                 self.diagnostics.append((time.monotonic(), status.level, status.message,
                                          {kv.key: kv.value for kv in status.values}))
 
@@ -167,8 +173,8 @@ class Rig:
     def call(self, service: str):
         import rospy
         from std_srvs.srv import Trigger
-        rospy.wait_for_service("/bluerov/" + service, 20.0)
-        return rospy.ServiceProxy("/bluerov/" + service, Trigger)()
+        rospy.wait_for_service(self.ns + service, 20.0)
+        return rospy.ServiceProxy(self.ns + service, Trigger)()
 
     def await_setpoint(self, predicate: Callable[[Dict], bool], what: str, timeout_s: float = 5.0,
                        after: float = -math.inf) -> Dict:

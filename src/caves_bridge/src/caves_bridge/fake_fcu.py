@@ -223,6 +223,7 @@ class FakeFcu:
             if stream is None or not msg.param2 > 0:
                 return mavlink.MAV_RESULT_DENIED, ""
             self.periods[stream] = msg.param2 * 1e-6
+            self.due[stream] = min(self.due[stream], now + self.periods[stream])
             self.log("interval", message=int(msg.param1), period_s=self.periods[stream])
             return mavlink.MAV_RESULT_ACCEPTED, ""
         if msg.command == mavlink.MAV_CMD_REQUEST_MESSAGE:

@@ -145,6 +145,7 @@ class FakePx4(FakeFcu):
 class FakePx4Uuv(FakePx4):
     """px4_uuv: stock PX4 (main) with the UUV modules; no position estimate (U's premise)."""
     HAS_POSITION = False
+    VERSION = (1, 16, 0)
     PARAMS = dict(FakePx4.PARAMS, COM_OBL_RC_ACT=0)     # PX4's default: Position (-> ALTCTL)
 
     def __init__(self, url: str, vehicle: str = "auv", **kwargs) -> None:
