@@ -119,3 +119,16 @@ def test_a_hole_in_the_robots_bag_is_reported_and_left_out(mavlink_run, tmp_path
     assert m["reconstructed_images"] == m["paired_images"] == seen - 15
     assert m["max_estimated_distance_m"] == pytest.approx(truth["max_projected_distance_m"],
                                                           abs=0.03)
+
+
+@pytest.mark.parametrize("auv, asv", [("ardusub", "ardurover"), ("px4_uuv", "ardurover")])
+def test_exp1_completes_through_the_stock_autopilots(tmp_path, auv, asv):
+    """The robots' stock firmware as its source behaves (the fakes' own loops closing depth,
+    attitude and yaw), the bridges speaking each one's messages."""
+    m = caves_run(tmp_path, "exp1_nominal", "vet", "--fcu", "mavlink", "--auv-autopilot", auv,
+                  "--asv-autopilot", asv)
+    assert m["autopilots"] == {"auv": auv, "asv": asv}
+    assert m["fcu_inactive_frames"] == {"auv": 0, "asv": 0}, "an FCU was not engaged"
+    assert m["fcu_ignored_setpoints"] == {"auv": 0, "asv": 0}
+    assert m["mission_completed"] and not m["formation_broken"]
+    assert m["max_projected_distance_m"] < 0.2

@@ -1,7 +1,7 @@
 """make demo's claims table: each claim judged from the runs' metrics."""
 import pytest
 
-from caves_experiments.demo import MAVLINK, claims, directory_name, table
+from caves_experiments.demo import MAVLINK, STOCK_ARDUPILOT, claims, directory_name, table
 
 
 def metrics(**changes):
@@ -18,13 +18,20 @@ def judged(results):
     return {claim: held for claim, held, _ in claims(results)}
 
 
-def test_the_mavlink_run_is_judged_on_completion_and_an_engaged_fcu():
-    name = "ours: exp1 flown through MAVLink (PX4 bridges, fake PX4s) completes too"
+def test_the_mavlink_runs_are_judged_per_profile_on_completion_and_an_engaged_fcu():
+    name = "ours: exp1 flown through MAVLink, U on px4_velocity and S on px4_velocity, completes"
     assert judged({("exp1_nominal", MAVLINK): metrics()})[name] is True
     assert judged({("exp1_nominal", MAVLINK): metrics(
         fcu_inactive_frames={"auv": 3, "asv": 0})})[name] is False
     assert judged({("exp1_nominal", MAVLINK): metrics(formation_broken=True)})[name] is False
     assert name not in judged({("exp1_nominal", "vet"): metrics()})
+    stock = "ours: exp2 flown through MAVLink, U on ardusub and S on ardurover, keeps the formation"
+    assert judged({("exp2_perturbation", STOCK_ARDUPILOT): metrics(mission_completed=False)}
+                  )[stock] is True
+    assert judged({("exp2_perturbation", STOCK_ARDUPILOT): metrics(formation_broken=True)}
+                  )[stock] is False
+    assert "settled at 31.0 s (paper: 20 s)" in dict(
+        (c, n) for c, _, n in claims({("exp2_perturbation", STOCK_ARDUPILOT): metrics()}))[stock]
 
 
 def test_the_exp1_settling_claim_and_the_table():

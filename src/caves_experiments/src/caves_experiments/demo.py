@@ -26,7 +26,14 @@ from caves_experiments.water_campaign import summary_lines as water_lines
 from caves_sim.scenario import load_scenario
 
 SCENARIOS = ("exp1_nominal", "exp2_perturbation", "exp2_sideways", "exp3_lawnmower", "dropout")
-MAVLINK = "vet via MAVLink"   # the label of exp1 flown through the bridges
+MAVLINK = "vet via MAVLink"   # flown through the bridges: PX4 flying velocity setpoints
+STOCK_ARDUPILOT = "vet via stock ArduSub + Rover"   # the robots' stock ArduPilot firmware
+STOCK_PX4 = "vet via stock PX4 UUV + Rover"
+# label -> the robots' autopilot profiles (caves_bridge.profiles), flown in exp1 and exp2
+AUTOPILOTS = {MAVLINK: {"auv": "px4_velocity", "asv": "px4_velocity"},
+              STOCK_ARDUPILOT: {"auv": "ardusub", "asv": "ardurover"},
+              STOCK_PX4: {"auv": "px4_uuv", "asv": "ardurover"}}
+PAPER_SETTLING_S = 20.0
 MURKY_WATER = "murky_pond"
 MURKY = "vet in %s" % MURKY_WATER   # exp2 and exp3 with rendered cameras in murky water
 # the campaign of the report: randomised exp2 pushes, in process (docs/analysis.md)
@@ -35,6 +42,8 @@ SURVIVAL_AIM, RECOVERY_P90_AIM_S = 0.95, 6.0
 # label in the tables -> (controller, fcu, run directory suffix, camera mode, water)
 RUNS = {"vet": ("vet", "ros", "vet", "", ""), "baseline": ("baseline", "ros", "baseline", "", ""),
         MAVLINK: ("vet", "mavlink", "vet_mavlink", "", ""),
+        STOCK_ARDUPILOT: ("vet", "mavlink", "vet_ardupilot", "", ""),
+        STOCK_PX4: ("vet", "mavlink", "vet_px4_uuv", "", ""),
         MURKY: ("vet", "ros", "vet_murky", "render", MURKY_WATER)}
 
 
@@ -137,14 +146,21 @@ def claims(results: Dict[Tuple[str, str], Optional[dict]], campaign: Optional[Di
                                      100 * v["survival_ci95"][1],
                                      *(broken[k] or "never" for k in ("vet", "vet_paper",
                                                                       "baseline")))))
-    mav = get("exp1_nominal", MAVLINK)
-    if mav:
-        out.append(("ours: exp1 flown through MAVLink (PX4 bridges, fake PX4s) completes too",
-                    mav["mission_completed"] and not mav["formation_broken"]
-                    and sum(mav["fcu_inactive_frames"].values()) == 0,
-                    "max %.3f m, settled at %.1f s, %d frames without an engaged FCU"
-                    % (mav["max_projected_distance_m"], mav["settling_time_s"],
-                       sum(mav["fcu_inactive_frames"].values()))))
+    for label, autopilots in AUTOPILOTS.items():
+        for scenario in ("exp1_nominal", "exp2_perturbation"):
+            mav = get(scenario, label)
+            if not mav:
+                continue
+            ok = not mav["formation_broken"] and sum(mav["fcu_inactive_frames"].values()) == 0
+            if scenario == "exp1_nominal":
+                ok = ok and mav["mission_completed"]
+            out.append(("ours: %s flown through MAVLink, U on %s and S on %s, %s"
+                        % (scenario.split("_")[0], autopilots["auv"], autopilots["asv"],
+                           "completes" if scenario == "exp1_nominal" else "keeps the formation"),
+                        ok, "max %.3f m, settled at %.1f s (paper: %.0f s), %d frames without an "
+                        "engaged FCU" % (mav["max_projected_distance_m"], mav["settling_time_s"],
+                                         PAPER_SETTLING_S,
+                                         sum(mav["fcu_inactive_frames"].values()))))
     return out
 
 
@@ -190,7 +206,8 @@ def main(argv=None) -> int:
 
 def demo(args: argparse.Namespace) -> int:
     """Every run, the campaign, the table and the report."""
-    cases = [(s, c) for s in SCENARIOS for c in CONTROLLERS] + [("exp1_nominal", MAVLINK)] + \
+    cases = [(s, c) for s in SCENARIOS for c in CONTROLLERS] + \
+        [(s, c) for c in AUTOPILOTS for s in ("exp1_nominal", "exp2_perturbation")] + \
         [("exp2_perturbation", MURKY), ("exp3_lawnmower", MURKY)]
     durations = {s: load_scenario(str(ROOT / "config" / "scenarios" / (s + ".yaml"))).duration
                  for s in SCENARIOS}
@@ -208,7 +225,8 @@ def demo(args: argparse.Namespace) -> int:
         controller, fcu, _, camera_mode, water = RUNS[c]
         try:
             metrics = run(ROOT / "config" / "scenarios" / (s + ".yaml"), controller, directory,
-                          camera_mode, figures_title="%s, %s" % (s, c), fcu=fcu, water=water)
+                          camera_mode, figures_title="%s, %s" % (s, c), fcu=fcu, water=water,
+                          autopilots=AUTOPILOTS.get(c))
             results[s, c] = metrics
         except RunError as error:
             results[s, c], failures[s, c] = None, str(error)
