@@ -7,11 +7,12 @@ import signal
 import subprocess
 
 import pytest
-from conftest import ROOT, FakeRecord, await_true, free_udp_port
 from pymavlink.dialects.v20 import common as mavlink
 
 from caves_bridge import px4
 from caves_experiments.runner import _stop
+
+from conftest import ROOT, FakeRecord, await_true, free_udp_port
 
 FAKE = str(ROOT / "devel" / "lib" / "caves_bridge" / "fake_fcu")
 

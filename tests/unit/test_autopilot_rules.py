@@ -4,7 +4,6 @@ import math
 
 import pytest
 import yaml
-from conftest import ROOT
 
 from caves_bridge.ardupilot import RoverPilot, SubPilot
 from caves_bridge.bridge_config import parse_bridge_config
@@ -12,6 +11,8 @@ from caves_bridge.low_level import Pid, SubDepthHold
 from caves_common.validation import ConfigError
 from caves_sim.sim_config import load_sim_config
 from caves_sim.vehicles import ThrustAllocator
+
+from conftest import ROOT
 
 
 def test_ardusub_sticks_decode_as_the_firmware_does():

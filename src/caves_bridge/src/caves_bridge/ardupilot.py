@@ -29,7 +29,7 @@ def mode_number(modes: Dict[int, str], name: str) -> int:
 
 # RC input ranges shared by both vehicles (RCn_MIN / RCn_TRIM / RCn_MAX defaults)
 PWM_MIN, PWM_TRIM, PWM_MAX = 1100, 1500, 1900
-ANGLE_RANGE = 4500.0      # RC_Channel::set_angle(4500): roll, pitch, yaw, forward, lateral, steering
+ANGLE_RANGE = 4500.0      # RC_Channel::set_angle(4500): attitude, forward, lateral, steering
 
 
 def _clamp(value: float, lo: float, hi: float) -> float:

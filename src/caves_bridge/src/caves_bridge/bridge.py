@@ -13,10 +13,10 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from caves_bridge import ned, px4
 from caves_bridge.bridge_config import BridgeConfig
-from caves_bridge.profiles import PROFILES, Px4Velocity
 from caves_bridge.command_gate import CommandGate
 from caves_bridge.depth import DepthFromPressure
 from caves_bridge.link_monitor import LOST, UP, LinkMonitor
+from caves_bridge.profiles import PROFILES, Px4Velocity
 from caves_bridge.udp_pin import UdpPin, pin_of
 from caves_common.limits import MAX_ANGLE_RAD, MAX_BODY_RATE_RAD_S, within
 
@@ -44,8 +44,8 @@ class FcuBridge:
         self.fcu_mode, self.armed = "", False
         profile = PROFILES[config.autopilot]
         self.profile = profile(config.firmware, config.thrust_per_velocity,
-                               config.offboard_stream_s) if issubclass(profile, Px4Velocity) \
-            else profile(config.firmware, config.thrust_per_velocity)
+                               config.offboard_stream_s if issubclass(profile, Px4Velocity)
+                               else 0.0)
         self.wrong_autopilot: Optional[int] = None     # the FCU's HEARTBEAT is another firmware
         self.yaw_ned = float("nan")                    # the FCU's heading, for px4_uuv
         self.texts: list = []                          # (time, STATUSTEXT) from the FCU, recent
@@ -229,7 +229,8 @@ class FcuBridge:
         elif kind == "COMMAND_ACK":
             if msg.command == mavlink.MAV_CMD_SET_MESSAGE_INTERVAL and \
                     msg.result != mavlink.MAV_RESULT_ACCEPTED:
-                self.log("warn", "the FCU refused a telemetry rate (%s): attitude or depth may be slow"
+                self.log("warn", "the FCU refused a telemetry rate (%s): attitude or depth "
+                         "may be slow"
                          % _result(msg.result))
             with self._changed:
                 self._acks[msg.command] = msg.result

@@ -78,7 +78,8 @@ def _profile(node: Mapping[str, Any], autopilot: Any, robot: str) -> Dict[str, A
     if robot and robot not in PROFILES[name].robots:
         raise ConfigError("autopilot: %s flies %s, not the %s robot (choose one of %s)"
                           % (name, " and ".join(PROFILES[name].robots), robot,
-                             ", ".join(sorted(p for p, c in PROFILES.items() if robot in c.robots))))
+                             ", ".join(sorted(p for p, c in PROFILES.items()
+                                              if robot in c.robots))))
     profiles = mapping(node["profiles"], "bridge.profiles", (), tuple(PROFILES))
     block = profiles.get(name) or {}
     block = mapping(block, "bridge.profiles.%s" % name, (), PROFILE_KEYS)

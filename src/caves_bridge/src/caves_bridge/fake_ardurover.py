@@ -20,7 +20,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from caves_bridge import ardupilot, ned
 from caves_bridge.ardupilot import ROVER_MODES, RoverPilot
-from caves_bridge.fake_fcu import Command, FakeFcu, MixerInput, NEUTRAL, from_gcs
+from caves_bridge.fake_fcu import NEUTRAL, Command, FakeFcu, MixerInput, from_gcs
 
 MANUAL = ardupilot.mode_number(ROVER_MODES, "MANUAL")
 HOLD = ardupilot.mode_number(ROVER_MODES, "HOLD")

@@ -18,7 +18,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from caves_bridge import ardupilot, ned
 from caves_bridge.ardupilot import SUB_MODES, SubPilot
-from caves_bridge.fake_fcu import Command, FakeFcu, MixerInput, NEUTRAL, from_gcs
+from caves_bridge.fake_fcu import NEUTRAL, Command, FakeFcu, MixerInput, from_gcs
 from caves_bridge.low_level import SubDepthHold, sub_attitude
 
 ALT_HOLD = ardupilot.mode_number(SUB_MODES, "ALT_HOLD")

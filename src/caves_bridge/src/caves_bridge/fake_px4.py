@@ -20,9 +20,8 @@ from typing import Optional, Tuple
 from pymavlink.dialects.v20 import common as mavlink
 
 from caves_bridge import ned, px4
-from caves_bridge.fake_fcu import STILL, Command, FakeFcu, MixerInput, NEUTRAL, finite
+from caves_bridge.fake_fcu import NEUTRAL, STILL, Command, FakeFcu, MixerInput, finite
 from caves_bridge.low_level import UuvAttitudeGains, uuv_attitude
-from caves_common.angles import wrap_angle
 
 HOLD = px4.custom_mode(px4.MAIN_MODE_AUTO, px4.SUB_MODE_AUTO_LOITER)
 ALTCTL = px4.custom_mode(px4.MAIN_MODE_ALTCTL)

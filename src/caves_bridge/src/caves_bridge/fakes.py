@@ -4,7 +4,7 @@ import argparse
 import math
 import signal
 import time
-from typing import Dict, List, Type
+from typing import Any, Dict, List, Type
 
 from caves_bridge.fake_ardurover import FakeArduRover
 from caves_bridge.fake_ardusub import FakeArduSub
@@ -32,8 +32,8 @@ class IdealVehicle:
 
     def step(self, dt: float, command: Command) -> None:
         twist = tuple(FULL_INPUT_SPEED * v for v in command.inputs) \
-            if isinstance(command, MixerInput) else command
-        self.twist = twist
+            if isinstance(command, MixerInput) else tuple(command)
+        self.twist = (twist[0], twist[1], twist[2], twist[3], twist[4], twist[5])
         c, s = math.cos(self.yaw), math.sin(self.yaw)
         self.x += (c * twist[0] - s * twist[1]) * dt
         self.y += (s * twist[0] + c * twist[1]) * dt
@@ -79,7 +79,7 @@ def main(argv=None) -> int:
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.append(True))
     record = open(args.record, "a", encoding="utf-8") if args.record else None
-    extra = {"depth_sensor": False} if args.no_depth_sensor else {}
+    extra: Dict[str, Any] = {"depth_sensor": False} if args.no_depth_sensor else {}
     try:
         try:
             fake = FAKES[args.autopilot](

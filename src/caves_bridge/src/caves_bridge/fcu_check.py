@@ -64,6 +64,15 @@ def firmware_rule(name: str, wanted: float, profile: str) -> Rule:
     return rule
 
 
+def loss_action(profile: str) -> Rule:
+    """COM_OBL_RC_ACT: without a position (px4_uuv) only Altitude or Disarm can run."""
+    def rule(value: float) -> str:
+        return "" if profile == "px4_velocity" or value in (1, 7) else \
+            "is %g (it needs a position U does not have; PX4 falls down its cascade): set 1 " \
+            "(Altitude: hold depth) or 7 (Disarm)" % value
+    return rule
+
+
 def checks(config: BridgeConfig, robot: str) -> List[Check]:
     """The parameters the profile relies on (docs/robots.md: the firmware file of each)."""
     name = config.autopilot
@@ -99,9 +108,7 @@ def checks(config: BridgeConfig, robot: str) -> List[Check]:
         found += [(("MAV_SYS_ID",), equal(config.fcu_system_id, "the FCU the bridge obeys")),
                   (("COM_OF_LOSS_T",), lambda v: "" if 2.0 / config.setpoint_rate_hz < v <= 1.0
                    else "is %g s: set 0.2-1 s, so a dead bridge is noticed quickly" % v),
-                  (("COM_OBL_RC_ACT",), lambda v, n=name: "" if n == "px4_velocity" or v in (1, 7)
-                   else "is %g (it needs a position U does not have; PX4 falls down its cascade):"
-                   " set 1 (Altitude: hold depth) or 7 (Disarm)" % v)]
+                  (("COM_OBL_RC_ACT",), loss_action(name))]
     listed: List[Check] = [(names, rule, True) for names, rule in found]
     if name == "px4_velocity" and robot == "auv":
         listed.append((("UUV_STAB_MODE",), lambda v: "note: stock uuv_pos_control never reads "

@@ -1,12 +1,12 @@
 """Autopilot profiles: how cmd_vel reaches each firmware as it ships, without a position estimate
 (docs/robots.md gives the firmware's file and function for every rule used here).
 
-| profile        | robot | we speak as              | control message, rate          | mode      |
-|----------------|-------|--------------------------|--------------------------------|-----------|
-| px4_velocity   | both  | onboard computer          | SET_POSITION_TARGET_LOCAL_NED v | OFFBOARD  |
-| px4_uuv        | U     | onboard computer          | SET_ATTITUDE_TARGET q+thrust_body | OFFBOARD |
-| ardusub        | U     | the GCS (SYSID_MYGCS)     | MANUAL_CONTROL sticks          | ALT_HOLD  |
-| ardurover      | S     | the GCS (SYSID_MYGCS)     | RC_CHANNELS_OVERRIDE 1, 3, 4   | MANUAL    |
+| profile      | robot | we speak as           | control message                     | mode     |
+|--------------|-------|-----------------------|-------------------------------------|----------|
+| px4_velocity | both  | onboard computer      | SET_POSITION_TARGET_LOCAL_NED v     | OFFBOARD |
+| px4_uuv      | U     | onboard computer      | SET_ATTITUDE_TARGET q + thrust_body | OFFBOARD |
+| ardusub      | U     | the GCS (SYSID_MYGCS) | MANUAL_CONTROL sticks               | ALT_HOLD |
+| ardurover    | S     | the GCS (SYSID_MYGCS) | RC_CHANNELS_OVERRIDE 1, 3, 4        | MANUAL   |
 
 Where the firmware takes thrust rather than velocity (px4_uuv, ardusub's forward and lateral,
 ardurover) the bridge applies the paper's own low level, tau = Lambda_K u (eq:sys_inputs), as
@@ -16,7 +16,7 @@ depth, PX4's attitude) is commanded in its own terms, through the firmware param
 profile's `firmware` block assumes (checked on the vehicle by `caves fcu-check`).
 """
 import math
-from typing import Callable, Dict, Mapping, Tuple
+from typing import Dict, Mapping, Tuple, Type
 
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -29,18 +29,19 @@ AXES = ("x", "y", "z", "yaw")
 
 
 class Profile:
-    """One firmware's rules, on the bridge's side. Subclasses fill the class attributes."""
+    """One firmware's rules, on the bridge's side. Subclasses fill the class attributes;
+    stream_before_mode_s: how long control messages must stream before the mode is granted."""
     name = ""
     autopilot = mavlink.MAV_AUTOPILOT_GENERIC    # what its HEARTBEAT says
-    robots: Tuple[str, ...] = ()
+    robots: Tuple[str, ...] = ()                 # the robots it may fly
     external_mode = ""                           # the mode it is flown in
     as_gcs = False                               # we send as its GCS (pilot input is GCS-only)
-    stream_before_mode_s = 0.0                   # setpoints must stream this long first
     firmware_keys: Tuple[str, ...] = ()          # the parameters its mapping uses
 
-    def __init__(self, firmware: Mapping[str, float], thrust_per_velocity: Mapping[str, float]
-                 ) -> None:
+    def __init__(self, firmware: Mapping[str, float], thrust_per_velocity: Mapping[str, float],
+                 stream_before_mode_s: float = 0.0) -> None:
         self.firmware = dict(firmware)
+        self.stream_before_mode_s = stream_before_mode_s
         self.gain = {a: float(thrust_per_velocity.get(a, 0.0)) for a in AXES}
 
     def mode_name(self, custom_mode: int) -> str:
@@ -54,19 +55,20 @@ class Profile:
              now: float, boot_ms: int) -> None:
         raise NotImplementedError
 
-    def thrust(self, setpoint: Setpoint) -> Tuple[float, float, float, float]:
+    def thrust(self, setpoint: Setpoint) -> Setpoint:
         """tau = Lambda_K u as mixer fractions (FLU), each within -1..1."""
-        return tuple(max(-1.0, min(1.0, self.gain[a] * v)) for a, v in zip(AXES, setpoint))
+        x, y, z, yaw = (max(-1.0, min(1.0, self.gain[a] * v)) for a, v in zip(AXES, setpoint))
+        return x, y, z, yaw
 
 
 class Px4Velocity(Profile):
     """A PX4 that flies velocity setpoints (needs a local velocity estimate: offboardCheck.cpp)."""
-    name, autopilot, robots = "px4_velocity", mavlink.MAV_AUTOPILOT_PX4, ("auv", "asv")
+    name, autopilot = "px4_velocity", mavlink.MAV_AUTOPILOT_PX4
+    robots: Tuple[str, ...] = ("auv", "asv")
     external_mode = "OFFBOARD"
 
     def __init__(self, firmware, thrust_per_velocity, stream_before_mode_s: float = 1.0) -> None:
-        super().__init__(firmware, thrust_per_velocity)
-        self.stream_before_mode_s = stream_before_mode_s
+        super().__init__(firmware, thrust_per_velocity, stream_before_mode_s)
 
     def mode_name(self, custom_mode: int) -> str:
         return px4.mode_name(custom_mode)
@@ -87,7 +89,8 @@ class Px4Uuv(Px4Velocity):
     """Stock PX4 UUV modules: OFFBOARD attitude with thrust_body (uuv_att_control holds the
     attitude; no position or velocity estimate needed: mode_requirements.cpp). The heading
     target integrates the commanded yaw rate from the heading at the first setpoint."""
-    name, robots = "px4_uuv", ("auv",)
+    name = "px4_uuv"
+    robots: Tuple[str, ...] = ("auv",)
     firmware_keys = ("UUV_THRUST_SAT",)
 
     def __init__(self, firmware, thrust_per_velocity, stream_before_mode_s: float = 1.0) -> None:
@@ -178,5 +181,5 @@ class ArduRover(Profile):
         mav.rc_channels_override_send(target[0], target[1], *channels)
 
 
-PROFILES: Dict[str, Callable[..., Profile]] = {
+PROFILES: Dict[str, Type[Profile]] = {
     p.name: p for p in (Px4Velocity, Px4Uuv, ArduSub, ArduRover)}
