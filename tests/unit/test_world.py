@@ -95,3 +95,20 @@ def test_caves_run_refuses_a_scenario_outside_the_tank_before_starting(tmp_path,
     assert main([str(path), "--out", str(tmp_path / "o")]) == 1
     assert "auv.initial: x = 10 is outside the tank" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+
+
+def test_an_autopilots_inner_loop_runs_at_every_integration_step(sim_config):
+    """A MixerInput with a loop is evaluated by the vehicle at each RK4 step (the firmware's
+    loops run far faster than the camera frame), with the true state and the step's dt."""
+    from caves_common.actuation import MixerInput
+    world = World(sim_config, scenario("exp1_nominal"))
+    calls = []
+
+    def loop(state, dt):
+        calls.append((state.z, dt))
+        return (1.0, 0.0, 0.0, 0.0, 0.0, 0.0)        # full forward thrust
+    world.step_frame({"auv": MixerInput((0.0,) * 6, loop=loop)})
+    assert len(calls) == sim_config.steps_per_frame
+    assert all(dt == pytest.approx(sim_config.step_s) for _, dt in calls)
+    assert world.thrust["auv"][0] == pytest.approx(world.auv.allocator.axis_max[0])
+    assert world.auv.nu[0] > 0.0 and world.asv.nu[0] == 0.0

@@ -18,7 +18,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from caves_bridge import ardupilot, ned
 from caves_bridge.ardupilot import SUB_MODES, SubPilot
-from caves_bridge.fake_fcu import NEUTRAL, Command, FakeFcu, MixerInput, from_gcs
+from caves_bridge.fake_fcu import NEUTRAL, Command, FakeFcu, MixerInput, Telemetry, from_gcs
 from caves_bridge.low_level import SubDepthHold, sub_attitude
 
 ALT_HOLD = ardupilot.mode_number(SUB_MODES, "ALT_HOLD")
@@ -47,7 +47,6 @@ class FakeArduSub(FakeFcu):
         self.pilot_failsafe = self.gcs_failsafe = False
         self.depth = SubDepthHold()
         self.attitude = sub_attitude()
-        self.output = NEUTRAL
 
     @property
     def pilot(self) -> SubPilot:
@@ -122,11 +121,11 @@ class FakeArduSub(FakeFcu):
                 self.disarm("GCS failsafe")
         elif self.gcs_seen is not None and now - self.gcs_seen <= p["FS_GCS_TIMEOUT"]:
             self.gcs_failsafe = False
-        self.output = self._alt_hold(dt) if self.engaged else NEUTRAL
 
-    def _alt_hold(self, dt: float) -> MixerInput:
-        """ModeAlthold::run: the pilot's sticks through ArduSub's loops, in FRD/NED, to FLU."""
-        pilot, s = self.pilot, self.state
+    def alt_hold(self, s: Telemetry, dt: float) -> Tuple[float, ...]:
+        """ModeAlthold::run, one loop step: the pilot's sticks through ArduSub's loops, in
+        FRD/NED, to FLU mixer inputs."""
+        pilot = self.pilot
         x, y, z, r = self.sticks
         roll, pitch, yaw = ned.attitude_enu_ned(s.roll, s.pitch, s.yaw)
         p, q, rate = ned.body_rates_flu_frd(s.p, s.q, s.r)
@@ -137,7 +136,8 @@ class FakeArduSub(FakeFcu):
         forward, lateral = pilot.thrust_fraction(x), pilot.thrust_fraction(y)
         fx, fy, fz = ned.flu_frd(forward, lateral, -heave_up)       # FRD (down) -> FLU
         tx, ty, tz = ned.body_rates_flu_frd(roll_out, pitch_out, yaw_out)
-        return MixerInput((fx, fy, fz, tx, ty, tz))
+        return (fx, fy, fz, tx, ty, tz)
 
     def command(self) -> Command:
-        return self.output if self.engaged else NEUTRAL
+        """ALT_HOLD's loops, run by the vehicle at its own rate; neutral when not engaged."""
+        return MixerInput(NEUTRAL.inputs, loop=self.alt_hold) if self.engaged else NEUTRAL

@@ -10,14 +10,13 @@ import json
 import math
 import struct
 import time
-from dataclasses import dataclass
 from typing import IO, Callable, Dict, Optional, Tuple, Union
 
 from pymavlink.dialects.v20 import common as mavlink
 
 from caves_bridge import ned, px4
 from caves_bridge.depth import DepthFromPressure
-from caves_common.actuation import MixerInput
+from caves_common.actuation import MixerInput, VehicleState
 
 Twist6 = Tuple[float, float, float, float, float, float]
 STILL: Twist6 = (0.0,) * 6
@@ -29,20 +28,7 @@ STREAMS = {mavlink.MAVLINK_MSG_ID_ATTITUDE: "attitude",
            mavlink.MAVLINK_MSG_ID_SCALED_PRESSURE2: "pressure"}   # SET_MESSAGE_INTERVAL targets
 
 
-@dataclass
-class Telemetry:
-    """The vehicle's state as REP 103 sees it: attitude of FLU in ENU, body rates, world z and
-    its rate (up), and the body's forward and leftward speed through the water."""
-    roll: float = 0.0
-    pitch: float = 0.0
-    yaw: float = 0.0
-    p: float = 0.0
-    q: float = 0.0
-    r: float = 0.0
-    z: float = 0.0
-    w: float = 0.0
-    u: float = 0.0
-    v: float = 0.0
+Telemetry = VehicleState    # what the fakes report of the vehicle behind them
 
 
 def version_word(major: int, minor: int, patch: int) -> int:

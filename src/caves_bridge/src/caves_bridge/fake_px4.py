@@ -20,7 +20,7 @@ from typing import Optional, Tuple
 from pymavlink.dialects.v20 import common as mavlink
 
 from caves_bridge import ned, px4
-from caves_bridge.fake_fcu import NEUTRAL, STILL, Command, FakeFcu, MixerInput, finite
+from caves_bridge.fake_fcu import NEUTRAL, STILL, Command, FakeFcu, MixerInput, Telemetry, finite
 from caves_bridge.low_level import UuvAttitudeGains, uuv_attitude
 
 HOLD = px4.custom_mode(px4.MAIN_MODE_AUTO, px4.SUB_MODE_AUTO_LOITER)
@@ -151,7 +151,6 @@ class FakePx4Uuv(FakePx4):
         super().__init__(url, vehicle, **kwargs)
         self.q_d: Tuple[float, float, float] = (0.0, 0.0, 0.0)      # roll, pitch, yaw NED
         self.thrust: Tuple[float, float, float] = (0.0, 0.0, 0.0)   # FRD
-        self.output = NEUTRAL
 
     def handle_control(self, msg, now: float) -> bool:
         kind = msg.get_type()
@@ -174,12 +173,8 @@ class FakePx4Uuv(FakePx4):
         self.rules_offboard.setpoint(now)
         return True
 
-    def rules(self, now: float, dt: float) -> None:
-        super().rules(now, dt)
-        if not self.engaged:
-            self.output = NEUTRAL
-            return
-        s = self.state
+    def attitude_loop(self, s: Telemetry, dt: float) -> Tuple[float, ...]:
+        """uuv_att_control, one step: torques for the attitude target, thrust passed on."""
         attitude = ned.attitude_enu_ned(s.roll, s.pitch, s.yaw)
         rates = ned.body_rates_flu_frd(s.p, s.q, s.r)
         gains = UuvAttitudeGains(torque_sat=self.params["UUV_TORQUE_SAT"],
@@ -187,7 +182,7 @@ class FakePx4Uuv(FakePx4):
         torque, thrust = uuv_attitude(gains, attitude, rates, self.q_d, self.thrust)
         fx, fy, fz = ned.flu_frd(*thrust)
         tx, ty, tz = ned.body_rates_flu_frd(*torque)
-        self.output = MixerInput((fx, fy, fz, tx, ty, tz))
+        return (fx, fy, fz, tx, ty, tz)
 
     def command(self) -> Command:
-        return self.output if self.engaged else NEUTRAL
+        return MixerInput(NEUTRAL.inputs, loop=self.attitude_loop) if self.engaged else NEUTRAL

@@ -31,8 +31,12 @@ class IdealVehicle:
         self.twist: Twist6 = STILL
 
     def step(self, dt: float, command: Command) -> None:
-        twist = tuple(FULL_INPUT_SPEED * v for v in command.inputs) \
-            if isinstance(command, MixerInput) else tuple(command)
+        if isinstance(command, MixerInput):
+            inputs = command.inputs if command.loop is None else \
+                command.loop(self.telemetry(), dt)
+            twist = tuple(FULL_INPUT_SPEED * v for v in inputs)
+        else:
+            twist = tuple(command)
         self.twist = (twist[0], twist[1], twist[2], twist[3], twist[4], twist[5])
         c, s = math.cos(self.yaw), math.sin(self.yaw)
         self.x += (c * twist[0] - s * twist[1]) * dt

@@ -5,10 +5,10 @@ and back through ATTITUDE and SCALED_PRESSURE2, as on the robots. Runs in real t
 keep wall-clock time)."""
 from typing import Dict, Mapping
 
-from caves_bridge.fake_fcu import Command, Telemetry
+from caves_bridge.fake_fcu import Command
 from caves_bridge.fakes import FAKES
 from caves_common.config import ROBOTS
-from caves_sim.world import World
+from caves_sim.world import World, state_of
 
 SURFACE_HPA = 1013.25   # the bridges are told this surface pressure (U starts under water)
 
@@ -24,10 +24,7 @@ class SimulatedFcus:
         """Take in what the bridges sent and report each vehicle's state (true values: the FCU's
         own sensors are not what this simulation studies)."""
         for r, fake in self.fakes.items():
-            v = world.vehicle(r)
-            fake.poll(Telemetry(roll=v.eta[3], pitch=v.eta[4], yaw=v.eta[5], p=v.nu[3], q=v.nu[4],
-                                r=v.nu[5], z=v.eta[2], w=v.world_velocity()[2], u=v.nu[0],
-                                v=v.nu[1]))
+            fake.poll(state_of(world.vehicle(r)))
 
     def engaged(self) -> bool:
         """Both armed in their external-control mode: the operator's (or engage node's) part."""

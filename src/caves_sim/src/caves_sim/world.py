@@ -7,7 +7,7 @@ from typing import Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
-from caves_common.actuation import MixerInput
+from caves_common.actuation import MixerInput, VehicleState
 from caves_common.angles import wrap_angle
 from caves_common.config import ROBOTS
 from caves_common.validation import ConfigError
@@ -43,6 +43,13 @@ def check_in_tank(scenario: Scenario, config: SimConfig) -> None:
                 raise ConfigError("%s.initial: %s = %g is outside the tank, whose %s range is "
                                   "[%g, %g] inside its %g m wall margin (sim.yaml tank)"
                                   % (robot, axis, value, axis, lo, hi, m))
+
+
+def state_of(vehicle: Vehicle) -> VehicleState:
+    """The true state an autopilot's loops read (its estimators taken as perfect)."""
+    eta, nu = vehicle.eta, vehicle.nu
+    return VehicleState(roll=eta[3], pitch=eta[4], yaw=eta[5], p=nu[3], q=nu[4], r=nu[5],
+                        z=eta[2], w=vehicle.world_velocity()[2], u=nu[0], v=nu[1])
 
 
 @dataclass(frozen=True)
@@ -121,23 +128,32 @@ class World:
         """Advance one camera frame with the robots' commands held (zero-order hold): a body
         velocity command u (tau = Lambda_K u, eq:sys_inputs) or an autopilot's MixerInput."""
         cfg = self.config
+        loops = {}
         for robot in ROBOTS:
             command = commands.get(robot, (0.0,) * 6)
-            allocator = self.vehicle(robot).allocator
-            if isinstance(command, MixerInput):
-                values = [v if math.isfinite(v) else 0.0 for v in command.inputs]
-                self.thrust[robot], _ = allocator.mixed(values)
+            if isinstance(command, MixerInput) and command.loop is not None:
+                loops[robot] = command.loop
             else:
-                values = [v if math.isfinite(v) else 0.0 for v in command]
-                self.thrust[robot], _ = allocator.thrust(values)
+                self._thrust(robot, command)
         for _ in range(cfg.steps_per_frame):
             self._fire_triggers()
             for robot, underwater in (("auv", True), ("asv", False)):
                 vehicle = self.vehicle(robot)
+                if robot in loops:      # the autopilot's loop at the integration rate
+                    self._thrust(robot, MixerInput(loops[robot](state_of(vehicle), cfg.step_s)))
                 vehicle.integrate(cfg.step_s, self.thrust[robot], self.current(robot),
                                   self.external_force(robot))
                 self._clamp(vehicle, underwater)
             self.time += cfg.step_s
+
+    def _thrust(self, robot: str, command: Union[Sequence[float], MixerInput]) -> None:
+        allocator = self.vehicle(robot).allocator
+        if isinstance(command, MixerInput):
+            self.thrust[robot], _ = allocator.mixed(
+                [v if math.isfinite(v) else 0.0 for v in command.inputs])
+        else:
+            self.thrust[robot], _ = allocator.thrust(
+                [v if math.isfinite(v) else 0.0 for v in command])
 
     def sensors(self) -> Sensors:
         n = self.config.sensors
