@@ -30,8 +30,12 @@ def test_the_mavlink_runs_are_judged_per_profile_on_completion_and_an_engaged_fc
                   )[stock] is True
     assert judged({("exp2_perturbation", STOCK_ARDUPILOT): metrics(formation_broken=True)}
                   )[stock] is False
+    assert "recovered in 4.9 s (paper: 5 s)" in dict(
+        (c, n) for c, _, n in claims({("exp2_perturbation", STOCK_ARDUPILOT): metrics(
+            recovery_time_s=4.9)}))[stock]
+    first = "ours: exp1 flown through MAVLink, U on ardusub and S on ardurover, completes"
     assert "settled at 31.0 s (paper: 20 s)" in dict(
-        (c, n) for c, _, n in claims({("exp2_perturbation", STOCK_ARDUPILOT): metrics()}))[stock]
+        (c, n) for c, _, n in claims({("exp1_nominal", STOCK_ARDUPILOT): metrics()}))[first]
 
 
 def test_the_exp1_settling_claim_and_the_table():

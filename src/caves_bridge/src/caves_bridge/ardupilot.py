@@ -27,6 +27,10 @@ def mode_number(modes: Dict[int, str], name: str) -> int:
     return next(number for number, n in modes.items() if n == name)
 
 
+def mode_text(modes: Dict[int, str], number: int) -> str:
+    return modes.get(number, "UNKNOWN(%d)" % number)
+
+
 # RC input ranges shared by both vehicles (RCn_MIN / RCn_TRIM / RCn_MAX defaults)
 PWM_MIN, PWM_TRIM, PWM_MAX = 1100, 1500, 1900
 ANGLE_RANGE = 4500.0      # RC_Channel::set_angle(4500): attitude, forward, lateral, steering

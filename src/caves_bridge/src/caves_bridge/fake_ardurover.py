@@ -20,7 +20,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from caves_bridge import ardupilot, ned
 from caves_bridge.ardupilot import ROVER_MODES, RoverPilot
-from caves_bridge.fake_fcu import NEUTRAL, Command, FakeFcu, MixerInput, from_gcs
+from caves_bridge.fake_fcu import NEUTRAL, ArduPilotFcu, Command, MixerInput, from_gcs
 
 MANUAL = ardupilot.mode_number(ROVER_MODES, "MANUAL")
 HOLD = ardupilot.mode_number(ROVER_MODES, "HOLD")
@@ -29,8 +29,8 @@ CHANNELS = (RoverPilot.STEER, RoverPilot.THROTTLE, RoverPilot.LATERAL)
 IGNORE = 65535                   # RC_CHANNELS_OVERRIDE: UINT16_MAX leaves a channel alone
 
 
-class FakeArduRover(FakeFcu):
-    AUTOPILOT = mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA
+class FakeArduRover(ArduPilotFcu):
+    MODES, EXTERNAL_MODE = ROVER_MODES, "MANUAL"
     VERSION = (4, 5, 7)
     PARAMS = {"SYSID_THISMAV": 1, "SYSID_MYGCS": 255, "FRAME_CLASS": 2, "FRAME_TYPE": 3,
               "PILOT_STEER_TYPE": 0, "FS_THR_ENABLE": 1, "FS_TIMEOUT": 1.5, "FS_ACTION": 2,
@@ -44,14 +44,6 @@ class FakeArduRover(FakeFcu):
         self.pwm: Dict[int, float] = {}
         self.last_override: Optional[float] = None
         self.radio_failsafe_since: Optional[float] = self.start   # no receiver, no overrides
-
-    @property
-    def engaged(self) -> bool:
-        return self.armed and self.mode == MANUAL
-
-    def mode_name(self, mode: Optional[int] = None) -> str:
-        number = self.mode if mode is None else mode
-        return ROVER_MODES.get(number, "UNKNOWN(%d)" % number)
 
     def set_mode(self, mode: int, now: float) -> Tuple[int, str]:
         name = ROVER_MODES.get(mode)

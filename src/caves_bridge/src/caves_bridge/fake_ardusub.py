@@ -18,7 +18,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from caves_bridge import ardupilot, ned
 from caves_bridge.ardupilot import SUB_MODES, SubPilot
-from caves_bridge.fake_fcu import NEUTRAL, Command, FakeFcu, MixerInput, Telemetry, from_gcs
+from caves_bridge.fake_fcu import NEUTRAL, ArduPilotFcu, Command, MixerInput, Telemetry, from_gcs
 from caves_bridge.low_level import SubDepthHold, sub_attitude
 
 ALT_HOLD = ardupilot.mode_number(SUB_MODES, "ALT_HOLD")
@@ -26,8 +26,8 @@ MANUAL = ardupilot.mode_number(SUB_MODES, "MANUAL")
 STICK_NEUTRAL = (0, 0, 500, 0)      # x, y, z, r
 
 
-class FakeArduSub(FakeFcu):
-    AUTOPILOT = mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA
+class FakeArduSub(ArduPilotFcu):
+    MODES, EXTERNAL_MODE = SUB_MODES, "ALT_HOLD"
     VERSION = (4, 5, 4)
     PARAMS = {"SYSID_THISMAV": 1, "SYSID_MYGCS": 255, "JS_GAIN_DEFAULT": 0.5, "JS_THR_GAIN": 1.0,
               "ACRO_YAW_P": 3.375, "PILOT_SPEED_UP": 100.0, "PILOT_SPEED_DN": 0.0,
@@ -55,14 +55,6 @@ class FakeArduSub(FakeFcu):
                         js_thr_gain=p["JS_THR_GAIN"], acro_yaw_p=p["ACRO_YAW_P"],
                         pilot_speed_up=p["PILOT_SPEED_UP"], pilot_speed_dn=p["PILOT_SPEED_DN"],
                         throttle_deadzone=p["THR_DZ"])
-
-    @property
-    def engaged(self) -> bool:
-        return self.armed and self.mode == ALT_HOLD
-
-    def mode_name(self, mode: Optional[int] = None) -> str:
-        number = self.mode if mode is None else mode
-        return SUB_MODES.get(number, "UNKNOWN(%d)" % number)
 
     def set_mode(self, mode: int, now: float) -> Tuple[int, str]:
         name = SUB_MODES.get(mode)

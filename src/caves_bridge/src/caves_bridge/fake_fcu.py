@@ -14,7 +14,7 @@ from typing import IO, Callable, Dict, Optional, Tuple, Union
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from caves_bridge import ned, px4
+from caves_bridge import ardupilot, ned, px4
 from caves_bridge.depth import DepthFromPressure
 from caves_common.actuation import MixerInput, VehicleState
 
@@ -248,6 +248,21 @@ class FakeFcu:
 
     def close(self) -> None:
         self.conn.close()
+
+
+class ArduPilotFcu(FakeFcu):
+    """ArduPilot's shared rules: custom mode = the vehicle's mode number (MODES), flown from
+    the GCS in EXTERNAL_MODE."""
+    AUTOPILOT = mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA
+    MODES: Dict[int, str] = {}
+    EXTERNAL_MODE = ""
+
+    @property
+    def engaged(self) -> bool:
+        return self.armed and self.mode_name() == self.EXTERNAL_MODE
+
+    def mode_name(self, mode: Optional[int] = None) -> str:
+        return ardupilot.mode_text(self.MODES, self.mode if mode is None else mode)
 
 
 def from_gcs(msg, gcs_id: float) -> bool:

@@ -117,10 +117,22 @@ class Px4Uuv(Px4Velocity):
             px4.quaternion_from_euler(0.0, 0.0, self.yaw_target), 0.0, 0.0, 0.0, 0.0, thrust))
 
 
-class ArduSub(Profile):
+class ArduPilotProfile(Profile):
+    """ArduPilot's shared rules: pilot input only from its GCS id, custom mode = mode number."""
+    autopilot, as_gcs = mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA, True
+    modes: Dict[int, str] = {}
+
+    def mode_name(self, custom_mode: int) -> str:
+        return ardupilot.mode_text(self.modes, custom_mode)
+
+    def mode_command(self) -> Tuple[float, float, float]:
+        return (mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+                ardupilot.mode_number(self.modes, self.external_mode), 0.0)
+
+
+class ArduSub(ArduPilotProfile):
     """Stock ArduSub without positioning: MANUAL_CONTROL as the GCS, in ALT_HOLD."""
-    name, autopilot, robots = "ardusub", mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA, ("auv",)
-    external_mode, as_gcs = "ALT_HOLD", True
+    name, robots, modes, external_mode = "ardusub", ("auv",), SUB_MODES, "ALT_HOLD"
     firmware_keys = ("JS_GAIN_DEFAULT", "JS_THR_GAIN", "ACRO_YAW_P", "PILOT_SPEED_UP",
                      "PILOT_SPEED_DN", "THR_DZ")
 
@@ -129,13 +141,6 @@ class ArduSub(Profile):
         return SubPilot(js_gain=f["JS_GAIN_DEFAULT"], js_thr_gain=f["JS_THR_GAIN"],
                         acro_yaw_p=f["ACRO_YAW_P"], pilot_speed_up=f["PILOT_SPEED_UP"],
                         pilot_speed_dn=f["PILOT_SPEED_DN"], throttle_deadzone=f["THR_DZ"])
-
-    def mode_name(self, custom_mode: int) -> str:
-        return SUB_MODES.get(custom_mode, "UNKNOWN(%d)" % custom_mode)
-
-    def mode_command(self) -> Tuple[float, float, float]:
-        return (mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
-                ardupilot.mode_number(SUB_MODES, "ALT_HOLD"), 0.0)
 
     def send(self, mav, target, setpoint, yaw_ned, now, boot_ms) -> None:
         """Forward and lateral thrust open loop (Lambda_K u), climb rate and yaw rate as ArduSub
@@ -150,19 +155,11 @@ class ArduSub(Profile):
                                 pilot.stick_for_yaw_rate(yaw_rate_frd), 0)
 
 
-class ArduRover(Profile):
+class ArduRover(ArduPilotProfile):
     """Stock ArduPilot Rover on the omni boat: RC overrides as the GCS, in MANUAL."""
-    name, autopilot, robots = "ardurover", mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA, ("asv",)
-    external_mode, as_gcs = "MANUAL", True
+    name, robots, modes, external_mode = "ardurover", ("asv",), ROVER_MODES, "MANUAL"
     firmware_keys = ("PILOT_STEER_TYPE",)
     IGNORE = 65535
-
-    def mode_name(self, custom_mode: int) -> str:
-        return ROVER_MODES.get(custom_mode, "UNKNOWN(%d)" % custom_mode)
-
-    def mode_command(self) -> Tuple[float, float, float]:
-        return (mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
-                ardupilot.mode_number(ROVER_MODES, "MANUAL"), 0.0)
 
     def send(self, mav, target, setpoint, yaw_ned, now, boot_ms) -> None:
         """Throttle, steering (yaw right) and lateral (right) fractions, Lambda_K u each; with

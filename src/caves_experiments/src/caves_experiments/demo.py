@@ -152,15 +152,20 @@ def claims(results: Dict[Tuple[str, str], Optional[dict]], campaign: Optional[Di
             if not mav:
                 continue
             ok = not mav["formation_broken"] and sum(mav["fcu_inactive_frames"].values()) == 0
-            if scenario == "exp1_nominal":
+            if scenario == "exp1_nominal":     # the paper's settling applies to exp1's set-point
                 ok = ok and mav["mission_completed"]
+                timing = "settled at %.1f s (paper: %.0f s)" % (mav["settling_time_s"],
+                                                                PAPER_SETTLING_S)
+            else:
+                timing = "recovered %s (paper: 5 s)" % (
+                    "never" if mav["recovery_time_s"] is None
+                    else "in %.1f s" % mav["recovery_time_s"])
             out.append(("ours: %s flown through MAVLink, U on %s and S on %s, %s"
                         % (scenario.split("_")[0], autopilots["auv"], autopilots["asv"],
                            "completes" if scenario == "exp1_nominal" else "keeps the formation"),
-                        ok, "max %.3f m, settled at %.1f s (paper: %.0f s), %d frames without an "
-                        "engaged FCU" % (mav["max_projected_distance_m"], mav["settling_time_s"],
-                                         PAPER_SETTLING_S,
-                                         sum(mav["fcu_inactive_frames"].values()))))
+                        ok, "max %.3f m, %s, %d frames without an engaged FCU"
+                        % (mav["max_projected_distance_m"], timing,
+                           sum(mav["fcu_inactive_frames"].values()))))
     return out
 
 
