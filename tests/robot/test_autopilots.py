@@ -34,6 +34,12 @@ def standalone(tmp_path, autopilot, *args):
         _stop(fake)
 
 
+def stream_rate(record, n=40):
+    """The control messages' rate at the fake, from its last n arrivals (Hz)."""
+    times = [e["t"] for e in record.events("setpoint")][-n:]
+    return (len(times) - 1) / (times[-1] - times[0])
+
+
 def frozen(rig):
     """The bridge stopped (SIGSTOP) for the block: its stream ends as if it had died."""
     pid = rig.node_pid(rig.ns + "fcu_bridge")
@@ -57,6 +63,7 @@ def test_ardusub_sticks_have_the_signs_of_each_axis_and_go_neutral_on_timeout(ri
     rig.stop_commanding()
     rig.await_setpoint(lambda e: (e["x"], e["y"], e["z"], e["r"]) == (0, 0, 500, 0),
                        "neutral sticks (depth hold) after the cmd_vel timeout")
+    assert stream_rate(rig.record) == pytest.approx(20.0, rel=0.25)    # setpoint_rate_hz
 
 
 def test_ardusub_alt_hold_arming_and_the_pilot_input_failsafe(rig_factory):
@@ -109,9 +116,19 @@ def test_px4_uuv_thrust_body_signs_level_attitude_and_offboard(rig_factory):
     roll, pitch, _ = px4.euler_from_quaternion(event["q"])
     assert roll == pytest.approx(0.0, abs=1e-6) and pitch == pytest.approx(0.0, abs=1e-6)
     assert max(abs(v) for v in event["thrust_body"]) <= 0.1 + 1e-6    # UUV_THRUST_SAT
+    assert stream_rate(rig.record) == pytest.approx(20.0, rel=0.25)
     response = rig.call("external_control")
     assert response.success and response.message == "OFFBOARD", response.message
     assert rig.call("arm").success
+    rig.stop_commanding()
+    rig.await_setpoint(lambda e: e["thrust_body"] == [0.0, 0.0, 0.0],
+                       "zero thrust after the cmd_vel timeout")
+    pid = frozen(rig)
+    try:     # COM_OF_LOSS_T 1 s, COM_OBL_RC_ACT 0 (Position): no position -> ALTCTL
+        await_true(lambda: (rig.record.last("mode") or {}).get("mode") == "ALTCTL", 6.0,
+                   "the offboard-loss fallback")
+    finally:
+        os.kill(pid, signal.SIGCONT)
 
 
 def test_px4_uuv_ignores_velocity_setpoints(tmp_path):
@@ -139,6 +156,10 @@ def test_ardurover_overrides_signs_manual_and_the_radio_failsafe(rig_factory):
     for linear, angular, seen in cases:
         rig.command(linear, angular)
         rig.await_setpoint(lambda e: seen(e["pwm"]), "RC overrides for %s %s" % (linear, angular))
+    rig.stop_commanding()
+    rig.await_setpoint(lambda e: e["pwm"] == {"1": 1500, "3": 1500, "4": 1500},
+                       "neutral overrides after the cmd_vel timeout")
+    assert stream_rate(rig.record) == pytest.approx(20.0, rel=0.25)
     response = rig.call("external_control")
     assert response.success and response.message == "MANUAL", response.message
     assert rig.call("arm").success

@@ -75,6 +75,13 @@ def test_a_wrong_profile_is_refused_naming_the_choices(tree, autopilot, robot, m
         parse_bridge_config(tree, "udpin:0.0.0.0:14540", autopilot=autopilot, robot=robot)
 
 
+@pytest.mark.parametrize("bad", [[], {"x": 1}, 3, None, True])
+def test_an_autopilot_that_is_not_a_name_is_refused(tree, bad):
+    """Found by the fuzzer under load: a list as `autopilot` raised TypeError."""
+    with pytest.raises(ConfigError, match="autopilot: expected one of"):
+        parse_bridge_config(dict(tree, autopilot=bad), "udpin:0.0.0.0:14540")
+
+
 def test_a_profile_missing_a_firmware_parameter_is_refused(tree):
     del tree["profiles"]["ardusub"]["firmware"]["JS_GAIN_DEFAULT"]
     with pytest.raises(ConfigError, match="missing JS_GAIN_DEFAULT"):

@@ -4,6 +4,7 @@ import re
 from dataclasses import dataclass, field
 from typing import Any, Dict, Mapping, Optional
 
+from caves_bridge.profiles import PROFILES
 from caves_common.limits import MAX_PRESSURE_HPA, MIN_PRESSURE_HPA
 from caves_common.validation import ConfigError, integer, mapping, number
 
@@ -70,9 +71,8 @@ def parse_fcu_url(url: Any, baud: Any) -> tuple:
 
 def _profile(node: Mapping[str, Any], autopilot: Any, robot: str) -> Dict[str, Any]:
     """The chosen profile's block, checked: known, for this robot, only known keys."""
-    from caves_bridge.profiles import PROFILES
     name = node["autopilot"] if autopilot in (None, "") else autopilot
-    if name not in PROFILES:
+    if not isinstance(name, str) or name not in PROFILES:
         raise ConfigError("autopilot: expected one of %s, got %r"
                           % (", ".join(sorted(PROFILES)), name))
     if robot and robot not in PROFILES[name].robots:
