@@ -121,10 +121,12 @@ def test_a_hole_in_the_robots_bag_is_reported_and_left_out(mavlink_run, tmp_path
                                                           abs=0.03)
 
 
-@pytest.mark.parametrize("auv, asv", [("ardusub", "ardurover"), ("px4_uuv", "ardurover")])
+@pytest.mark.parametrize("auv, asv", [("ardusub", "ardurover")])
 def test_exp1_completes_through_the_stock_autopilots(tmp_path, auv, asv):
     """The robots' stock firmware as its source behaves (the fakes' own loops closing depth,
-    attitude and yaw), the bridges speaking each one's messages."""
+    attitude and yaw), the bridges speaking each one's messages. The stock PX4 UUV pair is flown
+    by make demo (real time: one pair here keeps make test within its budget); its bridge and
+    loops are tested end to end in tests/robot/test_autopilots.py."""
     m = caves_run(tmp_path, "exp1_nominal", "vet", "--fcu", "mavlink", "--auv-autopilot", auv,
                   "--asv-autopilot", asv)
     assert m["autopilots"] == {"auv": auv, "asv": asv}
