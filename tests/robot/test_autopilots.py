@@ -35,9 +35,11 @@ def standalone(tmp_path, autopilot, *args):
 
 
 def stream_rate(record, n=40):
-    """The control messages' rate at the fake, from its last n arrivals (Hz)."""
-    times = [e["t"] for e in record.events("setpoint")][-n:]
-    return (len(times) - 1) / (times[-1] - times[0])
+    """The control messages' rate at the fake, from its last n arrivals (Hz), once it has n."""
+    events = await_true(lambda: (lambda e: e if len(e) >= n else None)(record.events("setpoint")),
+                        10.0, "%d control messages at the fake" % n)
+    times = [e["t"] for e in events][-n:]
+    return (n - 1) / (times[-1] - times[0])
 
 
 def frozen(rig):
