@@ -16,7 +16,7 @@ from caves_bridge.bridge_config import BridgeConfig
 from caves_bridge.command_gate import CommandGate
 from caves_bridge.depth import DepthFromPressure
 from caves_bridge.link_monitor import LOST, UP, LinkMonitor
-from caves_bridge.profiles import PROFILES, Px4Velocity
+from caves_bridge.profiles import PROFILES
 from caves_bridge.udp_pin import UdpPin, pin_of
 from caves_common.limits import MAX_ANGLE_RAD, MAX_BODY_RATE_RAD_S, within
 
@@ -44,8 +44,7 @@ class FcuBridge:
         self.fcu_mode, self.armed = "", False
         profile = PROFILES[config.autopilot]
         self.profile = profile(config.firmware, config.thrust_per_velocity,
-                               config.offboard_stream_s if issubclass(profile, Px4Velocity)
-                               else 0.0)
+                               config.offboard_stream_s if profile.streams_first else 0.0)
         self.wrong_autopilot: Optional[int] = None     # the FCU's HEARTBEAT is another firmware
         self.yaw_ned = float("nan")                    # the FCU's heading, for px4_uuv
         self.texts: list = []                          # (time, STATUSTEXT) from the FCU, recent

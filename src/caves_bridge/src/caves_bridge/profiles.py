@@ -37,6 +37,7 @@ class Profile:
     external_mode = ""                           # the mode it is flown in
     as_gcs = False                               # we send as its GCS (pilot input is GCS-only)
     firmware_keys: Tuple[str, ...] = ()          # the parameters its mapping uses
+    streams_first = False                        # the mode needs control messages streaming
 
     def __init__(self, firmware: Mapping[str, float], thrust_per_velocity: Mapping[str, float],
                  stream_before_mode_s: float = 0.0) -> None:
@@ -65,10 +66,7 @@ class Px4Velocity(Profile):
     """A PX4 that flies velocity setpoints (needs a local velocity estimate: offboardCheck.cpp)."""
     name, autopilot = "px4_velocity", mavlink.MAV_AUTOPILOT_PX4
     robots: Tuple[str, ...] = ("auv", "asv")
-    external_mode = "OFFBOARD"
-
-    def __init__(self, firmware, thrust_per_velocity, stream_before_mode_s: float = 1.0) -> None:
-        super().__init__(firmware, thrust_per_velocity, stream_before_mode_s)
+    external_mode, streams_first = "OFFBOARD", True
 
     def mode_name(self, custom_mode: int) -> str:
         return px4.mode_name(custom_mode)
