@@ -11,6 +11,7 @@
   <buildtool_depend>catkin</buildtool_depend>
   <buildtool_depend>python3-setuptools</buildtool_depend>
   <build_depend>python3-catkin-pkg</build_depend>
+  <depend>libopencv-dev</depend>
 
   <exec_depend>caves_bridge</exec_depend>
   <exec_depend>caves_common</exec_depend>
