@@ -24,13 +24,13 @@ def main(out: str) -> int:
     from caves_sim.closed_loop import run
     from caves_sim.scenario import load_scenario
     from caves_sim.sim_config import load_sim_config
-    from caves_vision.detector import Detector, load_params
+    from caves_vision.detector import Detector, load_params, stock
     vet = load_config(str(ROOT / "config" / "vet.yaml"))
     sim = load_sim_config(str(ROOT / "config" / "sim.yaml"))
     ours = load_params(str(ROOT / "config" / "detector.yaml"))
-    stock = dict(ours, min_white_black_diff="5", min_decision_margin="0", low_contrast="false")
+    stock_params = stock(ours)
     result = {"rendered": {}, "photographs": {}, "render_engine": {}}
-    for name, params in (("ours", ours), ("stock libapriltag", stock)):
+    for name, params in (("ours", ours), ("stock libapriltag", stock_params)):
         for robot, points in detection_curve.curves(vet, sim, params, frames=60).items():
             result["rendered"]["%s/%s" % (name, robot)] = [dataclasses.asdict(p) for p in points]
         shots = photographs.shots(ROOT / "tests" / "data" / "apriltag-upstream", alone=True)[::2]

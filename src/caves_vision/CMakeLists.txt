@@ -27,7 +27,7 @@ catkin_package(
 include_directories(include ${catkin_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
 
 # The core: libapriltag without ROS.
-add_library(${PROJECT_NAME}_core src/contrast.cpp src/tag_detector_core.cpp)
+add_library(${PROJECT_NAME}_core src/code_check.cpp src/contrast.cpp src/tag_detector_core.cpp)
 target_link_libraries(${PROJECT_NAME}_core apriltag::apriltag ${OpenCV_LIBS})
 
 # The core for ctypes (caves_vision.detector): the simulator's render path and caves detect.

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from caves_sim import photographs
-from caves_vision.detector import Detector, load_params
+from caves_vision.detector import Detector, load_params, stock
 
 from conftest import ROOT
 
@@ -30,12 +30,6 @@ def robots():
     return load_params(str(ROOT / "config" / "detector.yaml"))
 
 
-def stock(robots):
-    """libapriltag's own defaults (min white-black 5, no decision-margin floor), no low-contrast
-    stage, tracking as the robots'."""
-    return dict(robots, min_white_black_diff="5", min_decision_margin="0", low_contrast="false")
-
-
 def recall(shots, params, render, transmission, frames=FRAMES):
     found = total = 0
     for i, shot in enumerate(shots):
@@ -47,10 +41,10 @@ def recall(shots, params, render, transmission, frames=FRAMES):
     return found / total
 
 
-# (transmission, recall floor, lead over stock libapriltag); measured: 0.86/0.85, 0.68/0.52,
-# 0.42/0.06, 0.18/0.00 (ours/stock)
-@pytest.mark.parametrize("transmission,floor,lead", [(0.2, 0.75, 0.0), (0.1, 0.55, 0.1),
-                                                     (0.05, 0.3, 0.2), (0.03, 0.1, 0.1)])
+# (transmission, recall floor, lead over stock libapriltag); measured: 0.85/0.85, 0.72/0.52,
+# 0.47/0.06, 0.19/0.00 (ours/stock)
+@pytest.mark.parametrize("transmission,floor,lead", [(0.2, 0.75, 0.0), (0.1, 0.6, 0.1),
+                                                     (0.05, 0.35, 0.2), (0.03, 0.1, 0.1)])
 def test_the_tag_is_kept_in_murky_water_where_libapriltag_loses_it(shots, robots, sim_config,
                                                                      transmission, floor, lead):
     render = sim_config.cameras.render

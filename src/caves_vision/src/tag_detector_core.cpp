@@ -57,6 +57,11 @@ constexpr double kBacklitCompress = 15.0;
 // cell on each side, 10/8 of the black square, and some room) plus the motion.
 constexpr double kContrastWindowScale = 1.6;
 
+// The code check's least contrast, in sigmas of the cells' scatter about their planes
+// (code_check.hpp): a data cell then lies 2 sigmas from its threshold, a bit is wrong with
+// probability 2.3 % and 36 bits have at most one error 80 % of the time.
+constexpr double kCodeMinSigmas = 4.0;
+
 // Below this many decimated pixels a search runs single-threaded (thread start-up costs more).
 constexpr double kThreadedMinPixels = 40000.0;
 
@@ -182,6 +187,7 @@ std::string set_param(DetectorParams& p, const std::string& key, const std::stri
   if (key == "low_contrast_scale_px") return real(p.low_contrast_scale_px);
   if (key == "low_contrast_noise_sigmas") return real(p.low_contrast_noise_sigmas);
   if (key == "low_contrast_frames") return whole(p.low_contrast_frames);
+  if (key == "code_tracking") return boolean(p.code_tracking);
   return key + ": unknown detector parameter";
 }
 
@@ -369,7 +375,8 @@ int TagDetectorCore::search_window(const GrayView& image, const Window& w) {
   // The pass that found the tag last frame first (the water and the light change slowly), then
   // the others in order: plain, the low-contrast stage, the same for a backlit tag (contrast.hpp).
   const int ww = w.x1 - w.x0, wh = w.y1 - w.y0;
-  const Pass order[] = {w.pass, Pass::kPlain, Pass::kContrast, Pass::kBacklit};
+  const Pass first = w.pass == Pass::kCode ? Pass::kPlain : w.pass;
+  const Pass order[] = {first, Pass::kPlain, Pass::kContrast, Pass::kBacklit};
   bool tried[3] = {false, false, false};
   for (const Pass p : order) {
     if (tried[static_cast<int>(p)] || (p != Pass::kPlain && !params_.low_contrast)) continue;
@@ -388,6 +395,50 @@ int TagDetectorCore::search_window(const GrayView& image, const Window& w) {
     if (added > 0) return added;
   }
   return 0;
+}
+
+const CodeCheck& TagDetectorCore::code_check(int id) {
+  for (const auto& [known, check] : code_checks_) {
+    if (known == id) return check;
+  }
+  apriltag_family_t* family = impl_->family;
+  image_u8_t* drawn = apriltag_to_image(family, id);  // the white margin included
+  std::vector<uint8_t> bitmap(static_cast<size_t>(drawn->width) * drawn->height);
+  for (int y = 0; y < drawn->height; ++y) {
+    std::copy(drawn->buf + static_cast<size_t>(y) * drawn->stride,
+              drawn->buf + static_cast<size_t>(y) * drawn->stride + drawn->width,
+              bitmap.begin() + static_cast<size_t>(y) * drawn->width);
+  }
+  const int total = drawn->width;
+  std::free(drawn->buf);  // two calloc blocks (Debian 12's 3.3 does not export image_u8_destroy)
+  std::free(drawn);
+  code_checks_.emplace_back(
+      id, CodeCheck(std::move(bitmap), total, (total - family->width_at_border) / 2));
+  return code_checks_.back().second;
+}
+
+bool TagDetectorCore::match_code(const GrayView& image, const Window& w) {
+  const Detection& track = tracks_[w.track];
+  const Point motion = w.track < static_cast<int>(motion_.size()) ? motion_[w.track] : Point{};
+  std::array<double, 8> predicted;
+  for (int k = 0; k < 4; ++k) {
+    predicted[2 * k] = track.corners[k].x + motion.x;
+    predicted[2 * k + 1] = track.corners[k].y + motion.y;
+  }
+  const CodeMatch m = code_check(w.id).find(image.data, image.width, image.height, image.stride,
+                                            predicted, params_.max_hamming, kCodeMinSigmas);
+  if (!m.found) return false;
+  Detection d;
+  d.id = w.id;
+  for (int k = 0; k < 4; ++k) d.corners[k] = {m.corners[2 * k], m.corners[2 * k + 1]};
+  d.decision_margin = static_cast<float>(m.margin);
+  d.hamming = m.hamming;
+  fill_geometry(d);
+  if (duplicate(d)) return false;
+  detections_.push_back(d);
+  passes_.push_back(Pass::kCode);
+  stats_.code_matches++;
+  return true;
 }
 
 ContrastStage TagDetectorCore::window_stage(const Window& w) const {
@@ -436,6 +487,7 @@ const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
                                        std::hypot(motion.x, motion.y));
       Window w;
       w.id = t.id;
+      w.track = static_cast<int>(i);
       w.side_px = t.side_px;
       w.pass = i < track_passes_.size() ? track_passes_[i] : Pass::kPlain;
       w.x0 = std::max(0, static_cast<int>(std::floor(cx - half)));
@@ -464,7 +516,7 @@ const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
                    window_cost < 0.5 * full_cost;
   if (all_found) {
     for (const Window& w : windows_) {
-      search_window(image, w);
+      if (search_window(image, w) == 0 && params_.code_tracking) match_code(image, w);
       stats_.roi_searches++;
       stats_.roi_area_px += static_cast<double>(w.x1 - w.x0) * (w.y1 - w.y0);
     }

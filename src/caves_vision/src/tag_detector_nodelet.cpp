@@ -101,6 +101,7 @@ DetectorParams read_params(ros::NodeHandle& pnh) {
   p.low_contrast_noise_sigmas = param(pnh, "low_contrast_noise_sigmas",
                                       p.low_contrast_noise_sigmas);
   p.low_contrast_frames = param(pnh, "low_contrast_frames", p.low_contrast_frames);
+  p.code_tracking = param(pnh, "code_tracking", p.code_tracking);
   return p;
 }
 

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "caves_vision/code_check.hpp"
 #include "caves_vision/contrast.hpp"
 
 namespace caves_vision {
@@ -53,6 +54,9 @@ struct DetectorParams {
   double low_contrast_scale_px = 24.0;     // full frames: radius of the local black and white
   double low_contrast_noise_sigmas = 4.0;  // contrast floor in smoothed-noise sigmas
   int low_contrast_frames = 8;  // a full frame still without a tag: the mean of this many frames
+  // A tracked tag no window pass found is looked for at its predicted place by its own code
+  // (code_check.hpp).
+  bool code_tracking = true;
 };
 
 // Returns an empty string if the parameters are valid, else what is wrong, naming the parameter.
@@ -103,6 +107,7 @@ struct FrameStats {
   bool pose_refused = false; // estimate_pose, but the camera is for another image size: no pose
   int low_contrast_searches = 0;  // regions searched again, normalised (the low-contrast stage)
   int averaged_frames = 0;        // frames in the mean searched (0: none)
+  int code_matches = 0;           // tracked tags found by their code (code_check.hpp)
 };
 
 // The smallest image side that can hold a tag36h11 with its white margin (10 cells of at least
@@ -149,16 +154,21 @@ class TagDetectorCore {
   std::vector<Detection> detections_;
   std::vector<Detection> tracks_;
   std::vector<Point> motion_;
-  // How a detection was found: plainly, by the low-contrast stage, or by it for a backlit tag.
-  enum class Pass { kPlain = 0, kContrast = 1, kBacklit = 2 };
+  // How a detection was found: plainly, by the low-contrast stage, by it for a backlit tag, or
+  // by its code at the predicted place.
+  enum class Pass { kPlain = 0, kContrast = 1, kBacklit = 2, kCode = 3 };
   struct Window {
-    int id, x0, y0, x1, y1;
+    int id, track, x0, y0, x1, y1;
     int nx0, ny0, nx1, ny1;    // the smaller window of the low-contrast passes
     double decimate, side_px;  // side_px: the tracked tag's
     Pass pass;                 // how it was found last frame
   };
   ContrastStage window_stage(const Window& window) const;
   int search_window(const GrayView& image, const Window& window);
+  // The window's tag by its code at the predicted corners; whether it was found.
+  bool match_code(const GrayView& image, const Window& window);
+  const CodeCheck& code_check(int id);
+  std::vector<std::pair<int, CodeCheck>> code_checks_;  // by id, made on first use
   Pass pass_ = Pass::kPlain;             // of the search under way
   std::vector<Pass> passes_, track_passes_;  // of detections_ and tracks_
   int search_average(const GrayView& image, ContrastStage stage);

@@ -64,6 +64,14 @@ def load_params(path: str) -> Dict[str, str]:
     return {str(k): _text(str(k), v) for k, v in tree.items() if k not in NODELET_ONLY}
 
 
+def stock(params: Mapping[str, str]) -> Dict[str, str]:
+    """``params`` at libapriltag's own settings: its contrast floor (min white-black 5), no
+    decision-margin floor, neither the low-contrast stage nor tracking by the code (the
+    window tracking stays, as the robots')."""
+    return dict(params, min_white_black_diff="5", min_decision_margin="0", low_contrast="false",
+                code_tracking="false")
+
+
 class Detector:
     """One TagDetectorCore (tracking state included); ConfigError if a parameter is refused."""
 

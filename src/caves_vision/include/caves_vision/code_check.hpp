@@ -1,0 +1,54 @@
+// A tracked tag that the window search missed, looked for at its predicted place by its own code
+// (docs/vision.md, "Murky water: tracking by the code").
+//
+// libapriltag decides each bit from a single sample and needs a quad first; in murky water the
+// tag's edges fade into the noise before its cells do. Where the tag was, each cell's grey is the
+// mean of 3x3 samples over its middle half, so the noise of a cell falls by 3 while its contrast
+// stays. The outer rings of the bitmap (the white margin and the black border, the same for every
+// id) give the local white and black, each a plane across the tag (the veil and the light vary
+// over it), and the scatter of those rings' cells about their planes is the noise of a cell mean,
+// measured where it matters (texture and compression included). A match needs
+//   contrast (white - black at the centre) >= min_sigmas x that noise, and
+//   the data cells thresholded half way between the planes differing from the id's code in at most
+//   max_hamming bits.
+// Random content meets the second test with probability (1 + 36) / 2^36 ~ 5e-10 for tag36h11 and
+// one bit corrected; the shifts tried (2 x 9) multiply that by 18.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+namespace caves_vision {
+
+struct CodeMatch {
+  bool found = false;
+  std::array<double, 8> corners{};  // a, b, c, d as x y pairs, pixel-centre coordinates
+  int hamming = 0;
+  double margin = 0.0;  // mean distance of the data cells from their threshold, grey levels
+  double noise = 0.0;   // scatter of the cell means about their planes, grey levels
+  double sigmas = 0.0;  // contrast in those sigmas
+};
+
+class CodeCheck {
+ public:
+  // bitmap: total x total cells, row-major, non-zero white (apriltag_to_image); the black
+  // square's corners lie `border` cells in from the bitmap's edge.
+  CodeCheck(std::vector<uint8_t> bitmap, int total, int border);
+
+  // The tag with its black square's corners near `corners` (a, b, c, d as x y pairs): the
+  // predicted place, or a shift of up to 7/16 of a cell (steps of 1/4, 1/8, 1/16) that fits the
+  // code with fewer bit errors or a margin larger by more than its own noise (noise / 6 over 36
+  // cells: twice that), so that a still tag's corners do not wander with the noise.
+  CodeMatch find(const uint8_t* data, int width, int height, int stride,
+                 const std::array<double, 8>& corners, int max_hamming, double min_sigmas) const;
+
+ private:
+  CodeMatch at(const uint8_t* data, int width, int height, int stride,
+               const std::array<double, 8>& corners, int max_hamming, double min_sigmas) const;
+
+  std::vector<uint8_t> bitmap_;
+  int total_, border_;
+};
+
+}  // namespace caves_vision
