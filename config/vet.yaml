@@ -1,12 +1,12 @@
 # CAVES Virtual Elastic Tether configuration, shared by both robots: each robot's master loads
 # the same file (it describes both mountings, which the start-up connectivity check needs).
 # Units: metres, seconds, radians. Frames: docs/frames.md. Every key is required and validated at
-# start-up (caves_control/config.py); an unknown key is an error.
+# start-up (caves_common/config.py); an unknown key is an error.
 
 camera:                 # both robots: 640x480 Raspberry Pi USB camera, pinhole model
   width: 640
   height: 480
-  fx: 533.0             # HFOV ~62 deg: the half-width at 1 m covers ~0.6 m (DESIGN.md, sec. 4)
+  fx: 533.0             # HFOV ~62 deg: the half-width at 1 m covers ~0.6 m (docs/parameters.md)
   fy: 533.0
   cx: 319.5
   cy: 239.5

@@ -15,7 +15,7 @@ catkin_package(INCLUDE_DIRS include LIBRARIES ${PROJECT_NAME}_fossen ${PROJECT_N
                DEPENDS OpenCV)
 
 # Fossen's model and RK4 (loaded by caves_sim.vehicles through ctypes). No fused multiply-add:
-# the same results on x86-64 and on aarch64, and the same as the arithmetic written in Python.
+# the same results on x86-64 and on aarch64.
 add_library(${PROJECT_NAME}_fossen SHARED src/fossen.cpp)
 target_include_directories(${PROJECT_NAME}_fossen PRIVATE include)
 target_compile_options(${PROJECT_NAME}_fossen PRIVATE -ffp-contract=off)

@@ -1,8 +1,8 @@
 // Fossen's model (eq:sys_dynamic): M nu_dot + C(nu) nu + D(nu) nu + g(eta) = tau, and RK4.
 //
-// The arithmetic is the reference of caves_sim/vehicles.py, term by term and in the order written
-// there; the library is built with -ffp-contract=off (no fused multiply-add), so a run's results
-// do not depend on the machine's instruction set.
+// The terms are those documented in caves_sim/vehicles.py; the library is built with
+// -ffp-contract=off (no fused multiply-add), so a run's results do not depend on the machine's
+// instruction set.
 #include "caves_sim/fossen.h"
 
 #include <cmath>

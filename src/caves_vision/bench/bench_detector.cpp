@@ -104,23 +104,24 @@ Result run(const std::string& sequence, const std::vector<cv::Mat>& frames,
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::cerr << "usage: bench_detector OUT.json [SHARED_DIR]\n";
+    std::cerr << "usage: bench_detector OUT.json [TEST_DIR]  (TEST_DIR/data/apriltag-upstream; "
+                 "default: tests)\n";
     return 2;
   }
-  const std::string shared = argc > 2 ? argv[2] : "../shared";
+  const std::string tests = argc > 2 ? argv[2] : "tests";
   const std::vector<cv::Mat> rendered = rendered_sequence(300);
   const std::vector<int> one_tag(rendered.size(), 1);
   std::vector<cv::Mat> photos;
   std::vector<int> photo_tags;
   for (const char* name : {"33369213973_9d9bb4cc96_c", "34085369442_304b6bafd9_c",
                            "34139872896_defdb2f8d9_c"}) {
-    cv::Mat photo = cv::imread(shared + "/data/apriltag-upstream/" + name + ".jpg",
+    cv::Mat photo = cv::imread(tests + "/data/apriltag-upstream/" + name + ".jpg",
                                cv::IMREAD_GRAYSCALE);
     if (photo.empty()) {
-      std::cerr << "bench_detector: cannot read the photographs under " << shared << "\n";
+      std::cerr << "bench_detector: cannot read the photographs under " << tests << "\n";
       return 1;
     }
-    std::ifstream reference(shared + "/data/apriltag-upstream/" + name + ".txt");
+    std::ifstream reference(tests + "/data/apriltag-upstream/" + name + ".txt");
     int tags = 0;
     for (std::string line; std::getline(reference, line);) tags += !line.empty();
     for (int i = 0; i < 30; ++i) {
