@@ -95,6 +95,15 @@ class RobotConfig:
         bluerov/camera_optical_frame."""
         return "%s/%s" % (self.namespace, name)
 
+    def check_namespace(self, namespace: str, where: str) -> None:
+        """ConfigError unless ``namespace`` (a node's, or a launch's) is this robot's: its
+        topics, frames and tag would be the other's or no one's. ``where``: what runs there."""
+        if namespace.strip("/") != self.namespace:
+            raise ConfigError("%s.namespace: %s %r but the configuration says %r (give the launch "
+                              "file that namespace: namespace:=, in sim.launch %s_namespace:=)"
+                              % (self.name, where, namespace.strip("/"), self.namespace,
+                                 self.name))
+
     def topic(self, name: str) -> str:
         """A topic of this robot's stack, e.g. topic("tether_state") = /bluerov/tether_state."""
         return "/%s/%s" % (self.namespace, name)

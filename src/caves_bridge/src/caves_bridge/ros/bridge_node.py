@@ -46,11 +46,7 @@ class BridgeNode:
                                          rospy.get_param("~autopilot", ""),
                                          rospy.get_param("~robot", ""))
             robot = parse_config(rospy.get_param("~vet")).robot(rospy.get_param("~robot", ""))
-            if rospy.get_namespace().strip("/") != robot.namespace:
-                raise ConfigError("%s.namespace: the bridge runs in %r but the configuration "
-                                  "says %r"
-                                  % (rospy.get_param("~robot"), rospy.get_namespace(),
-                                     robot.namespace))
+            robot.check_namespace(rospy.get_namespace(), "the bridge runs in")
         except ConfigError as error:
             rospy.logfatal("configuration refused: %s", error)
             sys.exit(1)

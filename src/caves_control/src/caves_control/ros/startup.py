@@ -15,11 +15,8 @@ def load_validated_config() -> VetConfig:
         if not rospy.has_param("~vet"):
             raise ConfigError("~vet: missing; load config/vet.yaml into the node's ~vet namespace")
         config = parse_config(rospy.get_param("~vet"))
-        robot = rospy.get_param("~robot", "")
-        namespace = config.robot(robot).namespace
-        if rospy.get_namespace().strip("/") != namespace:
-            raise ConfigError("%s.namespace: the node runs in %r but the configuration says %r"
-                              % (robot, rospy.get_namespace(), namespace))
+        config.robot(rospy.get_param("~robot", "")).check_namespace(rospy.get_namespace(),
+                                                                    "the node runs in")
         parameter_set = rospy.get_param("~parameter_set", "sim")
         check_connectivity(config, parameter_set)
     except ConfigError as error:
