@@ -100,7 +100,9 @@
       <arg name="fcu_url" value="udpin:127.0.0.1:$(arg auv_fcu_port)"/>
       <arg name="autopilot" value="$(arg auv_autopilot)"/>
       <arg name="config" value="$(arg vet_config)"/>
-      <arg name="surface_pressure_hpa" value="1013.25"/>   <!-- U starts under water -->
+      <!-- U starts under water: the simulated FCUs' surface, caves_bridge.depth.STANDARD_ATMOSPHERE_HPA
+           (tests/unit/test_bridge_logic.py holds the two equal) -->
+      <arg name="surface_pressure_hpa" value="1013.25"/>
     </include>
     <include file="$(dirname)/bridge.launch">
       <arg name="robot" value="asv"/>

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from caves_bridge import ned, px4
 from caves_bridge.bridge_config import parse_bridge_config
 from caves_bridge.command_gate import CommandGate
-from caves_bridge.depth import DepthFromPressure
+from caves_bridge.depth import STANDARD_ATMOSPHERE_HPA, DepthFromPressure
 from caves_bridge.fake_px4 import OffboardRules
 from caves_bridge.link_monitor import LinkMonitor
 from caves_common.frames import rotation_from_rpy
@@ -250,3 +250,13 @@ def test_a_forged_signature_never_moves_the_stream_timestamp():
              for m in receiver.parse_buffer(data) or ()]
     assert kinds == ["BAD_DATA", "HEARTBEAT", "HEARTBEAT"]
     assert receiver.signing.timestamp < 2 ** 40
+
+
+def test_the_simulator_tells_the_bridges_its_fcus_surface_pressure():
+    """sim.launch gives U's bridge the surface pressure of the simulated FCUs (U starts under
+    water, so the bridge cannot calibrate it): the one value, caves_bridge.depth's."""
+    import xml.etree.ElementTree as ElementTree
+    launch = ElementTree.parse(str(ROOT / "launch" / "sim.launch")).getroot()
+    values = [float(a.get("value")) for a in launch.iter("arg")
+              if a.get("name") == "surface_pressure_hpa" and a.get("value")]
+    assert values == [STANDARD_ATMOSPHERE_HPA]

@@ -10,11 +10,11 @@ from caves_analysis.figures import all_figures, field_overview, tether
 from caves_analysis.metrics import MetricParams, metrics_of
 from caves_analysis.pnp import reconstruct_auv, reconstruction_error
 from caves_analysis.run_data import RunData, Topics
-from caves_common.config import VetConfig, load_config
+from caves_common.config import BREAK_DISTANCE_M, VetConfig, load_config
 from caves_common.files import write_atomically
 
 
-def analysis_of(run: RunData, out: Path, config: VetConfig, break_m: float = 0.6,
+def analysis_of(run: RunData, out: Path, config: VetConfig, break_m: float = BREAK_DISTANCE_M,
                 title: str = "") -> Dict:
     """Metrics, the PnP reconstruction of U and the figures (written to ``out``) of one run."""
     metrics = metrics_of(run, MetricParams.of(config, break_m))
@@ -26,7 +26,8 @@ def analysis_of(run: RunData, out: Path, config: VetConfig, break_m: float = 0.6
     return metrics
 
 
-def analyze(bag: Path, out: Path, config_path: Path, break_m: float = 0.6, title: str = "") -> Dict:
+def analyze(bag: Path, out: Path, config_path: Path, break_m: float = BREAK_DISTANCE_M,
+            title: str = "") -> Dict:
     """A simulated run's bag; one whose analysed topics have stamps out of order (duplicated
     messages, a clock gone back: caves_analysis.pairing.order) is refused, no metrics written."""
     config = load_config(str(config_path))
@@ -41,7 +42,7 @@ def analyze(bag: Path, out: Path, config_path: Path, break_m: float = 0.6, title
 
 
 def analyze_field(bags, out: Path, config_path: Path, pose_topic: str,
-                  break_m: float = 0.6) -> Dict:
+                  break_m: float = BREAK_DISTANCE_M) -> Dict:
     """A run on the robots: PnP-estimated distance, line of sight, the mission (field_run)."""
     config = load_config(str(config_path))
     run = FieldRun.load(bags, Topics.of(config, pose_topic))

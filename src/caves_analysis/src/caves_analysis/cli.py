@@ -12,6 +12,7 @@ from typing import Dict
 
 from caves_analysis.analysis import analyze, analyze_field
 from caves_analysis.bagio import BagError
+from caves_common.config import BREAK_DISTANCE_M
 from caves_common.validation import ConfigError
 
 ROOT = Path(__file__).resolve().parents[4]
@@ -38,7 +39,7 @@ def parser() -> argparse.ArgumentParser:
     cli.add_argument("--out", type=Path, required=True)
     cli.add_argument("--config", type=Path, default=ROOT / "config" / "vet.yaml",
                      help="the VET configuration the run used (mountings, camera)")
-    cli.add_argument("--break-distance", type=float, default=0.6)
+    cli.add_argument("--break-distance", type=float, default=BREAK_DISTANCE_M)
     cli.add_argument("--robots", action="store_true",
                      help="the bags are one run on the robots (S's, and U's if given)")
     cli.add_argument("--pose-topic", default="",

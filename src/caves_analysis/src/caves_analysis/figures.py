@@ -14,7 +14,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from caves_analysis.run_data import RunData, intervals  # noqa: E402
-from caves_common.config import ROBOTS  # noqa: E402
+from caves_common.config import BREAK_DISTANCE_M, ROBOTS  # noqa: E402
 
 COLOURS = {"auv": "tab:blue", "asv": "tab:orange"}
 NAMES = {"auv": "U (BlueROV2)", "asv": "S (MallARD)"}
@@ -50,7 +50,7 @@ def trajectories(run: RunData, path: Path, title: str = "") -> Path:
     return _save(fig, path)
 
 
-def distance(run: RunData, path: Path, break_m: float = 0.6, title: str = "") -> Path:
+def distance(run: RunData, path: Path, break_m: float = BREAK_DISTANCE_M, title: str = "") -> Path:
     fig, ax = plt.subplots(figsize=(7, 3))
     _shade(ax, run.perturbation_interval())
     ax.plot(run.t, run.projected_distance, color="k", label="projected distance")
@@ -118,7 +118,7 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
-def all_figures(run: RunData, directory: Path, break_m: float = 0.6,
+def all_figures(run: RunData, directory: Path, break_m: float = BREAK_DISTANCE_M,
                 title: str = "") -> Dict[str, Path]:
     directory = Path(directory)
     prefix = "%s: " % title if title else ""
@@ -131,7 +131,8 @@ def all_figures(run: RunData, directory: Path, break_m: float = 0.6,
     }
 
 
-def field_overview(run, rec, distance_m, path: Path, break_m: float = 0.6, title: str = "") -> Path:
+def field_overview(run, rec, distance_m, path: Path, break_m: float = BREAK_DISTANCE_M,
+                   title: str = "") -> Path:
     """A run on the robots (field_run.FieldRun): S's SLAM path with U's PnP reconstruction, and
     their estimated projected distance while S saw U."""
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.5))

@@ -28,7 +28,7 @@ import numpy as np
 
 from caves_analysis.pairing import held_intervals, period
 from caves_analysis.run_data import RunData
-from caves_common.config import VetConfig
+from caves_common.config import BREAK_DISTANCE_M, VetConfig
 
 PRE_WINDOW_S = 2.0
 RECOVERY_TOLERANCE_M = 0.05
@@ -36,7 +36,7 @@ RECOVERY_TOLERANCE_M = 0.05
 
 @dataclass(frozen=True)
 class MetricParams:
-    break_distance_m: float = 0.6
+    break_distance_m: float = BREAK_DISTANCE_M
     lost_for_good_s: float = 5.0
     goal_radius_m: float = 0.1
     u_max: float = 0.1       # planar, m/s: the settling threshold's scale (config/vet.yaml's)

@@ -16,6 +16,7 @@ from caves_common.limits import (
 )
 
 G = 9.80665
+STANDARD_ATMOSPHERE_HPA = 1013.25   # ISO 2533 sea-level pressure: a surface that is not measured
 PA_PER_HPA = 100.0
 
 

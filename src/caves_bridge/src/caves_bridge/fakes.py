@@ -6,6 +6,7 @@ import signal
 import time
 from typing import Any, Dict, List, Type
 
+from caves_bridge.depth import STANDARD_ATMOSPHERE_HPA
 from caves_bridge.fake_ardurover import FakeArduRover
 from caves_bridge.fake_ardusub import FakeArduSub
 from caves_bridge.fake_fcu import STILL, Command, FakeFcu, MixerInput, Telemetry, Twist6
@@ -69,7 +70,7 @@ def main(argv=None) -> int:
                         help="default: asv for ardurover, auv otherwise")
     parser.add_argument("--system-id", type=int, default=1)
     parser.add_argument("--start-depth", type=float, default=0.0, help="world z at start (<= 0)")
-    parser.add_argument("--surface-hpa", type=float, default=1013.25)
+    parser.add_argument("--surface-hpa", type=float, default=STANDARD_ATMOSPHERE_HPA)
     parser.add_argument("--param", type=_param, action="append", default=[],
                         help="NAME=VALUE: a firmware parameter other than its default")
     parser.add_argument("--no-depth-sensor", action="store_true",

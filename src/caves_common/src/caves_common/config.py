@@ -25,11 +25,15 @@ AUV_AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 # read by the analysis)
 SIM_TRUTH_TOPIC = "/sim/%s/ground_truth"
 SIM_DISTURBANCE_TOPIC = "/sim/%s/disturbance"
+MAP_FRAME = "map"            # REP 105's world-fixed frame: S's SLAM map, the tank's world frame
 BASE_LINK = "base_link"
 CAMERA_FRAME = "camera_optical_frame"
 TAG_FRAME = "tag"
 
 ASV_AXES = ("x", "y", "yaw")
+# The projected U-S distance beyond which the formation counts as broken (docs/analysis.md): the
+# scenarios' default break_distance_m and the metrics'.
+BREAK_DISTANCE_M = 0.6
 
 
 @dataclass(frozen=True)

@@ -69,15 +69,16 @@ def claims(results: Dict[Tuple[str, str], Optional[dict]], campaign: Optional[Di
                     "max %.2f m, back to the pre-perturbation distance %s after the push"
                     % (vet["max_projected_distance_m"], "never" if recovered is None
                        else "%.1f s" % recovered)))
-        above = vet["max_projected_distance_m"] > vet["break_distance_m"]
-        out.append(("exp2: VET is back below 0.6 m within 5 s",
+        limit = vet["break_distance_m"]
+        above = vet["max_projected_distance_m"] > limit
+        out.append(("exp2: VET is back below %g m within 5 s" % limit,
                     vet["time_above_break_s"] <= 5.0 if above else None,
-                    "%.1f s above 0.6 m (max %.2f m)" % (vet["time_above_break_s"],
-                                                         vet["max_projected_distance_m"])
-                    if above else "never above 0.6 m (max %.2f m): this run cannot test it"
-                    % vet["max_projected_distance_m"]))
-        out.append(("exp2: the baseline breaks beyond 0.6 m", base["formation_broken"],
-                    "final %.2f m" % base["final_projected_distance_m"]))
+                    "%.1f s above %g m (max %.2f m)" % (vet["time_above_break_s"], limit,
+                                                        vet["max_projected_distance_m"])
+                    if above else "never above %g m (max %.2f m): this run cannot test it"
+                    % (limit, vet["max_projected_distance_m"])))
+        out.append(("exp2: the baseline breaks beyond %g m" % limit,
+                    base["formation_broken"], "final %.2f m" % base["final_projected_distance_m"]))
     side, base = get("exp2_sideways", "vet"), get("exp2_sideways", "baseline")
     if side and base:
         out.append(("ours: the exp2 push turned sideways (both views lost) is recovered within 8 s",

@@ -10,13 +10,11 @@ from caves_bridge.fakes import FAKES
 from caves_common.config import ROBOTS
 from caves_sim.world import World, state_of
 
-SURFACE_HPA = 1013.25   # the bridges are told this surface pressure (U starts under water)
-
 
 class SimulatedFcus:
     def __init__(self, urls: Mapping[str, str], autopilots: Mapping[str, str]) -> None:
         self.autopilots = dict(autopilots)
-        self.fakes = {r: FAKES[autopilots[r]](urls[r], r, system_id=1, surface_hpa=SURFACE_HPA)
+        self.fakes = {r: FAKES[autopilots[r]](urls[r], r, system_id=1)
                       for r in ROBOTS}
         self.inactive_frames = {r: 0 for r in ROBOTS}
 

@@ -8,8 +8,9 @@
                      | {x_below: x}, force: [fx, fy, fz] (N, world), duration (s)}],
     currents: [{robot, velocity: [vx, vy, vz]}]  (m/s, world),
     dropouts: [{camera: auv | asv, start, duration} | {camera, probability}]
-Optional: break_distance_m (0.6), description, water (a preset of config/sim.yaml by name, or a
-mapping with beam_attenuation_per_m and any of caves_sim.water.OPTIONAL; the sim's default).
+Optional: break_distance_m (caves_common.config.BREAK_DISTANCE_M), description, water (a
+preset of config/sim.yaml by name, or a mapping with beam_attenuation_per_m and any of
+caves_sim.water.OPTIONAL; the sim's default).
 The work a file can ask for is bounded (limits named in the error): duration at most
 MAX_DURATION_S, at most MAX_EVENTS perturbations, currents, dropouts or waypoints each, lawnmower
 lanes at least MIN_LANE_SPACING_M apart.
@@ -17,7 +18,7 @@ lanes at least MIN_LANE_SPACING_M apart.
 from dataclasses import dataclass
 from typing import Any, Sequence, Tuple, Union
 
-from caves_common.config import ROBOTS
+from caves_common.config import BREAK_DISTANCE_M, ROBOTS
 from caves_common.validation import ConfigError, brief, load_yaml, mapping, number, vector
 from caves_sim.water import Water, parse_water
 
@@ -74,7 +75,7 @@ class Scenario:
     perturbations: Tuple[Perturbation, ...]
     currents: Tuple[Current, ...]
     dropouts: Tuple[Dropout, ...]
-    break_distance_m: float = 0.6
+    break_distance_m: float = BREAK_DISTANCE_M
     description: str = ""
     water: Union[None, str, Water] = None   # None: config/sim.yaml's default (SimConfig.water)
 
@@ -195,7 +196,7 @@ def parse_scenario(tree: Any) -> Scenario:
         dropouts=tuple(_dropout(d, "dropouts[%d]" % i)
                        for i, d in enumerate(_list(tree, "dropouts"))),
         break_distance_m=number(tree, "break_distance_m", "", positive=True)
-        if "break_distance_m" in tree else 0.6,
+        if "break_distance_m" in tree else BREAK_DISTANCE_M,
         description=description,
         water=water,
     )

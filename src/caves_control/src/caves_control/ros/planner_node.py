@@ -11,6 +11,7 @@ import yaml
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
 
+from caves_common.config import MAP_FRAME
 from caves_common.frames import quaternion_from_rotation, rotation_from_rpy
 from caves_control.planner import mission_waypoints
 from caves_control.ros.startup import release_clock
@@ -38,7 +39,7 @@ def main() -> None:
         rospy.logfatal("mission_planner: mission refused: %s", error)
         sys.exit(1)
     path = Path()
-    path.header.stamp, path.header.frame_id = rospy.Time.now(), "map"
+    path.header.stamp, path.header.frame_id = rospy.Time.now(), MAP_FRAME
     for x, y, yaw in waypoints:
         p = PoseStamped()
         p.header = path.header

@@ -7,7 +7,7 @@ from geometry_msgs.msg import Point, Pose
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
-from caves_common.config import ROBOTS
+from caves_common.config import MAP_FRAME, ROBOTS
 from caves_common.frames import Pose as RigidPose
 from caves_common.frames import quaternion_from_rotation
 from caves_msgs.msg import TetherState
@@ -31,7 +31,7 @@ def _pose(p: RigidPose) -> Pose:
 
 def _marker(stamp, ident: int, kind: int, rgb: Sequence[float], alpha: float = 1.0) -> Marker:
     m = Marker()
-    m.header.stamp, m.header.frame_id = stamp, "map"
+    m.header.stamp, m.header.frame_id = stamp, MAP_FRAME
     m.ns, m.id, m.type, m.action = "caves_sim", ident, kind, Marker.ADD
     m.color = ColorRGBA(rgb[0], rgb[1], rgb[2], alpha)
     m.pose.orientation.w = 1.0

@@ -37,6 +37,7 @@ from visualization_msgs.msg import MarkerArray
 
 from caves_bridge.fakes import FAKES
 from caves_common.config import (
+    MAP_FRAME,
     ROBOTS,
     SIM_DISTURBANCE_TOPIC,
     SIM_TRUTH_TOPIC,
@@ -210,7 +211,7 @@ class PhysicsNode:
         ``record`` is false (before the run)."""
         send = self.emit if record else (lambda pub, msg, _stamp: pub.publish(msg))
         pose = PoseStampedType()
-        pose.header.stamp, pose.header.frame_id = stamp, "map"
+        pose.header.stamp, pose.header.frame_id = stamp, MAP_FRAME
         pose.pose.position.x, pose.pose.position.y = s.asv_pose[0], s.asv_pose[1]
         q = pose.pose.orientation
         q.x, q.y, q.z, q.w = _quaternion(0.0, 0.0, s.asv_pose[2])
@@ -236,7 +237,7 @@ class PhysicsNode:
         for r in ROBOTS:
             v = w.vehicle(r)
             odom = Odometry()
-            odom.header.stamp, odom.header.frame_id = stamp, "map"
+            odom.header.stamp, odom.header.frame_id = stamp, MAP_FRAME
             odom.child_frame_id = self.ns[r][1:] + "/base_link"
             p = odom.pose.pose.position
             p.x, p.y, p.z = v.eta[:3]
@@ -247,7 +248,7 @@ class PhysicsNode:
             t.angular.x, t.angular.y, t.angular.z = v.nu[3:]
             self.emit(self.truth_pub[r], odom, stamp)
             f = WrenchStamped()
-            f.header.stamp, f.header.frame_id = stamp, "map"
+            f.header.stamp, f.header.frame_id = stamp, MAP_FRAME
             f.wrench.force.x, f.wrench.force.y, f.wrench.force.z = w.external_force(r)
             self.emit(self.force_pub[r], f, stamp)
         if self.marker_pub.get_num_connections() > 0:   # rviz is watching
