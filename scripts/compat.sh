@@ -32,7 +32,7 @@ mkdir -p "$results"
 # the tests of caves_control and caves_bridge only (the others need rosbags, OpenCV or the build)
 tests=()
 for t in bridge_logic camera_files config connectivity controller planner pure_imports rate \
-         recovery subtask tag_geometry tether_end tether_law; do
+         recovery subtask tag_geometry tether_end tether_law tether_state; do
   tests+=("tests/unit/test_$t.py")
 done
 echo "== compat: $("$venv/bin/python" -c 'import sys, numpy, yaml; print("Python %d.%d.%d" % sys.version_info[:3], "numpy", numpy.__version__, "PyYAML", yaml.__version__)')"

@@ -8,7 +8,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 PURE = {"caves_common": ["angles", "validation", "config", "frames", "limits", "files",
-                         "actuation"],
+                         "actuation", "tether_state"],
         "caves_control": ["connectivity", "controller", "planner", "rate", "recovery", "subtask",
                           "tag_geometry", "tether", "tether_law"],
         "caves_bridge": ["ned", "px4", "depth", "command_gate", "link_monitor", "bridge_config",

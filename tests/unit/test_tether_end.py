@@ -4,8 +4,9 @@ import math
 import pytest
 
 from caves_common.frames import image_square as square
+from caves_common.tether_state import Zone
 from caves_control.tether import Detection, Mode, TetherEnd, body_tether_term, zone_of
-from caves_control.tether_law import TetherLaw, Zone
+from caves_control.tether_law import TetherLaw
 
 W, H = 640, 480
 

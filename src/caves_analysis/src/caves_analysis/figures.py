@@ -15,12 +15,13 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 from caves_analysis.run_data import RunData, intervals  # noqa: E402
 from caves_common.config import BREAK_DISTANCE_M, ROBOTS  # noqa: E402
+from caves_common.tether_state import Mode, Zone  # noqa: E402
 
 COLOURS = {"auv": "tab:blue", "asv": "tab:orange"}
 NAMES = {"auv": "U (BlueROV2)", "asv": "S (MallARD)"}
-ZONES = ("safe", "elastic", "danger", "lost")
-# caves_msgs/TetherState modes of the recovery, and how the tether figure marks them
-RECOVERY_PHASES = {4: ("predicting", "tab:cyan"), 5: ("searching", "tab:purple")}
+ZONES = tuple(z.name.lower() for z in Zone)
+# the modes of the recovery, and how the tether figure marks them
+RECOVERY_PHASES = {Mode.PREDICTING: "tab:cyan", Mode.SEARCHING: "tab:purple"}
 
 
 def _shade(ax, span: Optional[Sequence[float]], label: str = "perturbation") -> None:
@@ -75,12 +76,12 @@ def tether(run, path: Path, title: str = "") -> Path:
         for i, (a, b) in enumerate(intervals(s.t, ~s.los)):
             ax.axvspan(a, b, color="tab:red", alpha=0.2,
                        label="line of sight lost" if i == 0 else None)
-        for mode, (name, colour) in RECOVERY_PHASES.items():
+        for mode, colour in RECOVERY_PHASES.items():
             if s.mode is None:
                 break
             for i, (a, b) in enumerate(intervals(s.t, s.mode == mode)):
                 ax.axvspan(a, b, ymin=0.0, ymax=0.12, color=colour, alpha=0.8,
-                           label="recovery: %s" % name if i == 0 else None)
+                           label="recovery: %s" % mode.name.lower() if i == 0 else None)
         ax.step(s.t, s.zone, where="post", color=COLOURS[r])
         ax.set_yticks(range(len(ZONES)))
         ax.set_yticklabels(ZONES, fontsize=8)

@@ -14,6 +14,7 @@ import numpy as np
 
 from caves_common.config import AsvConfig, AuvConfig, VetConfig
 from caves_common.limits import MAX_ABOVE_SURFACE_M, MAX_DEPTH_M, MAX_POSITION_M
+from caves_common.tether_state import Zone
 from caves_control.recovery import Recovery
 from caves_control.subtask import DepthAttitudeHold, PathFollower, PathTracker, Pose2D
 from caves_control.tether import (
@@ -25,7 +26,7 @@ from caves_control.tether import (
     age_ok,
     arrival,
 )
-from caves_control.tether_law import IbvsLaw, TetherLaw, Zone
+from caves_control.tether_law import IbvsLaw, TetherLaw
 
 CONTROLLERS = ("vet", "baseline")
 

@@ -17,16 +17,16 @@ backwards resynchronises at once, and every age is judged in both directions (``
 import math
 from collections import Counter
 from dataclasses import dataclass
-from enum import IntEnum
 from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
 from caves_common.config import TetherTiming
+from caves_common.tether_state import Mode, Zone
 from caves_control.rate import StampedRate
 from caves_control.recovery import Recovery
 from caves_control.tag_geometry import Point, TagGeometry, tag_geometry
-from caves_control.tether_law import CameraCommand, TetherLaw, Zone
+from caves_control.tether_law import CameraCommand, TetherLaw
 
 # Tolerance for corners on the image border (sub-pixel refinement may land just outside).
 BORDER_TOLERANCE_PX = 1.0
@@ -37,16 +37,6 @@ MAX_FUTURE_S = 1.0
 # sides) differ by less than this (px) cannot be told apart: the array is refused as ambiguous.
 AMBIGUOUS_PX = 2.0
 ZERO6 = (0.0,) * 6
-
-
-class Mode(IntEnum):
-    """Values match caves_msgs/TetherState."""
-    TRACKING = 0
-    HOLDING = 1
-    RELEASED = 2
-    STALE = 3
-    PREDICTING = 4
-    SEARCHING = 5
 
 
 _PHASE_MODE = {Recovery.PREDICTING: Mode.PREDICTING, Recovery.SEARCHING: Mode.SEARCHING,

@@ -14,19 +14,11 @@ inside the image and the paper's gains are dimensionless (docs/tether_law.md).
 """
 import math
 from dataclasses import dataclass
-from enum import IntEnum
 from typing import Sequence, Tuple
 
 from caves_common.config import TetherGains
+from caves_common.tether_state import Zone
 from caves_control.tag_geometry import TagGeometry
-
-
-class Zone(IntEnum):
-    """Values match caves_msgs/TetherState."""
-    SAFE = 0
-    ELASTIC = 1
-    DANGER = 2
-    LOST = 3
 
 
 @dataclass(frozen=True)

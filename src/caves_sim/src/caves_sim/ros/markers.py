@@ -10,14 +10,14 @@ from visualization_msgs.msg import Marker, MarkerArray
 from caves_common.config import MAP_FRAME, ROBOTS
 from caves_common.frames import Pose as RigidPose
 from caves_common.frames import quaternion_from_rotation
+from caves_common.tether_state import Zone
 from caves_msgs.msg import TetherState
 from caves_sim.cameras import body_pose
 from caves_sim.sim_config import Tank
 
 ZONE_COLOURS = {TetherState.SAFE: (0.1, 0.8, 0.1), TetherState.ELASTIC: (1.0, 0.6, 0.0),
                 TetherState.DANGER: (0.9, 0.1, 0.1), TetherState.LOST: (0.5, 0.5, 0.5)}
-ZONE_NAMES = {TetherState.SAFE: "safe", TetherState.ELASTIC: "elastic",
-              TetherState.DANGER: "danger", TetherState.LOST: "lost"}
+ZONE_NAMES = {z.value: z.name.lower() for z in Zone}
 BODY = {"auv": ((0.46, 0.58, 0.25), (0.1, 0.3, 0.9)), "asv": ((0.9, 0.6, 0.2), (0.95, 0.8, 0.1))}
 
 
