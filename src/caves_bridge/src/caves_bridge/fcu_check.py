@@ -11,7 +11,7 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Dict, List, Optional, Sequence, Tuple
+from typing import Callable, Dict, List, Sequence, Tuple
 
 import yaml
 from pymavlink.dialects.v20 import common as mavlink
@@ -139,18 +139,32 @@ class Link:
         self.conn.mav.heartbeat_send(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0,
                                      mavlink.MAV_STATE_ACTIVE)
 
-    def param(self, name: str, autopilot: int, timeout_s: float) -> Optional[float]:
+    def params(self, names: Sequence[str], autopilot: int, timeout_s: float
+               ) -> Dict[str, float]:
+        """The values of those of ``names`` the FCU has, asked all at once (a firmware ignores a
+        name it does not know, so each missing one would otherwise cost the whole timeout):
+        up to 3 rounds, each re-asking the unanswered, a third of ``timeout_s`` each."""
+        values: Dict[str, float] = {}
         for _ in range(3):
-            self.conn.mav.param_request_read_send(self.target[0], self.target[1],
-                                                  name.encode(), -1)
-            msg = self.recv(["PARAM_VALUE"], time.monotonic() + timeout_s / 3,
-                            lambda m: _text(m.param_id) == name)
-            if msg is not None:
+            missing = [n for n in names if n not in values]
+            if not missing:
+                break
+            self.heartbeat()
+            for name in missing:
+                self.conn.mav.param_request_read_send(self.target[0], self.target[1],
+                                                      name.encode(), -1)
+            until = time.monotonic() + timeout_s / 3
+            while len(values) < len(names):
+                msg = self.recv(["PARAM_VALUE"], until, lambda m: _text(m.param_id) in missing)
+                if msg is None:
+                    break
                 if msg.param_type in INT_TYPES and autopilot == mavlink.MAV_AUTOPILOT_PX4:
                     # PX4 sends integers bytewise in the float (mavlink_parameters.cpp)
-                    return float(struct.unpack("<i", struct.pack("<f", msg.param_value))[0])
-                return float(msg.param_value)
-        return None
+                    values[_text(msg.param_id)] = float(
+                        struct.unpack("<i", struct.pack("<f", msg.param_value))[0])
+                else:
+                    values[_text(msg.param_id)] = float(msg.param_value)
+        return values
 
     def close(self) -> None:
         self.conn.close()
@@ -201,14 +215,12 @@ def run_checks(config: BridgeConfig, robot: str, timeout_s: float = 5.0,
             items.append(Item(False, "PX4 %s's uuv_att_control" % version_text(
                 version.flight_sw_version), "passes thrust x only (sway and heave dropped) "
                 "before the 2025 rewrite: update to PX4 1.16 or newer"))
-        for names, rule, fatal in checks(config, robot):
-            value, used = None, names[0]
-            for name in names:
-                link.heartbeat()
-                value = link.param(name, beat.autopilot, timeout_s)
-                if value is not None:
-                    used = name
-                    break
+        wanted = checks(config, robot)
+        values = link.params([n for names, _, _ in wanted for n in names], beat.autopilot,
+                             timeout_s)
+        for names, rule, fatal in wanted:
+            used = next((n for n in names if n in values), names[0])
+            value = values.get(used)
             if value is None:
                 items.append(Item(False, "/".join(names), "not answered: is this the %s "
                                   "firmware (autopilot:=%s)?" % (profile.name, profile.name)))
