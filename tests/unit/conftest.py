@@ -1,6 +1,5 @@
 """Shared fixtures: the shipped configuration, and detections made by projecting a real tag."""
 import copy
-import os
 import sys
 from pathlib import Path
 
@@ -76,5 +75,3 @@ def assert_refused(parse, tree, key: str, value, message: str) -> None:
         parse(tree)
     assert message in str(error.value)
 
-
-os.environ.setdefault("HYPOTHESIS_PROFILE", "ci")

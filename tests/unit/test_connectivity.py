@@ -37,7 +37,13 @@ def _commands(config, dx, dy, dyaw=0.0):
 
 @pytest.mark.parametrize("parameter_set", ["sim", "tank"])
 def test_shipped_config_is_connected(config, parameter_set):
-    check_connectivity(config, parameter_set)
+    """Every probe of the check pulls back towards the aligned pose on both robots; the check
+    that says so is the one that refuses a bad mounting (below)."""
+    assert check_connectivity(config, parameter_set) is None
+    for dx, dy in ((0.1, 0.0), (0.0, 0.1), (-0.1, 0.0), (0.0, -0.1)):
+        u_cmd, s_cmd = _commands(config, dx, dy)
+        assert u_cmd is not None and s_cmd is not None
+        assert np.dot(u_cmd[:2], (dx, dy)) > 0.0 > np.dot(s_cmd[:2], (dx, dy))
 
 
 def test_both_tethers_relax_at_the_aligned_pose(config):
