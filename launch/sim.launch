@@ -101,7 +101,7 @@
       <arg name="autopilot" value="$(arg auv_autopilot)"/>
       <arg name="config" value="$(arg vet_config)"/>
       <!-- U starts under water: the simulated FCUs' surface, caves_bridge.depth.STANDARD_ATMOSPHERE_HPA
-           (tests/unit/test_bridge_logic.py holds the two equal) -->
+           (tests/unit/caves_bridge/test_bridge_logic.py holds the two equal) -->
       <arg name="surface_pressure_hpa" value="1013.25"/>
     </include>
     <include file="$(dirname)/bridge.launch">

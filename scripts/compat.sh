@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# make compat: the unit tests of the packages that run on the robots (caves_control, caves_bridge)
+# make compat: the unit tests of the packages that run on the robots (caves_common, caves_control,
+# caves_bridge)
 # under Python 3.8 with ROS Noetic's numpy 1.17 and PyYAML 5.3 (requirements-noetic.txt), in
 # .venv-noetic. Needs a python3.8 (on PATH or pyenv's); without one it says so and fails, or with
 # --if-available (make test) says so and runs nothing (nothing is counted as passed).
@@ -29,12 +30,10 @@ if ! cmp -s requirements-noetic.txt "$stamp" 2>/dev/null; then
 fi
 results=build/test_results/pytest
 mkdir -p "$results"
-# the tests of caves_control and caves_bridge only (the others need rosbags, OpenCV or the build)
-tests=()
-for t in bridge_logic camera_files config connectivity controller planner pure_imports rate \
-         recovery subtask tag_geometry tether_end tether_law tether_state; do
-  tests+=("tests/unit/test_$t.py")
-done
+# the unit tests of the packages the robots run, caves_common, caves_control and caves_bridge
+# (the others need rosbags, OpenCV or the build), and the check that they import without ROS
+tests=(tests/unit/caves_common tests/unit/caves_control tests/unit/caves_bridge
+       tests/unit/workspace/test_pure_imports.py)
 echo "== compat: $("$venv/bin/python" -c 'import sys, numpy, yaml; print("Python %d.%d.%d" % sys.version_info[:3], "numpy", numpy.__version__, "PyYAML", yaml.__version__)')"
 PYTHONDONTWRITEBYTECODE=1 "$venv/bin/python" -m pytest -q -p no:cacheprovider \
   --junitxml="$results/compat.xml" "${tests[@]}"

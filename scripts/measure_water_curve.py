@@ -3,7 +3,8 @@
 (caves_sim.detection_curve) and prints it as config/sim.yaml's cameras.water_detection, the
 curve the geometric camera mode follows. Run after a change to the detector or the renderer:
     scripts/measure_water_curve.py > /tmp/curve.yaml   (then paste it into config/sim.yaml)
-tests/unit/test_detection_curve.py checks the shipped curve against a fresh measurement."""
+tests/unit/caves_sim/test_detection_curve.py checks the shipped curve against a fresh
+measurement."""
 import sys
 from pathlib import Path
 

@@ -1,5 +1,5 @@
 # bluerov's camera in ROS's calibration format (camera_calibration writes this file): replace it with
-# your calibration, and keep config/vet.yaml's camera block equal to it (tests/unit/test_camera_files.py).
+# your calibration, and keep config/vet.yaml's camera block equal to it (tests/unit/caves_common/test_camera_files.py).
 image_width: 640
 image_height: 480
 camera_name: bluerov_camera

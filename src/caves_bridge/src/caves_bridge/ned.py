@@ -22,7 +22,8 @@ def enu_ned(x: float, y: float, z: float) -> Vec3:
 
 def attitude_enu_ned(roll: float, pitch: float, yaw: float) -> Vec3:
     """Euler angles of R = Rz(yaw) Ry(pitch) Rx(roll): body FLU in ENU <-> body FRD in NED.
-    R_NED_FRD = P R_ENU_FLU F with P = enu_ned and F = flu_frd (tests/unit/test_bridge_logic.py)."""
+    R_NED_FRD = P R_ENU_FLU F with P = enu_ned and F = flu_frd
+    (tests/unit/caves_bridge/test_bridge_logic.py)."""
     return (roll, -pitch, wrap_angle(math.pi / 2.0 - yaw))
 
 

@@ -1,6 +1,6 @@
 """The zones and modes of caves_msgs/TetherState.msg, for the code that works without ROS
 messages (the law, the controller, the analysis): one definition, held equal to the message's
-constants by tests/unit/test_tether_state.py."""
+constants by tests/unit/caves_common/test_tether_state.py."""
 from enum import IntEnum
 
 

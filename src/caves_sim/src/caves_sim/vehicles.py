@@ -143,7 +143,7 @@ class Vehicle:
     """State (eta, nu) and its derivative; integrate() advances it with RK4.
 
     The arithmetic is src/fossen.cpp (the simulation's inner loop, 20 evaluations per camera
-    frame and vehicle); tests/unit/test_vehicles.py holds it to the matrix form above."""
+    frame and vehicle); tests/unit/caves_sim/test_vehicles.py holds it to the matrix form above."""
 
     def __init__(self, params: VehicleParams, eta: Sequence[float]) -> None:
         self.p = params

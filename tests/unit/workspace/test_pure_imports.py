@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 PURE = {"caves_common": ["angles", "validation", "config", "frames", "limits", "files",
                          "actuation", "tether_state"],
         "caves_control": ["connectivity", "controller", "planner", "rate", "recovery", "subtask",
