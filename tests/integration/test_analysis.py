@@ -66,7 +66,7 @@ def test_analyze_reports_a_missing_topic(tmp_path):
 
 def test_report_is_self_contained(exp2_bag, tmp_path):
     from caves_analysis.analysis import analyze as analyze_bag
-    from caves_analysis.report import write_report
+    from caves_experiments.report import write_report
     run_dir = tmp_path / "exp2_perturbation_vet"
     run_dir.mkdir()
     metrics = analyze_bag(exp2_bag, run_dir, ROOT / "config" / "vet.yaml")

@@ -47,7 +47,7 @@ def test_the_exp1_settling_claim_and_the_table():
 
 
 def test_a_run_with_gaps_is_flagged_in_the_table_and_the_report(tmp_path):
-    from caves_analysis.report import write_report
+    from caves_experiments.report import write_report
     holed = metrics(gaps=2, topics={"/sim/asv/ground_truth": {"missing_samples": 87},
                                     "/mallard/tether_state": {"missing_samples": 3}})
     results = {("exp1_nominal", "vet"): metrics(gaps=0, topics={}),

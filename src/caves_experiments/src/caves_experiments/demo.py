@@ -16,10 +16,10 @@ import time
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Tuple
 
-from caves_analysis.report import gaps_text, write_report
 from caves_common.validation import ConfigError
 from caves_control.controller import CONTROLLERS
 from caves_experiments.campaign import run_campaign, summary_lines
+from caves_experiments.report import gaps_text, write_report
 from caves_experiments.runner import ROOT, RunError, run, stopped_by, terminating_signals
 from caves_experiments.water_campaign import breaking_water, survival_by_water, water_plot
 from caves_experiments.water_campaign import summary_lines as water_lines
