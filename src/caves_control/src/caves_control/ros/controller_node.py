@@ -11,13 +11,8 @@ Parameters  ~robot (auv | asv), ~parameter_set (sim | tank), ~vet (config/vet.ya
             ~controller (vet | baseline), ~watchdog_rate_hz (10), ~tf_timeout_s (10),
             S: ~area ([x0, x1, y0, y1] or its YAML text: the planner's area, which the
             recovery's search keeps to; none: unbounded),
-            ~await_self_state_s (0: off). In the lockstep simulation the self-state of an image's
-            instant is published just before the image: with this > 0 the node waits up to that
-            long (wall) for it before answering, and S for its path before its first answer
-            (the latched path may reach it after the physics), and for its own clock to reach
-            the image's stamp (a starved /clock subscriber fell a second behind on a loaded
-            machine, and the images then looked stamped in the future), so that arrival order
-            never changes a run; and it runs no watchdog (see __init__).
+            ~await_self_state_s (0: off; > 0: the lockstep simulation's waits, at most this long
+            each, caves_control.ros.lockstep; and no watchdog, see __init__).
 """
 import gc
 import sys
@@ -42,6 +37,7 @@ from caves_control.controller import (
     ControlOutput,
     make_controller,
 )
+from caves_control.ros.lockstep import Lockstep
 from caves_control.ros.startup import load_validated_config
 from caves_control.tether import Detection, Mode, zone_of
 from caves_msgs.msg import Depth, TagDetectionArray, TetherState
@@ -107,11 +103,11 @@ class ControllerNode:
         rotation = _camera_rotation(robot, rospy.get_param("~tf_timeout_s", 10.0))
         self.controller = make_controller(config, robot_name, parameter_set, rotation, mode)
         self.lock = threading.Lock()
-        self.self_state = threading.Condition(self.lock)
-        inputs = ("depth", "imu") if robot_name == "auv" else ("pose",)
-        self.self_state_stamps = {name: -1.0 for name in inputs}
-        self.has_path = robot_name != "asv"   # S: set once a goal or path arrived
-        self.await_self_state = float(rospy.get_param("~await_self_state_s", 0.0))
+        wait_s = float(rospy.get_param("~await_self_state_s", 0.0))
+        self.lockstep: Optional[Lockstep] = None
+        if wait_s > 0.0:
+            self.lockstep = Lockstep(self.lock, ("depth", "imu") if robot_name == "auv"
+                                     else ("pose",), wait_s, needs_path=robot_name == "asv")
         self._reported = 0
         self._mode = Mode.TRACKING
         area = rospy.get_param("~area", None)
@@ -126,7 +122,7 @@ class ControllerNode:
         # In the lockstep the physics node waits for these two on every frame: published
         # synchronously (queue_size=None) they skip rospy's hand-over to a sender thread per
         # message. On a robot a queue keeps a slow remote subscriber from stalling the controller.
-        queue = None if self.await_self_state > 0.0 else 10
+        queue = None if self.lockstep else 10
         self.cmd_pub = rospy.Publisher("cmd_vel", Twist, queue_size=queue)
         self.state_pub = rospy.Publisher("tether_state", TetherState, queue_size=queue)
         self.frame_id = robot.frame(BASE_LINK)
@@ -157,7 +153,7 @@ class ControllerNode:
                            "(0, 1000], got %r", rate)
             sys.exit(1)
         self._watchdog: Optional[threading.Thread] = None
-        if self.await_self_state <= 0.0:
+        if not self.lockstep:
             self._watchdog = threading.Thread(target=self._watch, args=(1.0 / rate,),
                                               name="watchdog", daemon=True)
             self._watchdog.start()
@@ -166,28 +162,23 @@ class ControllerNode:
     def on_detections(self, msg: TagDetectionArray) -> None:
         detections = [Detection(d.id, [(p.x, p.y) for p in d.corners]) for d in msg.detections]
         stamp = msg.header.stamp.to_sec()
-        self._await_clock_in_lockstep(stamp)
+        if self.lockstep:
+            self.lockstep.await_clock(stamp, "an image")
         with self.lock:
-            if self.await_self_state > 0.0:
-                self.self_state.wait_for(
-                    lambda: min(self.self_state_stamps.values()) >= stamp and self.has_path,
-                    timeout=self.await_self_state)
-            out = self.controller.on_detections(msg.header.stamp.to_sec(), rospy.get_time(),
-                                                msg.image_width, msg.image_height, detections)
+            if self.lockstep:
+                self.lockstep.await_self_state(stamp)
+            out = self.controller.on_detections(stamp, rospy.get_time(), msg.image_width,
+                                                msg.image_height, detections)
             self.publish(out, msg.header.stamp)
 
-    def _await_clock_in_lockstep(self, stamp: float) -> None:
-        """Lockstep only: until the node's clock reaches an input's ``stamp`` (bounded, wall)."""
-        if self.await_self_state <= 0.0:
-            return
-        clock = rospy.rostime.get_rostime_cond()
-        deadline = time.monotonic() + self.await_self_state
-        with clock:
-            while rospy.get_time() < stamp and not rospy.is_shutdown():
-                left = deadline - time.monotonic()
-                if left <= 0.0:
-                    return
-                clock.wait(min(left, 0.1))
+    def _arriving(self, what: str, stamp: float) -> None:
+        if self.lockstep:
+            self.lockstep.await_clock(stamp, what)
+
+    def _arrived(self, name: str, stamp: float) -> None:
+        """Called with the lock held, after the controller has the sample."""
+        if self.lockstep:
+            self.lockstep.self_state_arrived(name, stamp)
 
     def _watch(self, period_s: float) -> None:
         """The watchdog's loop: every period (wall), the safe command if detections are stale.
@@ -206,20 +197,15 @@ class ControllerNode:
             if out is not None:
                 self.publish(out, rospy.Time.now())
 
-    def _self_state_arrived(self, name: str, stamp: float) -> None:
-        """Called with the lock held, after the controller has the sample."""
-        self.self_state_stamps[name] = max(self.self_state_stamps[name], stamp)
-        self.self_state.notify_all()
-
     def on_depth(self, msg: Depth) -> None:
-        self._await_clock_in_lockstep(msg.header.stamp.to_sec())
+        self._arriving("a depth", msg.header.stamp.to_sec())
         with self.lock:
             cast(AuvController, self.controller).on_depth(msg.header.stamp.to_sec(),
                                                           rospy.get_time(), msg.z)
-            self._self_state_arrived("depth", msg.header.stamp.to_sec())
+            self._arrived("depth", msg.header.stamp.to_sec())
 
     def on_imu(self, msg: Imu) -> None:
-        self._await_clock_in_lockstep(msg.header.stamp.to_sec())
+        self._arriving("an attitude", msg.header.stamp.to_sec())
         q = msg.orientation
         try:
             roll, pitch, yaw = rpy_from_rotation(rotation_from_quaternion(q.x, q.y, q.z, q.w))
@@ -228,10 +214,10 @@ class ControllerNode:
         with self.lock:
             cast(AuvController, self.controller).on_attitude(msg.header.stamp.to_sec(),
                                                              rospy.get_time(), roll, pitch, yaw)
-            self._self_state_arrived("imu", msg.header.stamp.to_sec())
+            self._arrived("imu", msg.header.stamp.to_sec())
 
     def on_pose(self, msg: PoseStamped) -> None:
-        self._await_clock_in_lockstep(msg.header.stamp.to_sec())
+        self._arriving("a pose", msg.header.stamp.to_sec())
         try:
             x, y, yaw = _pose2d(msg)
         except ValueError:
@@ -239,7 +225,7 @@ class ControllerNode:
         with self.lock:
             cast(AsvController, self.controller).on_pose(msg.header.stamp.to_sec(),
                                                          rospy.get_time(), x, y, yaw)
-            self._self_state_arrived("pose", msg.header.stamp.to_sec())
+            self._arrived("pose", msg.header.stamp.to_sec())
 
     def on_goal(self, msg: PoseStamped) -> None:
         self.on_path_poses([msg])
@@ -257,8 +243,8 @@ class ControllerNode:
         assert isinstance(self.controller, AsvController)
         with self.lock:
             self.controller.set_path(waypoints)
-            self.has_path = True
-            self.self_state.notify_all()
+            if self.lockstep:
+                self.lockstep.path_arrived()
 
     def _announce(self, mode: Mode) -> None:
         """Log the recovery's phases as they change (a warning when it gives up)."""
