@@ -12,7 +12,7 @@ from typing import Dict, Optional, Sequence, Tuple
 
 import numpy as np
 
-from caves_common.config import AsvConfig, AuvConfig, VetConfig
+from caves_common.config import AUV_AXES, AsvConfig, AuvConfig, VetConfig
 from caves_common.limits import MAX_ABOVE_SURFACE_M, MAX_DEPTH_M, MAX_POSITION_M
 from caves_common.tether_state import Zone
 from caves_control.recovery import Recovery
@@ -30,14 +30,13 @@ from caves_control.tether_law import IbvsLaw, TetherLaw
 
 CONTROLLERS = ("vet", "baseline")
 
-AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 Vector6 = Tuple[float, ...]
 
 
 def saturate(u: Sequence[float], u_max: Dict[str, float]) -> Vector6:
     """Final saturation of F: each axis clipped to its u_max; axes without a limit are zero."""
     out = []
-    for axis, value in zip(AXES, u):
+    for axis, value in zip(AUV_AXES, u):   # the body vector's axes, all six
         limit = u_max.get(axis, 0.0)
         out.append(max(-limit, min(limit, value)) if math.isfinite(value) else 0.0)
     return tuple(out)
