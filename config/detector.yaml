@@ -12,8 +12,8 @@ min_decision_margin: 15.0 # weaker detections are dropped (false positives sit w
 max_hamming: 1            # bits corrected, 0..3 (memory grows fast beyond 2)
 threads: 1                # libapriltag worker threads
 roi_tracking: true        # search windows around the last frame's tags first
-estimate_pose: false      # tag pose from camera_info and tag_size_m (ground truth of real runs)
-tag_size_m: 0.15          # edge of the black square
+estimate_pose: false      # tag pose from camera_info and config/vet.yaml's tag_size_m (the launch
+                          # sets ~tag_size_m from it): the ground truth of real runs
 # murky water (docs/vision.md, "Murky water"): a tracked window the plain search missed, and a
 # full frame without the whitelisted ids, are searched again smoothed and stretched between
 # their local black and white; a full frame still without a tag, in the mean of recent frames

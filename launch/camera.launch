@@ -38,6 +38,7 @@
       <arg name="id_whitelist_command"
            value="$(dirname)/../scripts/launch_value tag-whitelist $(arg vet_config) $(arg robot)"/>
       <arg name="config" value="$(arg detector_config)"/>
+      <arg name="vet_config" value="$(arg vet_config)"/>
       <arg name="respawn" value="$(arg respawn)"/>
     </include>
   </group>

@@ -15,6 +15,8 @@
   <arg name="decimate" default="2.0"/>
   <arg name="roi_tracking" default="true"/>
   <arg name="estimate_pose" default="false"/>
+  <arg name="vet_config" default="$(dirname)/../config/vet.yaml"
+       doc="with estimate_pose: the tags' size is this file's tag_size_m"/>
   <arg name="respawn" default="false" doc="restart if it dies (a loader reloads into a new manager)"/>
 
   <node if="$(eval start_manager and not standalone)" pkg="nodelet" type="nodelet"
@@ -31,6 +33,8 @@
     <param name="decimate" value="$(arg decimate)"/>
     <param name="roi_tracking" value="$(arg roi_tracking)"/>
     <param name="estimate_pose" value="$(arg estimate_pose)"/>
+    <param if="$(arg estimate_pose)" name="tag_size_m" type="double"
+           command="$(dirname)/../scripts/launch_value tag-size $(arg vet_config)"/>
     <remap from="image" to="$(arg image)"/>
     <remap from="camera_info" to="$(arg camera_info)"/>
   </node>
@@ -46,6 +50,8 @@
     <param name="decimate" value="$(arg decimate)"/>
     <param name="roi_tracking" value="$(arg roi_tracking)"/>
     <param name="estimate_pose" value="$(arg estimate_pose)"/>
+    <param if="$(arg estimate_pose)" name="tag_size_m" type="double"
+           command="$(dirname)/../scripts/launch_value tag-size $(arg vet_config)"/>
     <remap from="image" to="$(arg image)"/>
     <remap from="camera_info" to="$(arg camera_info)"/>
   </node>

@@ -64,6 +64,7 @@
       <arg name="image" value="camera/image_raw"/>
       <arg name="id_whitelist_command" value="$(arg value) tag-whitelist $(arg vet_config) auv"/>
       <arg name="config" value="$(arg detector_config)"/>
+      <arg name="vet_config" value="$(arg vet_config)"/>
     </include>
   </group>
 
@@ -82,6 +83,7 @@
       <arg name="image" value="camera/image_raw"/>
       <arg name="id_whitelist_command" value="$(arg value) tag-whitelist $(arg vet_config) asv"/>
       <arg name="config" value="$(arg detector_config)"/>
+      <arg name="vet_config" value="$(arg vet_config)"/>
     </include>
   </group>
   <group ns="$(arg asv_namespace)">

@@ -128,6 +128,26 @@ def test_the_detector_reports_the_tag_the_configuration_gives_the_other_robot(ro
             assert whitelist == [tree[other]["tag_id"]]
 
 
+def test_the_detectors_pose_takes_the_tag_size_from_the_configuration(tmp_path):
+    """One source for the tag's size: with estimate_pose the detector's ~tag_size_m is
+    vet.yaml's (none in detector.yaml)."""
+    import roslaunch.config
+    import yaml
+    tree = yaml.safe_load((ROOT / "config" / "vet.yaml").read_text())
+    tree["tag_size_m"] = 0.2
+    bigger = tmp_path / "bigger.yaml"
+    bigger.write_text(yaml.safe_dump(tree))
+    assert "tag_size_m" not in yaml.safe_load((ROOT / "config" / "detector.yaml").read_text())
+    path = str(ROOT / "launch" / "detector.launch")
+    for args, expected in ((["estimate_pose:=true"], load_config(str(ROOT / "config" /
+                                                                     "vet.yaml")).tag_size_m),
+                           (["estimate_pose:=true", "vet_config:=%s" % bigger], 0.2)):
+        params = roslaunch.config.load_config_default([(path, args)], None).params
+        assert params["/tag_detector/tag_size_m"].value == pytest.approx(expected)
+    params = roslaunch.config.load_config_default([(path, [])], None).params
+    assert "/tag_detector/tag_size_m" not in params   # no pose: not asked for
+
+
 @pytest.mark.parametrize("robot", sorted(ROBOTS))
 def test_a_refused_configuration_makes_roslaunch_exit_non_zero_naming_the_key(ros, robot, tmp_path):
     import yaml

@@ -45,7 +45,8 @@ struct DetectorParams {
   int roi_min_px = 48;                // smallest window side
   double roi_target_side_px = 24.0;   // ROI decimation keeps the tag at least this many px wide
   bool estimate_pose = false;         // needs set_camera()
-  double tag_size_m = 0.15;           // edge of the black square, for the pose
+  double tag_size_m = 0.0;            // edge of the black square, for the pose (config/vet.yaml's,
+                                      // set by the launch; 0: none given)
   // The low-contrast stage (contrast.hpp): a tracked window in which the plain search found
   // nothing, and a full frame unless it found every id of a non-empty whitelist, are searched
   // again smoothed and normalised to their local contrast.
