@@ -84,7 +84,7 @@ def test_the_claims_are_checked_literally():
 
 
 def test_campaign_summary_wilson_interval_and_its_claims():
-    from caves_experiments.campaign import summary, wilson
+    from caves_experiments.campaign_stats import summary, wilson
     low, high = wilson(40, 40)
     assert low == pytest.approx(0.9124, abs=1e-4) and high == 1.0
     low, high = wilson(20, 40)

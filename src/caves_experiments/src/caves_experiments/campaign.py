@@ -17,7 +17,6 @@ C++ core, in process; docs/simulation.md).
 """
 import argparse
 import csv
-import io
 import json
 import math
 import multiprocessing
@@ -35,7 +34,9 @@ import yaml
 from caves_analysis.metrics import MetricParams, metrics_of
 from caves_common.config import parse_config
 from caves_common.files import write_atomically
-from caves_common.validation import ConfigError, brief, load_yaml
+from caves_common.validation import ConfigError, load_yaml
+from caves_experiments.campaign_rows import FIELDS, FORCE_RANGE_N, LABELS, csv_text, resume
+from caves_experiments.campaign_stats import summary, summary_lines, survival_plot
 from caves_experiments.inprocess import run_data_of
 from caves_experiments.runner import (
     ROOT,
@@ -52,17 +53,10 @@ from caves_sim.scenario import load_scenario, parse_scenario
 from caves_sim.sim_config import load_sim_config
 from caves_vision.detector import load_params
 
-# label -> (controller, recovery on): VET as shipped, the paper's VET, the paper's baseline
-# a campaign's labels: (controller, recovery on)
-LABELS = {"vet": ("vet", True), "vet_paper": ("vet", False), "baseline": ("baseline", False)}
-COLOURS = {"vet": "tab:blue", "vet_paper": "tab:green", "baseline": "tab:red"}
 ENGINES = ("inprocess", "ros")
 VET_CONFIG = ROOT / "config" / "vet.yaml"
 SIM_CONFIG = ROOT / "config" / "sim.yaml"
 DETECTOR_CONFIG = ROOT / "config" / "detector.yaml"
-FORCE_RANGE_N = (5.0, 25.0)
-FIELDS = ("trial", "controller", "force_n", "direction_rad", "time_s", "dropout_s", "seed",
-          "formation_broken", "max_projected_distance_m", "recovery_time_s", "status")
 # Local workers: never more than the runs to do, nor than this many per core (a ros run is a
 # roscore and nine nodes; more at once only slows every one of them).
 JOBS_PER_CORE = 4
@@ -148,183 +142,6 @@ def _run_one(path: Union[Path, Dict], label: str, out: Path, engine: str = "inpr
         _running = False
 
 
-def survival_plot(rows: List[Dict], path: Path, bins: int = 4) -> Path:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    edges = np.linspace(*FORCE_RANGE_N, bins + 1)
-    fig, ax = plt.subplots(figsize=(6, 3.5))
-    for controller in LABELS:
-        colour = COLOURS[controller]
-        rates, centres, counts = [], [], []
-        for lo, hi in zip(edges[:-1], edges[1:]):
-            done = [r for r in rows if r["controller"] == controller and r["status"] == "ok"
-                    and lo <= r["force_n"] < hi + (1e-9 if hi == edges[-1] else 0.0)]
-            if done:
-                rates.append(np.mean([not r["formation_broken"] for r in done]))
-                centres.append((lo + hi) / 2)
-                counts.append(len(done))
-        ax.plot(centres, rates, "o-", color=colour, label={
-            "vet": "VET with recovery", "vet_paper": "VET, the paper's (recovery off)",
-            "baseline": "baseline (Yao et al.)"}[controller])
-        for x, y, n in zip(centres, rates, counts):
-            ax.annotate("n=%d" % n, (x, y), textcoords="offset points", xytext=(0, 6), fontsize=7,
-                        ha="center", color=colour)
-    ax.set_xlabel("perturbation force on U (N, for 2 s)")
-    ax.set_ylabel("formation survival rate")
-    ax.set_ylim(-0.05, 1.1)
-    ax.grid(True, alpha=0.3)
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
-
-
-def wilson(kept: int, n: int, z: float = 1.96) -> Tuple[float, float]:
-    """Wilson score interval of a proportion kept / n (95 % for z = 1.96)."""
-    if n == 0:
-        return (0.0, 1.0)
-    p = kept / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return (max(0.0, centre - half), min(1.0, centre + half))
-
-
-def summary(rows: List[Dict]) -> Dict[str, Dict]:
-    """Per controller: runs, kept, survival with its Wilson interval, recovery median and p90
-    (over the kept runs that had a perturbation to recover from)."""
-    out = {}
-    for controller in LABELS:
-        done = [r for r in rows if r["controller"] == controller and r["status"] == "ok"]
-        kept = [r for r in done if not r["formation_broken"]]
-        rec = [float(r["recovery_time_s"]) for r in kept if r["recovery_time_s"] not in (None, "")]
-        low, high = wilson(len(kept), len(done))
-        out[controller] = {
-            "runs": len(done), "kept": len(kept),
-            "survival": len(kept) / len(done) if done else None, "survival_ci95": [low, high],
-            "recovery_median_s": float(np.median(rec)) if rec else None,
-            "recovery_p90_s": float(np.percentile(rec, 90)) if rec else None}
-    return out
-
-
-def _seconds(value: Optional[float]) -> str:
-    return "-" if value is None else "%.1f s" % value
-
-
-def summary_lines(s: Dict[str, Dict]) -> List[str]:
-    lines = []
-    for controller, v in s.items():
-        lines.append("%-9s formation kept in %d of %d runs (%s, 95 %% CI %.0f-%.0f %%), recovery "
-                     "median %s, p90 %s" % (
-                         controller, v["kept"], v["runs"],
-                         "-" if v["survival"] is None else "%.0f %%" % (100 * v["survival"]),
-                         100 * v["survival_ci95"][0], 100 * v["survival_ci95"][1],
-                         _seconds(v["recovery_median_s"]), _seconds(v["recovery_p90_s"])))
-    return lines
-
-
-MANIFEST = "campaign.json"   # what a campaign directory holds: resumed only for the same one
-
-
-def _typed(row: Dict, where: str) -> Dict:
-    """A campaign.csv row read back with the types the runs gave it; a value that is not what a
-    run writes is a ConfigError naming the row and the column."""
-    def value(key: str, kind, optional: bool = False):
-        text = row[key]
-        if optional and text == "":
-            return None
-        try:
-            number = kind(text)
-        except (TypeError, ValueError):
-            number = None
-        if number is None or (kind is float and not math.isfinite(number)):
-            raise ConfigError("%s, column %s: %s is not a%s %s" % (
-                where, key, brief(text), "n" if kind is int else "",
-                "integer" if kind is int else "finite number"))
-        return number
-
-    out = dict(row)
-    if row["controller"] not in LABELS:
-        raise ConfigError("%s, column controller: %s is not one of %s"
-                          % (where, brief(row["controller"]), ", ".join(LABELS)))
-    for key in ("trial", "seed"):
-        out[key] = value(key, int)
-    for key in ("force_n", "direction_rad", "time_s", "dropout_s"):
-        out[key] = value(key, float)
-    if row["formation_broken"] not in ("True", "False"):
-        raise ConfigError("%s, column formation_broken: %s is not True or False"
-                          % (where, brief(row["formation_broken"])))
-    out["formation_broken"] = row["formation_broken"] == "True"
-    out["max_projected_distance_m"] = value("max_projected_distance_m", float)
-    out["recovery_time_s"] = value("recovery_time_s", float, optional=True)
-    return out
-
-
-def _resume(out: Path, manifest: Dict, trees: List[Dict]) -> List[Dict]:
-    """The finished runs of the same campaign already in ``out`` (none for a new directory); a
-    directory holding another campaign is refused rather than mixed, and so is a campaign.csv
-    that is not what the runs wrote (columns, values, controllers, a trial's seed, a run twice):
-    nothing is resumed from it, nor is it rewritten."""
-    path, csv_path = out / MANIFEST, out / "campaign.csv"
-    if path.exists():
-        try:
-            held = json.loads(path.read_text())
-        except (ValueError, UnicodeDecodeError) as error:
-            raise ConfigError("%s is not a campaign's manifest (%s): choose another --out, or "
-                              "remove it to start afresh" % (path, error)) from None
-        if held != manifest:
-            raise ConfigError("%s holds another campaign (scenario or seed differ): choose "
-                              "another --out" % out)
-        if csv_path.exists():
-            return _finished_rows(csv_path, trees)
-    out.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n")
-    return []
-
-
-def _finished_rows(csv_path: Path, trees: List[Dict]) -> List[Dict]:
-    """The rows of runs that finished (status ok) of the trials still asked for."""
-    fix = "; remove %s to run the campaign afresh" % csv_path
-    try:
-        return _read_rows(csv_path, trees, fix)
-    except (csv.Error, UnicodeDecodeError) as error:
-        raise ConfigError("%s is not a campaign's CSV: %s%s" % (csv_path, error, fix)) from None
-
-
-def _read_rows(csv_path: Path, trees: List[Dict], fix: str) -> List[Dict]:
-    with open(csv_path, newline="", encoding="utf-8") as stream:
-        reader = csv.DictReader(stream)
-        if tuple(reader.fieldnames or ()) != FIELDS:
-            raise ConfigError("%s: columns %s, expected %s%s" % (
-                csv_path, brief(reader.fieldnames), ", ".join(FIELDS), fix))
-        rows, seen = [], set()
-        for n, raw in enumerate(reader, start=2):
-            where = "%s line %d" % (csv_path, n)
-            if None in raw or None in raw.values():
-                raise ConfigError("%s: expected %d columns%s" % (where, len(FIELDS), fix))
-            if raw["status"] != "ok":
-                continue
-            try:
-                row = _typed(raw, where)
-            except ConfigError as error:
-                raise ConfigError("%s%s" % (error, fix)) from None
-            if not 0 <= row["trial"]:
-                raise ConfigError("%s, column trial: %d is negative%s" % (where, row["trial"], fix))
-            if row["trial"] >= len(trees):
-                continue                         # resumed with fewer trials: kept aside
-            if row["seed"] != trees[row["trial"]]["seed"]:
-                raise ConfigError("%s: trial %d has seed %d, this campaign's is %d%s" % (
-                    where, row["trial"], row["seed"], trees[row["trial"]]["seed"], fix))
-            key = (row["trial"], row["controller"])
-            if key in seen:
-                raise ConfigError("%s: trial %d %s is there twice%s" % (where, key[0], key[1],
-                                                                         fix))
-            seen.add(key)
-            rows.append(row)
-    return rows
-
-
 class _Pool:
     """Where runs go: a local process pool, or a Dask cluster's scheduler (in-process runs only:
     the scenario is sent as its tree, so workers need the same checkout, not the same disk)."""
@@ -402,7 +219,7 @@ def _locked_campaign(base: Dict, trials: int, jobs: int, out: Path, seed: int, e
                      cluster: Optional[str]) -> Tuple[List[Dict], Dict[str, Dict]]:
     """run_campaign() once it holds out/.lock (two campaigns on one directory would mix)."""
     trees = variants(base, trials, seed)
-    rows = _resume(out, {"scenario": base, "seed": seed}, trees)
+    rows = resume(out, {"scenario": base, "seed": seed}, trees)
     done: Set[Tuple[int, str]] = {(r["trial"], r["controller"]) for r in rows}
     if done:
         print("resuming: %d of %d runs already in %s" % (len(done), trials * len(LABELS),
@@ -459,15 +276,6 @@ def _locked_campaign(base: Dict, trials: int, jobs: int, out: Path, seed: int, e
     result = summary(rows)
     write_atomically(out / "summary.json", json.dumps(result, indent=2) + "\n")
     return rows, result
-
-
-def csv_text(rows: List[Dict]) -> str:
-    """campaign.csv's text: the header and the rows."""
-    stream = io.StringIO(newline="")
-    writer = csv.DictWriter(stream, fieldnames=FIELDS)
-    writer.writeheader()
-    writer.writerows(rows)
-    return stream.getvalue()
 
 
 def parser() -> argparse.ArgumentParser:

@@ -18,7 +18,8 @@ from typing import Any, Dict, List, Optional, Tuple
 
 from caves_common.validation import ConfigError
 from caves_control.controller import CONTROLLERS
-from caves_experiments.campaign import run_campaign, summary_lines
+from caves_experiments.campaign import run_campaign
+from caves_experiments.campaign_stats import summary_lines
 from caves_experiments.report import gaps_text, write_report
 from caves_experiments.runner import ROOT, RunError, run, stopped_by, terminating_signals
 from caves_experiments.water_campaign import breaking_water, survival_by_water, water_plot

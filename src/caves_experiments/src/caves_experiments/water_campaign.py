@@ -8,7 +8,8 @@ against c for VET with its recovery, the paper's VET and the baseline.
 from pathlib import Path
 from typing import Dict, List, Optional
 
-from caves_experiments.campaign import LABELS, SIM_CONFIG, run_campaign
+from caves_experiments.campaign import SIM_CONFIG, run_campaign
+from caves_experiments.campaign_rows import LABELS
 from caves_sim.sim_config import load_sim_config
 
 WATERS = ("tank", "clear_pond", "murky_pond", "very_murky")
