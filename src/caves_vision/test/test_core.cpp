@@ -229,6 +229,8 @@ TEST(Params, InvalidParametersAreRefusedNamingTheParameter) {
       {[](DetectorParams& p) { p.id_whitelist = {-2}; }, "id_whitelist"},
       {[](DetectorParams& p) { p.decode_sharpening = -0.1; }, "decode_sharpening"},
       {[](DetectorParams& p) { p.min_white_black_diff = 300; }, "min_white_black_diff"},
+      // no size given (config/vet.yaml's comes through the launch): no pose
+      {[](DetectorParams& p) { p.estimate_pose = true; }, "tag_size_m"},
   };
   for (const auto& [edit, name] : cases) {
     DetectorParams p;
@@ -297,6 +299,7 @@ TEST(Pose, NoneFromIntrinsicsOfAnotherImageSize) {
   caves_test::draw_tag(image, 4, caves_test::square(639.5, 359.5, 80.0));
   DetectorParams p = untracked();
   p.estimate_pose = true;
+  p.tag_size_m = 0.15;
   TagDetectorCore core(p);
   core.set_camera({fx, fx, 319.5, 239.5, 640, 480});
   const auto& ds = core.detect(caves_test::view(image));
