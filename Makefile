@@ -4,7 +4,7 @@ SHELL := /bin/bash
 .DEFAULT_GOAL := help
 VENV_STAMP := .venv/.installed-requirements
 
-.PHONY: help setup apt venv build test lint compat demo bench clean
+.PHONY: help setup apt venv build install test lint compat demo bench clean
 
 help:
 	@echo "make setup   install Debian packages, .venv and build the workspace"
@@ -13,7 +13,8 @@ help:
 	@echo "make lint    catkin_lint, ruff, mypy and cppcheck, all clean"
 	@echo "make compat  the robots' pure packages' unit tests under Python 3.8 (ROS Noetic's numpy 1.17)"
 	@echo "make bench   benchmarks (detector, simulation, PX4 bridge): printed, saved in out/bench/"
-	@echo "make clean   remove build/, devel/ and .venv/"
+	@echo "make install setup, then the install space in install/ (source install/setup.bash)"
+	@echo "make clean   remove build/, devel/, install/ and .venv/"
 
 setup: apt venv build
 
@@ -31,6 +32,15 @@ $(VENV_STAMP): requirements.txt
 build: venv
 	@scripts/build.sh
 
+# catkin_make install's equivalent: every package's install rules into install/ (the prefix
+# scripts/build.sh configures); DESTDIR=DIR puts it under DIR instead
+# (install/CATKIN_IGNORE: catkin and rospack must not take its share/ for source packages)
+install: build
+	@mkdir -p install && touch install/CATKIN_IGNORE
+	@cmake --build build --target install > build/install.log 2>&1 \
+	  || { tail -30 build/install.log; exit 1; }
+	@echo "install: ok ($${DESTDIR}$(CURDIR)/install; source its setup.bash)"
+
 lint: setup
 	@scripts/run_tests.sh lint
 
@@ -47,4 +57,4 @@ bench: setup
 	@scripts/bench.sh
 
 clean:
-	rm -rf build devel .venv .venv-noetic
+	rm -rf build devel install .venv .venv-noetic

@@ -12,7 +12,7 @@ run_lint() {
   echo "== catkin_lint"
   catkin_lint -W2 --strict src tests/caves_tests || status=1
   echo "== ruff (pyflakes, import order, 100 columns: ruff.toml)"
-  ruff check --quiet . scripts/launch_value src/*/nodes/* || status=1
+  ruff check --quiet . src/caves_bringup/scripts/launch_value src/*/nodes/* || status=1
   echo "== mypy (the Python packages' type hints: mypy.ini)"
   mypy --no-error-summary -p caves_common -p caves_control -p caves_sim -p caves_analysis -p caves_bridge \
     -p caves_experiments -p caves_vision || status=1

@@ -10,6 +10,7 @@
   <buildtool_depend>catkin</buildtool_depend>
   <exec_depend>rospy</exec_depend>
   <exec_depend>caves_msgs</exec_depend>
+  <exec_depend>caves_bringup</exec_depend>
   <exec_depend>caves_control</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>

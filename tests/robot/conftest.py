@@ -11,7 +11,7 @@ import sys
 import threading
 import time
 from pathlib import Path
-from typing import Callable, Dict, List, Optional
+from typing import Callable, Dict, List, Optional, Tuple
 
 import pytest
 
@@ -32,6 +32,35 @@ def await_true(condition: Callable[[], object], timeout_s: float, what: str):
         assert time.monotonic() < deadline, \
             "timed out after %.1f s waiting for %s" % (timeout_s, what)
         time.sleep(0.02)
+
+
+def write_tag_video(path: Path, tag_id: int, centre: Tuple[float, float], side: float) -> Path:
+    """An MJPG video of 30 frames, 640 x 480: one tag36h11 tag, still, drawn from libapriltag's
+    bitmap on a background that changes."""
+    import cv2
+    import numpy as np
+    sys.path.insert(0, str(ROOT / "src" / "caves_vision" / "python"))
+    from caves_common.frames import image_square
+    from caves_vision.tag_image import draw_tag
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), 30.0, (640, 480))
+    assert writer.isOpened()
+    for k in range(30):
+        frame = np.full((480, 640), 90 + k, np.uint8)
+        draw_tag(frame, tag_id, image_square(*centre, side))
+        writer.write(cv2.cvtColor(frame, cv2.COLOR_GRAY2BGR))
+    writer.release()
+    return path
+
+
+def node_pid(name: str) -> int:
+    """The pid of a running node, asked of the node itself through the master."""
+    from xmlrpc.client import ServerProxy
+
+    import rosgraph
+    uri = rosgraph.Master("/robot_tests").lookupNode(name)
+    code, _, pid = ServerProxy(uri).getPid("/robot_tests")
+    assert code == 1, "cannot ask %s for its pid" % name
+    return pid
 
 
 def free_udp_port() -> int:
@@ -159,16 +188,6 @@ class Rig:
                                                             msg.angular.z) = self._command
                 self.cmd_pub.publish(msg)
             time.sleep(0.05)
-
-    def node_pid(self, name: str) -> int:
-        """The pid of a node (roslaunch runs each node in its own process group)."""
-        from xmlrpc.client import ServerProxy
-
-        import rosgraph
-        uri = rosgraph.Master("/robot_tests").lookupNode(name)
-        code, _, pid = ServerProxy(uri).getPid("/robot_tests")
-        assert code == 1, "cannot ask %s for its pid" % name
-        return pid
 
     def call(self, service: str):
         import rospy

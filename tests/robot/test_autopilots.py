@@ -12,7 +12,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from caves_bridge import px4
 from caves_experiments.runner import _stop
 
-from conftest import ROOT, FakeRecord, await_true, free_udp_port
+from conftest import ROOT, FakeRecord, await_true, free_udp_port, node_pid
 
 FAKE = str(ROOT / "devel" / "lib" / "caves_bridge" / "fake_fcu")
 
@@ -44,7 +44,7 @@ def stream_rate(record, n=40):
 
 def frozen(rig):
     """The bridge stopped (SIGSTOP) for the block: its stream ends as if it had died."""
-    pid = rig.node_pid(rig.ns + "fcu_bridge")
+    pid = node_pid(rig.ns + "fcu_bridge")
     os.kill(pid, signal.SIGSTOP)
     return pid
 

@@ -12,7 +12,7 @@ from caves_bridge import px4
 from caves_common.frames import rotation_from_quaternion, rpy_from_rotation
 from caves_experiments.runner import _stop
 
-from conftest import ROOT, await_true, free_udp_port
+from conftest import ROOT, await_true, free_udp_port, node_pid
 
 MASK, BODY_NED = 1479, 8   # velocity + yaw rate; MAV_FRAME_BODY_NED
 
@@ -87,7 +87,7 @@ def test_offboard_handshake_arming_and_the_loss_of_the_stream(rig):
     await_true(lambda: rig.diagnostic()[3]["mode"] == "OFFBOARD"
                and rig.diagnostic()[3]["armed"] == "True", 5.0, "diagnostics: OFFBOARD, armed")
     # the bridge stops streaming (frozen): PX4 leaves OFFBOARD after 0.5 s
-    bridge = rig.node_pid("/bluerov/fcu_bridge")
+    bridge = node_pid("/bluerov/fcu_bridge")
     os.kill(bridge, signal.SIGSTOP)
     try:
         left = await_true(lambda: (lambda m: m if m["mode"] != "OFFBOARD" else None)(

@@ -2,32 +2,18 @@
 video file written here with a rendered tag36h11 tag: real capture (OpenCV), real libapriltag."""
 import subprocess
 
-import cv2
-import numpy as np
 import pytest
 
 from caves_experiments.runner import _stop
 
-from conftest import ROOT, await_true
+from conftest import ROOT, await_true, write_tag_video
 
 CENTRE, SIDE = (400.0, 200.0), 120.0
 
 
 @pytest.fixture
 def video(tmp_path):
-    import sys
-    sys.path.insert(0, str(ROOT / "src" / "caves_vision" / "python"))
-    from caves_common.frames import image_square as square
-    from caves_vision.tag_image import draw_tag
-    path = tmp_path / "tag0.avi"
-    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), 30.0, (640, 480))
-    assert writer.isOpened()
-    for k in range(30):
-        frame = np.full((480, 640), 90 + k, np.uint8)   # the background changes, the tag stays
-        draw_tag(frame, 0, square(*CENTRE, SIDE))
-        writer.write(cv2.cvtColor(frame, cv2.COLOR_GRAY2BGR))
-    writer.release()
-    return path
+    return write_tag_video(tmp_path / "tag0.avi", 0, CENTRE, SIDE)
 
 
 def launch_camera(env, tmp_path, device):

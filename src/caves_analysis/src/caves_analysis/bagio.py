@@ -1,5 +1,5 @@
 """Reading and writing CAVES bags with rosbags: the workspace's own message types are loaded
-from their .msg files (src/caves_msgs/msg) into a ROS 1 typestore, so no ROS install is needed.
+from their .msg files (caves_msgs/msg) into a ROS 1 typestore, so no ROS install is needed.
 """
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -10,7 +10,9 @@ import numpy as np
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
-MSG_DIR = Path(__file__).resolve().parents[3] / "caves_msgs" / "msg"
+from caves_common.paths import package_dir
+
+MSG_DIR = package_dir("caves_msgs") / "msg"
 
 
 class BagError(RuntimeError):

@@ -13,9 +13,8 @@ from typing import Dict
 from caves_analysis.analysis import analyze, analyze_field
 from caves_analysis.bagio import BagError
 from caves_common.config import BREAK_DISTANCE_M
+from caves_common.paths import config_file
 from caves_common.validation import ConfigError
-
-ROOT = Path(__file__).resolve().parents[4]
 
 
 def print_gaps(metrics: Dict) -> None:
@@ -37,7 +36,7 @@ def parser() -> argparse.ArgumentParser:
     cli = argparse.ArgumentParser(prog="caves analyze", description=__doc__.splitlines()[0])
     cli.add_argument("bags", nargs="+", type=Path)
     cli.add_argument("--out", type=Path, required=True)
-    cli.add_argument("--config", type=Path, default=ROOT / "config" / "vet.yaml",
+    cli.add_argument("--config", type=Path, default=config_file("vet.yaml"),
                      help="the VET configuration the run used (mountings, camera)")
     cli.add_argument("--break-distance", type=float, default=BREAK_DISTANCE_M)
     cli.add_argument("--robots", action="store_true",

@@ -22,9 +22,9 @@ from caves_bridge.bridge_config import BridgeConfig, parse_bridge_config
 from caves_bridge.depth import DepthFromPressure
 from caves_bridge.fake_fcu import version_text
 from caves_bridge.profiles import PROFILES
+from caves_common.paths import config_file
 from caves_common.validation import ConfigError
 
-ROOT = Path(__file__).resolve().parents[4]
 INT_TYPES = {mavlink.MAV_PARAM_TYPE_INT8, mavlink.MAV_PARAM_TYPE_INT16,
              mavlink.MAV_PARAM_TYPE_INT32, mavlink.MAV_PARAM_TYPE_UINT8,
              mavlink.MAV_PARAM_TYPE_UINT16, mavlink.MAV_PARAM_TYPE_UINT32}
@@ -276,7 +276,7 @@ def parser() -> argparse.ArgumentParser:
     cli.add_argument("url", help="the FCU link: /dev/ttyAMA0:921600, udpin:0.0.0.0:14540, ...")
     cli.add_argument("--autopilot", default="", help="the profile (default: bridge.yaml's)")
     cli.add_argument("--robot", choices=("auv", "asv"), default="auv")
-    cli.add_argument("--bridge-config", type=Path, default=ROOT / "config" / "bridge.yaml")
+    cli.add_argument("--bridge-config", type=Path, default=config_file("bridge.yaml"))
     cli.add_argument("--timeout", type=float, default=5.0, help="seconds to wait for each answer")
     return cli
 

@@ -34,12 +34,12 @@ import yaml
 from caves_analysis.metrics import MetricParams, metrics_of
 from caves_common.config import parse_config
 from caves_common.files import write_atomically
+from caves_common.paths import config_file
 from caves_common.validation import ConfigError, load_yaml
 from caves_experiments.campaign_rows import FIELDS, FORCE_RANGE_N, LABELS, csv_text, resume
 from caves_experiments.campaign_stats import summary, summary_lines, survival_plot
 from caves_experiments.inprocess import run_data_of
 from caves_experiments.runner import (
-    ROOT,
     RunError,
     Terminated,
     exclusive,
@@ -54,9 +54,9 @@ from caves_sim.sim_config import load_sim_config
 from caves_vision.detector import load_params
 
 ENGINES = ("inprocess", "ros")
-VET_CONFIG = ROOT / "config" / "vet.yaml"
-SIM_CONFIG = ROOT / "config" / "sim.yaml"
-DETECTOR_CONFIG = ROOT / "config" / "detector.yaml"
+VET_CONFIG = config_file("vet.yaml")
+SIM_CONFIG = config_file("sim.yaml")
+DETECTOR_CONFIG = config_file("detector.yaml")
 # Local workers: never more than the runs to do, nor than this many per core (a ros run is a
 # roscore and nine nodes; more at once only slows every one of them).
 JOBS_PER_CORE = 4

@@ -16,6 +16,7 @@ import time
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Tuple
 
+from caves_common.paths import config_file
 from caves_common.validation import ConfigError
 from caves_control.controller import CONTROLLERS
 from caves_experiments.campaign import run_campaign
@@ -216,7 +217,7 @@ def demo(args: argparse.Namespace) -> int:
     cases = [(s, c) for s in SCENARIOS for c in CONTROLLERS] + \
         [(s, c) for c in AUTOPILOTS for s in ("exp1_nominal", "exp2_perturbation")] + \
         [("exp2_perturbation", MURKY), ("exp3_lawnmower", MURKY)]
-    durations = {s: load_scenario(str(ROOT / "config" / "scenarios" / (s + ".yaml"))).duration
+    durations = {s: load_scenario(str(config_file("scenarios", s + ".yaml"))).duration
                  for s in SCENARIOS}
     total_sim = sum(durations[s] for s, _ in cases)
     results: Dict[Tuple[str, str], Optional[dict]] = {}
@@ -231,7 +232,7 @@ def demo(args: argparse.Namespace) -> int:
         directory = args.out / directory_name(s, c)
         controller, fcu, _, camera_mode, water = RUNS[c]
         try:
-            metrics = run(ROOT / "config" / "scenarios" / (s + ".yaml"), controller, directory,
+            metrics = run(config_file("scenarios", s + ".yaml"), controller, directory,
                           camera_mode, figures_title="%s, %s" % (s, c), fcu=fcu, water=water,
                           autopilots=AUTOPILOTS.get(c))
             results[s, c] = metrics
@@ -243,7 +244,7 @@ def demo(args: argparse.Namespace) -> int:
           flush=True)
     campaign_dir = args.out / "campaign"
     try:
-        _, campaign = run_campaign(ROOT / "config" / "scenarios" / (CAMPAIGN["scenario"] + ".yaml"),
+        _, campaign = run_campaign(config_file("scenarios", CAMPAIGN["scenario"] + ".yaml"),
                                    CAMPAIGN["trials"], 2, campaign_dir, CAMPAIGN["seed"])
         print("\n".join(summary_lines(campaign)))
     except ConfigError as error:
@@ -253,7 +254,7 @@ def demo(args: argparse.Namespace) -> int:
     waters, water_png = None, args.out / "campaign_water" / "survival_water.png"
     try:
         waters = survival_by_water(
-            ROOT / "config" / "scenarios" / (CAMPAIGN["scenario"] + ".yaml"), CAMPAIGN["trials"],
+            config_file("scenarios", CAMPAIGN["scenario"] + ".yaml"), CAMPAIGN["trials"],
             2, args.out / "campaign_water", CAMPAIGN["seed"],
             known={"tank": campaign} if campaign else None)
         water_plot(waters, water_png)
@@ -266,7 +267,7 @@ def demo(args: argparse.Namespace) -> int:
     (args.out / "summary.md").write_text(text)
     (args.out / "summary.json").write_text(json.dumps(
         {"%s/%s" % k: v for k, v in results.items()}, indent=2) + "\n")
-    scenarios = {s: load_scenario(str(ROOT / "config" / "scenarios" / (s + ".yaml"))).description
+    scenarios = {s: load_scenario(str(config_file("scenarios", s + ".yaml"))).description
                  for s in SCENARIOS}
     report = write_report(args.report, scenarios,
                           {k: (args.out / directory_name(*k), v) for k, v in results.items()},

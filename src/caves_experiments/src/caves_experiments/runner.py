@@ -33,13 +33,14 @@ from caves_analysis.pairing import check_frames
 from caves_analysis.run_data import RunData, Topics
 from caves_common.config import ROBOTS, VetConfig, load_config
 from caves_common.files import write_atomically
+from caves_common.paths import config_file, launch_file
 from caves_common.validation import ConfigError
 from caves_control.controller import CONTROLLERS
 from caves_sim.scenario import Scenario, load_scenario
 from caves_sim.sim_config import load_sim_config
 from caves_sim.world import check_in_tank
 
-ROOT = Path(__file__).resolve().parents[4]
+ROOT = Path(__file__).resolve().parents[4]   # the workspace: out/ for the demo
 
 
 class RunError(RuntimeError):
@@ -233,7 +234,7 @@ def simulate(env: Dict[str, str], master: rosgraph.Master, logs: Path, args: Seq
     launch = None
     try:
         with open(logs / "launch.log", "w") as log:
-            command = ["roslaunch", str(ROOT / "launch" / "sim.launch")] + list(args)
+            command = ["roslaunch", str(launch_file("sim.launch"))] + list(args)
             launch = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=env,
                                       start_new_session=True)
         try:
@@ -261,7 +262,7 @@ def verify_frames(run_data: RunData, topics: Topics, bag: Path, frames: int, rat
 
 def run(scenario_path: Path, controller: str, out: Path, camera_mode: str = "",
         real_time: bool = False, figures_title: Optional[str] = None, fcu: str = "ros",
-        vet_config: Path = ROOT / "config" / "vet.yaml", water: str = "",
+        vet_config: Path = config_file("vet.yaml"), water: str = "",
         autopilots: Optional[Dict[str, str]] = None) -> Dict:
     """One scenario run; metrics.json from its bag. With ``figures_title`` the bag's full analysis
     (figures and PnP reconstruction, caves_analysis.analysis) comes with it, from the same reading.
@@ -269,7 +270,7 @@ def run(scenario_path: Path, controller: str, out: Path, camera_mode: str = "",
     of the ``autopilots`` profiles ({robot: profile}; px4_velocity for a robot not given).
     ``water``: a preset of config/sim.yaml instead of the scenario's."""
     scenario = load_scenario(str(scenario_path))   # refuses a bad file before anything starts
-    sim = load_sim_config(str(ROOT / "config" / "sim.yaml"))
+    sim = load_sim_config(str(config_file("sim.yaml")))
     check_in_tank(scenario, sim)
     chosen = sim.water(water or scenario.water)
     config = load_config(str(vet_config))
@@ -358,7 +359,7 @@ def parser() -> argparse.ArgumentParser:
                            ("asv", ("px4_velocity", "ardurover"))):
         cli.add_argument("--%s-autopilot" % robot, choices=choices, default="px4_velocity",
                          help="with --fcu mavlink: the %s's autopilot profile" % robot)
-    cli.add_argument("--config", type=Path, default=ROOT / "config" / "vet.yaml",
+    cli.add_argument("--config", type=Path, default=config_file("vet.yaml"),
                      help="the VET configuration (e.g. with recovery.enabled: false)")
     return cli
 

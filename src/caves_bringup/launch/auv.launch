@@ -1,7 +1,7 @@
 <!-- U's (BlueROV2's) whole onboard stack, on its Raspberry Pi: camera and detector (one nodelet
      manager), VET controller and mountings, PX4 bridge (depth and IMU come from it), and a bag of
      what the analysis needs. Bring-up and checks: docs/robots.md.
-     roslaunch launch/auv.launch fcu_url:=/dev/ttyAMA0:921600 parameter_set:=tank -->
+     roslaunch caves_bringup auv.launch fcu_url:=/dev/ttyAMA0:921600 parameter_set:=tank -->
 <launch>
   <arg name="namespace" default="bluerov"
        doc="U's namespace: auv.namespace of vet_config (roslaunch refuses any other)"/>

@@ -1,7 +1,7 @@
 <!-- S's (MallARD's) whole onboard stack, on its Raspberry Pi: camera and detector (one nodelet
      manager), VET controller and mountings, mission planner, the SLAM pose as S's self-state, PX4
      bridge, and a bag of what the analysis needs. Bring-up and checks: docs/robots.md.
-     roslaunch launch/asv.launch fcu_url:=/dev/ttyAMA0:921600 pose_topic:=/slam/pose -->
+     roslaunch caves_bringup asv.launch fcu_url:=/dev/ttyAMA0:921600 pose_topic:=/slam/pose -->
 <launch>
   <arg name="namespace" default="mallard"
        doc="S's namespace: asv.namespace of vet_config (roslaunch refuses any other)"/>
@@ -33,7 +33,7 @@
     <arg name="controller" value="$(arg controller)"/>
     <arg name="config" value="$(arg vet_config)"/>
     <arg name="pose_topic" value="$(arg pose_topic)"/>
-    <arg name="area_command" value="$(dirname)/../scripts/launch_value mission-area $(arg mission)"/>
+    <arg name="area_command" value="$(find caves_bringup)/launch_value mission-area $(arg mission)"/>
   </include>
   <group ns="$(arg namespace)">
     <node pkg="caves_control" type="mission_planner" name="mission_planner" required="true"

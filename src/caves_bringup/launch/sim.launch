@@ -1,6 +1,6 @@
 <!-- The closed-loop simulation: the physics node (the world, /clock, both cameras) and both
      robots' stacks, each in its namespace and blind to the other's topics.
-     roslaunch launch/sim.launch scenario:=$PWD/config/scenarios/exp2_perturbation.yaml controller:=vet
+     roslaunch caves_bringup sim.launch scenario:=$PWD/config/scenarios/exp2_perturbation.yaml controller:=vet
      (add real_time:=true rviz:=true to watch it; camera_mode:=render for the camera images;
      fcu:=mavlink to fly both robots through their PX4 bridges and fake PX4s, in real time)
      `./caves run` starts the same headless on its own master and records the bag. -->
@@ -26,7 +26,7 @@
   <arg name="vet_config" default="$(dirname)/../config/vet.yaml"/>
   <arg name="sim_config" default="$(dirname)/../config/sim.yaml"/>
   <arg name="detector_config" default="$(dirname)/../config/detector.yaml"/>
-  <arg name="value" default="$(dirname)/../scripts/launch_value"/>
+  <arg name="value" default="$(find caves_bringup)/launch_value"/>
   <arg name="auv_namespace" default="bluerov" doc="auv.namespace of vet_config (checked)"/>
   <arg name="asv_namespace" default="mallard" doc="asv.namespace of vet_config (checked)"/>
 

@@ -8,5 +8,5 @@
   <arg name="namespace" doc="where the launch puts the robot"/>
   <arg name="config" doc="VET configuration file"/>
   <param name="$(arg namespace)/checked_config"
-         command="$(dirname)/../scripts/launch_value check-vet $(arg config) $(arg robot) $(arg namespace)"/>
+         command="$(find caves_bringup)/launch_value check-vet $(arg config) $(arg robot) $(arg namespace)"/>
 </launch>

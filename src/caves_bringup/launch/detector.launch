@@ -1,5 +1,5 @@
 <!-- The tag detector in a nodelet manager (the camera driver can share it), or standalone.
-     roslaunch launch/detector.launch image:=camera/image_raw id_whitelist:="[0]" -->
+     roslaunch caves_bringup detector.launch image:=camera/image_raw id_whitelist:="[0]" -->
 <launch>
   <arg name="manager" default="vision_manager" doc="nodelet manager to load into"/>
   <arg name="start_manager" default="true" doc="start the manager here"/>
@@ -34,7 +34,7 @@
     <param name="roi_tracking" value="$(arg roi_tracking)"/>
     <param name="estimate_pose" value="$(arg estimate_pose)"/>
     <param if="$(arg estimate_pose)" name="tag_size_m" type="double"
-           command="$(dirname)/../scripts/launch_value tag-size $(arg vet_config)"/>
+           command="$(find caves_bringup)/launch_value tag-size $(arg vet_config)"/>
     <remap from="image" to="$(arg image)"/>
     <remap from="camera_info" to="$(arg camera_info)"/>
   </node>
@@ -51,7 +51,7 @@
     <param name="roi_tracking" value="$(arg roi_tracking)"/>
     <param name="estimate_pose" value="$(arg estimate_pose)"/>
     <param if="$(arg estimate_pose)" name="tag_size_m" type="double"
-           command="$(dirname)/../scripts/launch_value tag-size $(arg vet_config)"/>
+           command="$(find caves_bringup)/launch_value tag-size $(arg vet_config)"/>
     <remap from="image" to="$(arg image)"/>
     <remap from="camera_info" to="$(arg camera_info)"/>
   </node>

@@ -1,5 +1,5 @@
 <!-- One robot's VET controller and its camera/tag mountings, in the robot's namespace.
-     roslaunch launch/controller.launch robot:=auv namespace:=bluerov parameter_set:=tank -->
+     roslaunch caves_bringup controller.launch robot:=auv namespace:=bluerov parameter_set:=tank -->
 <launch>
   <arg name="robot" doc="auv (U, BlueROV2) or asv (S, MallARD)"/>
   <arg name="namespace" doc="the robot's namespace, as the configuration gives it (checked)"/>

@@ -1,5 +1,5 @@
 <!-- One robot's bridge to its autopilot (caves_bridge/fcu_bridge), in the robot's namespace.
-     roslaunch launch/bridge.launch robot:=auv namespace:=bluerov fcu_url:=/dev/ttyAMA0:921600 autopilot:=ardusub -->
+     roslaunch caves_bringup bridge.launch robot:=auv namespace:=bluerov fcu_url:=/dev/ttyAMA0:921600 autopilot:=ardusub -->
 <launch>
   <arg name="robot" doc="auv (U, BlueROV2) or asv (S, MallARD)"/>
   <arg name="fcu_url" doc="udpin:HOST:PORT, udpout:HOST:PORT, tcp:HOST:PORT or /dev/tty...[:BAUD]"/>

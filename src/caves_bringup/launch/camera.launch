@@ -1,5 +1,5 @@
 <!-- One robot's camera and tag detector in one nodelet manager: frames pass as shared pointers.
-     roslaunch launch/camera.launch robot:=auv namespace:=bluerov device:=/dev/video0 -->
+     roslaunch caves_bringup camera.launch robot:=auv namespace:=bluerov device:=/dev/video0 -->
 <launch>
   <arg name="robot" doc="auv (U, BlueROV2) or asv (S, MallARD)"/>
   <arg name="namespace" doc="the robot's namespace, as vet_config gives it (checked)"/>
@@ -36,7 +36,7 @@
       <arg name="start_manager" value="false"/>
       <arg name="image" value="camera/image_raw"/>
       <arg name="id_whitelist_command"
-           value="$(dirname)/../scripts/launch_value tag-whitelist $(arg vet_config) $(arg robot)"/>
+           value="$(find caves_bringup)/launch_value tag-whitelist $(arg vet_config) $(arg robot)"/>
       <arg name="config" value="$(arg detector_config)"/>
       <arg name="vet_config" value="$(arg vet_config)"/>
       <arg name="respawn" value="$(arg respawn)"/>
