@@ -88,15 +88,6 @@ def test_exp2_sideways_both_views_lost_vet_recovers_the_baseline_breaks(runs):
     assert base["formation_broken"]
 
 
-def test_exp2_mirrored_push_recovers_within_5_s(tmp_path):
-    mirrored = tmp_path / "exp2_mirrored.yaml"
-    mirrored.write_text((SCENARIOS / "exp2_perturbation.yaml").read_text().replace(
-        "force: [-15.0, 0.0, 0.0]", "force: [15.0, 0.0, 0.0]"))
-    m = caves_run(tmp_path / "run", mirrored, "vet")
-    assert m["perturbation_start_s"] is not None and not m["formation_broken"]
-    assert m["recovery_time_s"] is not None and m["recovery_time_s"] <= 5.0
-
-
 def test_exp3_vet_completes_the_lawnmower_within_0_2_m(runs):
     _, m = runs["exp3_lawnmower", "vet"]
     assert m["mission_completed"] and m["max_projected_distance_m"] < 0.2
@@ -173,25 +164,21 @@ def assert_equal_to_the_in_process_loop(bag: Path, scenario: str) -> None:
     assert np.allclose(np.array(trace.asv)[:, :3], asv, rtol=0.0, atol=1e-9)
 
 
-def test_deterministic_for_a_seed_and_equal_to_the_in_process_loop(runs, tmp_path):
-    first, _ = runs["exp2_perturbation", "vet"]
-    caves_run(tmp_path, "exp2_perturbation", "vet")
-    a_auv, a_asv = final_positions(first / "run.bag")
-    b_auv, b_asv = final_positions(tmp_path / "run.bag")
-    assert np.array_equal(a_auv, b_auv) and np.array_equal(a_asv, b_asv)
-    assert_equal_to_the_in_process_loop(first / "run.bag", "exp2_perturbation")
-
-
 def test_a_run_on_a_fully_loaded_machine_is_the_same_run(runs, tmp_path):
-    """Busy processes hold every core while the lockstep runs: the bag is complete (./caves run
-    checked it), the trace is the in-process loop's, the metrics those of the idle run."""
+    """exp2 again while busy processes hold every core: the bag is complete (./caves run checked
+    it), the ground truth is the idle run's bit for bit (deterministic for a seed) and the
+    in-process loop's, the metrics are the idle run's. (exp2's mirrored push and the campaigns'
+    variants are judged in process on the strength of this equality: tests/unit/
+    caves_experiments/test_inprocess_runs.py.)"""
     busy = busy_processes()
     try:
         loaded = caves_run(tmp_path, "exp2_perturbation", "vet")
     finally:
         stop_busy(busy)
-    assert_equal_to_the_in_process_loop(tmp_path / "run.bag", "exp2_perturbation")
-    _, idle = runs["exp2_perturbation", "vet"]
+    first, idle = runs["exp2_perturbation", "vet"]
+    for a, b in zip(final_positions(first / "run.bag"), final_positions(tmp_path / "run.bag")):
+        assert np.array_equal(a, b)
+    assert_equal_to_the_in_process_loop(first / "run.bag", "exp2_perturbation")
     timing = {"wall_time_s", "real_time_factor", "run_wall_time_s"}
     assert {k: v for k, v in loaded.items() if k not in timing} == \
         {k: v for k, v in idle.items() if k not in timing}
