@@ -9,6 +9,7 @@ tank:                         # the paper's tank, 4.88 x 3.66 x 2.66 m; world z 
   y: [-0.9, 3.98]             # 4.88 m
   depth: 2.66
   wall_margin: 0.25           # robot centres stay this far from walls and floor
+  water_density_kg_m3: 1000.0 # the tank's fresh water: the vehicles' buoyancy rho g V
 
 auv:                          # BlueROV2 Heavy, von Benzon et al. 2022, Table A1
   mass: 13.5

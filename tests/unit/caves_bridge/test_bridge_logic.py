@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from caves_bridge import ned, px4
 from caves_bridge.bridge_config import parse_bridge_config
 from caves_bridge.command_gate import CommandGate
-from caves_bridge.depth import STANDARD_ATMOSPHERE_HPA, DepthFromPressure
+from caves_bridge.depth import POND_WATER_DENSITY, STANDARD_ATMOSPHERE_HPA, DepthFromPressure
 from caves_bridge.fake_px4 import OffboardRules
 from caves_bridge.link_monitor import LinkMonitor
 from caves_common.frames import rotation_from_rpy
@@ -250,6 +250,15 @@ def test_a_forged_signature_never_moves_the_stream_timestamp():
              for m in receiver.parse_buffer(data) or ()]
     assert kinds == ["BAD_DATA", "HEARTBEAT", "HEARTBEAT"]
     assert receiver.signing.timestamp < 2 ** 40
+
+
+def test_the_fake_autopilots_water_is_the_bridges():
+    """The fakes' pressure sensors are in config/bridge.yaml's water: its depth reads back."""
+    from caves_bridge.bridge_config import parse_bridge_config
+    from caves_common.validation import load_yaml
+    config = parse_bridge_config(load_yaml(str(ROOT / "config" / "bridge.yaml"), "bridge"),
+                                 "udpin:0.0.0.0:14540")
+    assert config.water_density_kg_m3 == POND_WATER_DENSITY
 
 
 def test_the_simulator_tells_the_bridges_its_fcus_surface_pressure():

@@ -3,7 +3,8 @@
     z = -(p - p_surface) * 100 / (rho * g)        [p in hPa, z in m, up positive: z < 0 under water]
 
 p_surface is given, or the mean of the first samples after start (the robot must then be at the
-surface, sensor just under it). rho: 997 kg/m^3 fresh water (1025 sea water), g = 9.80665 m/s^2.
+surface, sensor just under it). rho: the water's density (config/bridge.yaml), g: standard
+gravity (caves_common.physics).
 """
 from typing import List, Optional
 
@@ -14,9 +15,13 @@ from caves_common.limits import (
     MIN_PRESSURE_HPA,
     within,
 )
+from caves_common.physics import STANDARD_GRAVITY as G
 
-G = 9.80665
 STANDARD_ATMOSPHERE_HPA = 1013.25   # ISO 2533 sea-level pressure: a surface that is not measured
+# kg/m^3, fresh water at 25 C (a pond; sea water 1025): config/bridge.yaml's water_density_kg_m3,
+# and the water the fake autopilots' pressure sensors are in, so that the bridge reads their
+# depth back exactly (a test holds the two equal)
+POND_WATER_DENSITY = 997.0
 PA_PER_HPA = 100.0
 
 

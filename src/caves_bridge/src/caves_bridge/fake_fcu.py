@@ -15,7 +15,7 @@ from typing import IO, Callable, Dict, Optional, Tuple, Union
 from pymavlink.dialects.v20 import common as mavlink
 
 from caves_bridge import ardupilot, ned, px4
-from caves_bridge.depth import STANDARD_ATMOSPHERE_HPA, DepthFromPressure
+from caves_bridge.depth import POND_WATER_DENSITY, STANDARD_ATMOSPHERE_HPA, DepthFromPressure
 from caves_common.actuation import MixerInput, VehicleState
 
 Twist6 = Tuple[float, float, float, float, float, float]
@@ -49,7 +49,8 @@ class FakeFcu:
     INT_PARAMS: frozenset = frozenset()      # parameter names of integer type
 
     def __init__(self, url: str, vehicle: str = "auv", system_id: int = 1,
-                 surface_hpa: float = STANDARD_ATMOSPHERE_HPA, water_density: float = 997.0,
+                 surface_hpa: float = STANDARD_ATMOSPHERE_HPA,
+                 water_density: float = POND_WATER_DENSITY,
                  attitude_rate_hz: float = 10.0, pressure_rate_hz: float = 1.0,
                  record: Optional[IO[str]] = None, clock: Callable[[], float] = time.monotonic,
                  signing_key: Optional[bytes] = None,

@@ -17,6 +17,7 @@ class Tank:
     y: Tuple[float, float]
     depth: float
     wall_margin: float
+    water_density_kg_m3: float   # the tank's water: the vehicles' buoyancy
 
 
 @dataclass(frozen=True)
@@ -172,7 +173,7 @@ def _render(node: Any) -> RenderParams:
 def parse_sim_config(tree: Any) -> SimConfig:
     tree = mapping(tree, "", ("step_s", "camera_rate_hz", "tank", "auv", "asv", "sensors",
                               "cameras", "water"))
-    tank = mapping(tree["tank"], "tank", ("x", "y", "depth", "wall_margin"))
+    tank = mapping(tree["tank"], "tank", ("x", "y", "depth", "wall_margin", "water_density_kg_m3"))
     sensors = mapping(tree["sensors"], "sensors",
                       ("depth_noise_m", "attitude_noise_rad", "pose_noise_m", "pose_noise_rad"))
     cams = mapping(tree["cameras"], "cameras",
@@ -184,7 +185,8 @@ def parse_sim_config(tree: Any) -> SimConfig:
         camera_rate_hz=number(tree, "camera_rate_hz", "", positive=True),
         tank=Tank(_interval(tank, "x", "tank"), _interval(tank, "y", "tank"),
                   number(tank, "depth", "tank", positive=True),
-                  number(tank, "wall_margin", "tank", 0.0)),
+                  number(tank, "wall_margin", "tank", 0.0),
+                  number(tank, "water_density_kg_m3", "tank", positive=True)),
         auv=_vehicle(tree["auv"], "auv", AUV_DOF),
         asv=_vehicle(tree["asv"], "asv", ASV_DOF),
         sensors=SensorNoise(*(number(sensors, k, "sensors", 0.0) for k in

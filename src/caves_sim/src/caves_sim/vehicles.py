@@ -20,9 +20,7 @@ from typing import List, Sequence, Tuple
 import numpy as np
 
 from caves_common.native import load_library
-
-GRAVITY = 9.81
-WATER_DENSITY = 1000.0
+from caves_common.physics import STANDARD_GRAVITY
 
 Vec = List[float]
 
@@ -145,7 +143,8 @@ class Vehicle:
     The arithmetic is src/fossen.cpp (the simulation's inner loop, 20 evaluations per camera
     frame and vehicle); tests/unit/caves_sim/test_vehicles.py holds it to the matrix form above."""
 
-    def __init__(self, params: VehicleParams, eta: Sequence[float]) -> None:
+    def __init__(self, params: VehicleParams, eta: Sequence[float], water_density: float) -> None:
+        """water_density: kg/m^3 of the water it floats in (its buoyancy rho g V)."""
         self.p = params
         self.eta: Vec = [float(v) for v in eta]
         self.nu: Vec = [0.0] * 6
@@ -154,8 +153,8 @@ class Vehicle:
         self._params = _FossenParams(
             params.mass, (ctypes.c_double * 3)(*params.inertia), d6(*params.added_mass),
             d6(*params.linear_damping), d6(*params.quadratic_damping),
-            d6(*[a + b for a, b in zip(rb, params.added_mass)]), params.mass * GRAVITY,
-            WATER_DENSITY * GRAVITY * params.volume,
+            d6(*[a + b for a, b in zip(rb, params.added_mass)]), params.mass * STANDARD_GRAVITY,
+            water_density * STANDARD_GRAVITY * params.volume,
             (ctypes.c_double * 3)(*params.buoyancy_centre), (ctypes.c_int * 6)(*params.dof))
         self._ref = ctypes.pointer(self._params)
         self._state = (ctypes.c_double * 12)()

@@ -74,9 +74,10 @@ class World:
     def __post_init__(self) -> None:
         check_in_tank(self.scenario, self.config)
         s = self.scenario
-        self.auv = Vehicle(self.config.auv, s.auv_initial)
+        self.auv = Vehicle(self.config.auv, s.auv_initial, self.config.tank.water_density_kg_m3)
         x, y, yaw = s.asv_initial
-        self.asv = Vehicle(self.config.asv, (x, y, 0.0, 0.0, 0.0, yaw))
+        self.asv = Vehicle(self.config.asv, (x, y, 0.0, 0.0, 0.0, yaw),
+                           self.config.tank.water_density_kg_m3)
         self.rng = np.random.default_rng(s.seed)
         self.perturbations = [ActivePerturbation(p) for p in s.perturbations]
         self.thrust = {"auv": (0.0,) * 6, "asv": (0.0,) * 6}
