@@ -12,6 +12,7 @@
   <exec_depend>caves_msgs</exec_depend>
   <exec_depend>caves_bringup</exec_depend>
   <exec_depend>caves_control</exec_depend>
+  <exec_depend>caves_sim</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>rosgraph</exec_depend>

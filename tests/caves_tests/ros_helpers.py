@@ -7,7 +7,8 @@ from typing import Callable, List, Optional, Sequence, Tuple
 import rospy
 from geometry_msgs.msg import Twist
 
-from caves_msgs.msg import ImagePoint, TagDetection, TagDetectionArray
+from caves_msgs.msg import TagDetectionArray
+from caves_sim.ros import messages
 
 Point = Tuple[float, float]
 
@@ -75,16 +76,7 @@ def await_controller(publishers: Sequence[rospy.Publisher], states: Collector,
 
 def detection_array(stamp: rospy.Time, tags: Sequence[Tuple[int, Sequence[Point]]],
                     width: int = 640, height: int = 480) -> TagDetectionArray:
-    msg = TagDetectionArray()
-    msg.header.stamp = stamp
-    msg.header.frame_id = "camera_optical_frame"
-    msg.image_width, msg.image_height = width, height
-    for tag_id, corners in tags:
-        d = TagDetection()
-        d.id = tag_id
-        d.corners = [ImagePoint(x, y) for x, y in corners]
-        msg.detections.append(d)
-    return msg
+    return messages.detections(stamp, "camera_optical_frame", width, height, tags)
 
 
 def finite_twist(t: Twist) -> bool:

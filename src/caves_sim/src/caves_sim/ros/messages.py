@@ -63,12 +63,12 @@ def force(stamp: rospy.Time, value: Sequence[float]) -> WrenchStamped:
     return msg
 
 
-def detections(stamp: rospy.Time, frame_id: str, camera: PinholeCamera,
+def detections(stamp: rospy.Time, frame_id: str, width: int, height: int,
                seen: Sequence[Tuple[int, Sequence[Tuple[float, float]]]]) -> TagDetectionArray:
-    """The geometric camera's detections: (tag id, corners a, b, c, d) each."""
+    """A camera's detections in an image of width x height: (tag id, corners a, b, c, d) each."""
     msg = TagDetectionArray()
     msg.header.stamp, msg.header.frame_id = stamp, frame_id
-    msg.image_width, msg.image_height = camera.width, camera.height
+    msg.image_width, msg.image_height = width, height
     for tag_id, corners in seen:
         d = TagDetection()
         d.id = tag_id

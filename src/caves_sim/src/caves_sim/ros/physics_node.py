@@ -188,8 +188,9 @@ class PhysicsNode:
         for r in ROBOTS:
             seen, frame_id = frame.cameras[r], self.camera_frame[r]
             if self.mode == "geometric":
+                camera = self.vet.camera
                 self.emit(self.camera_pub[r], messages.detections(
-                    stamp, frame_id, self.vet.camera, seen.detections), stamp)
+                    stamp, frame_id, camera.width, camera.height, seen.detections), stamp)
             else:
                 pixels = self.renderers[r].render(seen.view, seen.dropped)
                 self.info_pub[r].publish(messages.camera_info(stamp, frame_id, self.vet.camera))
