@@ -201,6 +201,14 @@ def _stop(process: Optional[subprocess.Popen], grace_s: float = 10.0) -> None:
                 pass
 
 
+def _rosout_registered(master: rosgraph.Master) -> bool:
+    try:
+        master.lookupNode("/rosout")
+        return True
+    except (OSError, rosgraph.MasterException):
+        return False
+
+
 @contextmanager
 def ros_master(logs: Path, extra_env: Optional[Dict[str, str]] = None
                ) -> Iterator[Tuple[Dict[str, str], rosgraph.Master]]:
@@ -217,7 +225,9 @@ def ros_master(logs: Path, extra_env: Optional[Dict[str, str]] = None
                                        stderr=subprocess.STDOUT, env=env, start_new_session=True)
         master = rosgraph.Master("/caves_run", master_uri=uri)
         deadline = time.monotonic() + 30.0
-        while not master.is_online():
+        # up once its rosout node is registered: a roscore can bring the master online and then
+        # exit (e.g. on a package found twice), and a node would wait for it for ever
+        while not _rosout_registered(master):
             if roscore.poll() is not None or time.monotonic() > deadline:
                 raise RunError("roscore did not start on port %d (log: %s)"
                                % (port, logs / "roscore.log"))
