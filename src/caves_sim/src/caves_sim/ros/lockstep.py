@@ -5,11 +5,12 @@ The controller side is caves_control.ros.lockstep."""
 import math
 import threading
 import time
-from typing import Callable, Dict, Sequence, Tuple
+from typing import Callable, Dict, Tuple
 
 import rospy
 from geometry_msgs.msg import Twist
 
+from caves_common.config import ROBOTS, VetConfig
 from caves_msgs.msg import TetherState
 
 BodyCommand = Tuple[float, ...]   # u on the body axes (caves_common.config.AUV_AXES)
@@ -18,19 +19,18 @@ WAIT_SLICE_S = 0.1
 
 
 class Answers:
-    def __init__(self, robots: Sequence[str], record: Callable[[str, object], None],
-                 topics: Dict[str, Dict[str, str]]) -> None:
-        """``record(topic, msg)`` keeps what came in for the bag; ``topics[robot]`` names each
-        robot's cmd_vel and tether_state."""
-        self._robots, self._record, self._topics = list(robots), record, topics
+    def __init__(self, vet: VetConfig, record: Callable[[str, object], None]) -> None:
+        """``record(topic, msg)`` keeps what came in for the bag."""
+        self._record = record
+        self._topic = {r: vet.robot(r).topic for r in ROBOTS}
         self._cond = threading.Condition()
         self._states: Dict[str, TetherState] = {}
-        self._commands: Dict[str, BodyCommand] = {r: (0.0,) * 6 for r in robots}
-        self._count = {r: 0 for r in robots}
-        self._answered = {r: -1.0 for r in robots}
+        self._commands: Dict[str, BodyCommand] = {r: (0.0,) * 6 for r in ROBOTS}
+        self._count = {r: 0 for r in ROBOTS}
+        self._answered = {r: -1.0 for r in ROBOTS}
 
     def on_cmd(self, msg: Twist, robot: str) -> None:
-        self._record(self._topics[robot]["cmd_vel"], msg)
+        self._record(self._topic[robot]("cmd_vel"), msg)
         u = (msg.linear.x, msg.linear.y, msg.linear.z, msg.angular.x, msg.angular.y, msg.angular.z)
         with self._cond:
             self._commands[robot] = tuple(v if math.isfinite(v) else 0.0 for v in u)
@@ -38,7 +38,7 @@ class Answers:
             self._cond.notify_all()
 
     def on_state(self, msg: TetherState, robot: str) -> None:
-        self._record(self._topics[robot]["tether_state"], msg)
+        self._record(self._topic[robot]("tether_state"), msg)
         with self._cond:
             self._states[robot] = msg
             # a watchdog's STALE state is not an answer to a frame: counting it once let the
@@ -63,7 +63,7 @@ class Answers:
         deadline = time.monotonic() + timeout_s
         with self._cond:
             while not (ok := all(self._answered[r] >= t - 1e-9 and self._count[r] > counts[r]
-                                 for r in self._robots)):
+                                 for r in ROBOTS)):
                 left = deadline - time.monotonic()
                 if left <= 0.0 or rospy.is_shutdown():
                     break

@@ -74,8 +74,7 @@ class PhysicsNode:
                 raise ConfigError("~camera_mode must be geometric or render, got %r" % self.mode)
             self.timeout = rospy.get_param("~answer_timeout_s", 10.0)
             robots = {r: self.vet.robot(r) for r in ROBOTS}
-            self.answers = Answers(ROBOTS, self.record, {r: {
-                t: robots[r].topic(t) for t in ("cmd_vel", "tether_state")} for r in ROBOTS})
+            self.answers = Answers(self.vet, self.record)
             self.fcu = fcu_mode(rospy.get_param("~fcu", "ros"), rospy.get_param("~fcu_urls", {}),
                                 rospy.get_param("~autopilots", {}), self.vet, self.answers,
                                 self.timeout)
