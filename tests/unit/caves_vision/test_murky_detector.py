@@ -41,8 +41,8 @@ def recall(shots, params, render, transmission, frames=FRAMES):
     return found / total
 
 
-# (transmission, recall floor, lead over stock libapriltag); measured: 0.85/0.85, 0.72/0.52,
-# 0.47/0.06, 0.19/0.00 (ours/stock)
+# (transmission, recall floor, lead over stock libapriltag); measured: 0.91/0.83, 0.77/0.54,
+# 0.48/0.06, 0.19/0.00 (ours/stock)
 @pytest.mark.parametrize("transmission,floor,lead", [(0.2, 0.75, 0.0), (0.1, 0.6, 0.1),
                                                      (0.05, 0.35, 0.2), (0.03, 0.1, 0.1)])
 def test_the_tag_is_kept_in_murky_water_where_libapriltag_loses_it(shots, robots, sim_config,
@@ -52,6 +52,17 @@ def test_the_tag_is_kept_in_murky_water_where_libapriltag_loses_it(shots, robots
     theirs = recall(shots, stock(robots), render, transmission)
     assert ours >= floor, "recall %.2f at %g transmission" % (ours, transmission)
     assert ours >= theirs + lead, "ours %.2f, stock libapriltag %.2f" % (ours, theirs)
+
+
+def test_each_shot_shows_one_tag(shots, robots):
+    """The robots' case: the other tags of a crop, those of the reference and those readable only
+    once enlarged, are painted over; neither libapriltag at the reference's settings nor the
+    robots' detector (its low-contrast stage searching every frame) reads another one."""
+    for shot in shots:
+        mine = shot.tags[0].mean(axis=0)
+        for params in (photographs.LIBRARY_IN_AIR, dict(robots, roi_tracking="false")):
+            for f in Detector(params).detect(shot.image):
+                assert np.linalg.norm(np.mean(f.corners, axis=0) - mine) < 3.0, shot.name
 
 
 def test_clear_photographs_are_found_as_before(shots, robots):

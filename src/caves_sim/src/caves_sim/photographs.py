@@ -13,15 +13,20 @@ from typing import Iterator, List, Sequence, Tuple
 import cv2
 import numpy as np
 
+from caves_common.paths import config_file
 from caves_sim.render import degrade, patch_field
 from caves_sim.sim_config import RenderParams
 from caves_sim.water import Water, parse_water
+from caves_vision.detector import Detector, load_params
 
 ENLARGE = 3
 WIDTH, HEIGHT = 640, 480
 RANGE_M = 1.0            # the whole scene at this range; c = -ln(T) / RANGE_M
 VEIL_GREY = 150.0        # B_inf, between the two robots' views (config/sim.yaml)
 FX = 533.0               # config/vet.yaml: the halo's width in pixels
+LIBRARY_IN_AIR = {"family": "tag36h11", "decimate": "1", "refine_edges": "false",
+                  "min_white_black_diff": "5", "min_decision_margin": "0", "roi_tracking": "false",
+                  "low_contrast": "false", "code_tracking": "false"}
 
 
 @dataclass(frozen=True)
@@ -42,9 +47,24 @@ def _reference(path: Path) -> List[np.ndarray]:
     return tags
 
 
+def _side(corners: np.ndarray) -> float:
+    return float(np.mean(np.linalg.norm(corners - np.roll(corners, 1, axis=0), axis=1)))
+
+
+def _tags_in(crop: np.ndarray) -> List[np.ndarray]:
+    """Every tag found in an enlarged crop in air by libapriltag at the reference's own settings
+    (full resolution, no edge refinement, its contrast floor) or by the robots' detector (without
+    a whitelist its low-contrast stage searches every frame): enlarged 3 times, tags that the
+    reference (made on the photographs at their own scale) does not list become readable."""
+    robots = dict(load_params(str(config_file("detector.yaml"))), roi_tracking="false")
+    return [np.array(f.corners) for params in (LIBRARY_IN_AIR, robots)
+            for f in Detector(params).detect(crop)]
+
+
 def shots(directory: Path, alone: bool = False) -> List[Shot]:
     """One crop per reference tag, centred on it, with every reference tag inside it; ``alone``:
-    the other tags painted over (the robots' case: one tag of the whitelisted id in view)."""
+    the other tags painted over, the reference's and those the library reads in the enlarged crop
+    (the robots' case: one tag of the whitelisted id in view)."""
     out = []
     for jpg in sorted(directory.glob("*.jpg")):
         grey = cv2.imread(str(jpg), cv2.IMREAD_GRAYSCALE)
@@ -62,7 +82,10 @@ def shots(directory: Path, alone: bool = False) -> List[Shot]:
             inside = [(t - [x0, y0] + 0.5) * ENLARGE - 0.5 for t in tags]
             if alone:
                 mine = inside[k]
-                for other in inside[:k] + inside[k + 1:]:
+                others = inside[:k] + inside[k + 1:] + [
+                    seen for seen in _tags_in(crop)
+                    if np.linalg.norm(seen.mean(axis=0) - mine.mean(axis=0)) > _side(mine) / 2]
+                for other in others:
                     # the other tag with its white border, in the grey of its surroundings
                     centre = other.mean(axis=0)
                     outer = np.round(centre + (other - centre) * 1.4).astype(np.int32)
