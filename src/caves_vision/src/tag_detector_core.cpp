@@ -50,8 +50,11 @@ const FamilyEntry* find_family(const std::string& name) {
 constexpr double kPixelOrigin = 0.5;
 
 // The low-contrast stage's compression for a backlit tag (contrast.hpp): in tracked windows
-// after the default's, and for the mean of frames.
+// after the default's.
 constexpr double kBacklitCompress = 15.0;
+
+// A tag36h11's black square is this many bit cells wide.
+constexpr double kCellsAcross = 8.0;
 
 // The low-contrast passes' window: this many tag diagonals (the tag, its white border of a
 // cell on each side, 10/8 of the black square, and some room) plus the motion.
@@ -343,11 +346,10 @@ int TagDetectorCore::search_normalised(const GrayView& image, int x0, int y0, in
 
 int TagDetectorCore::search_average(const GrayView& image, ContrastStage stage) {
   // The mean of the last frames in which nothing was found (the searching robot holds still
-  // relative to the other, or the tag would have moved into view elsewhere): the noise falls
-  // as 1/sqrt(frames) while the tag stays, which affords the stronger compression of a backlit
-  // view (contrast.hpp).
-  stage.compress = kBacklitCompress;
-  pass_ = Pass::kBacklit;
+  // relative to the other, or the tag would have moved into view elsewhere), or in which the tag
+  // was found only in the mean: the noise falls as 1/sqrt(frames) while the tag stays. Searched
+  // with the stage's own curve (k = 3): k = 15 here lost recall on the murky photographs and
+  // changed nothing in U's backlit view (docs/vision.md).
   const cv::Mat frame(image.height, image.width, CV_8U, const_cast<uint8_t*>(image.data),
                       static_cast<size_t>(image.stride));
   if (average_.size() != frame.size()) average_frames_ = 0;
@@ -442,9 +444,9 @@ bool TagDetectorCore::match_code(const GrayView& image, const Window& w) {
 }
 
 ContrastStage TagDetectorCore::window_stage(const Window& w) const {
-  // A tag36h11's black square is 8 bit cells wide: smooth over a quarter of a cell (the bits
-  // stay readable); black and white within two cells (a cell and its neighbours).
-  const double cell = w.side_px / 8.0;
+  // Smooth over a quarter of a bit cell (the bits stay readable); black and white within two
+  // cells (a cell and its neighbours).
+  const double cell = w.side_px / kCellsAcross;
   ContrastStage stage;
   stage.smoothing_px = std::clamp(cell / 4.0, 0.7, 3.0);
   stage.scale_px = std::clamp(2.0 * cell, 4.0, 200.0);
@@ -530,6 +532,7 @@ const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
       all_found &= found;
     }
   }
+  bool in_mean = false;
   if (!params_.roi_tracking || !all_found) {
     stats_.full_frame = true;
     pass_ = Pass::kPlain;
@@ -541,10 +544,11 @@ const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
       stage.noise_sigmas = params_.low_contrast_noise_sigmas;
       pass_ = Pass::kContrast;
       search_normalised(image, 0, 0, image.width, image.height, params_.decimate, stage);
-      if (detections_.empty() && params_.low_contrast_frames > 1) search_average(image, stage);
+      if (detections_.empty() && params_.low_contrast_frames > 1) {
+        in_mean = search_average(image, stage) > 0;
+      }
     }
   }
-  if (!detections_.empty()) average_frames_ = 0;
   // Motion of each tag from the last frame to this one (its nearest track of the same id), for
   // the next prediction. The vectors keep their capacity: no allocation once warmed up.
   motion_.clear();
@@ -560,6 +564,9 @@ const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
     }
     motion_.push_back(m);
   }
+  // A tag found in a frame of its own ends the mean; one found only in the mean keeps it (the
+  // next frame alone would not show it either), and is reported where the mean's frames saw it.
+  if (!detections_.empty() && !in_mean) average_frames_ = 0;
   tracks_ = detections_;
   track_passes_ = passes_;
   return detections_;

@@ -166,7 +166,8 @@ TEST(LowContrast, BacklitTagIsFoundByTheCompressedStretchOnly) {
 }
 
 // Two grey levels of contrast under noise of sigma 3: no single frame holds the tag, the mean
-// of the last frames does (the noise falls as 1 / sqrt(frames)).
+// of the last frames does (the noise falls as 1 / sqrt(frames)); once found there it stays
+// found in every frame, the mean going on.
 TEST(LowContrast, TheMeanOfFramesFindsWhatNoFrameHolds) {
   const Quad quad = caves_test::square(300.0, 250.0, 100, 0.2);
   cv::Mat clean = caves_test::blank(255);
@@ -177,20 +178,24 @@ TEST(LowContrast, TheMeanOfFramesFindsWhatNoFrameHolds) {
   DetectorParams p = untracked();
   p.id_whitelist = {5};
   TagDetectorCore core(p);
-  int first = -1, averaged = 0;
-  constexpr int kFrames = 32;
-  for (int frame = 0; frame < kFrames && first < 0; ++frame) {
+  int first = -1, averaged = 0, kept = 0;
+  constexpr int kFrames = 32, kAfter = 8;
+  for (int frame = 0; frame < kFrames && (first < 0 || frame <= first + kAfter); ++frame) {
     cv::Mat image(clean.size(), CV_8UC1);
     for (int y = 0; y < image.rows; ++y)
       for (int x = 0; x < image.cols; ++x)
         image.at<uint8_t>(y, x) = cv::saturate_cast<uint8_t>(clean.at<float>(y, x) + noise(rng));
-    if (find_id(core.detect(caves_test::view(image)), 5)) {
+    const bool found = find_id(core.detect(caves_test::view(image)), 5) != nullptr;
+    if (first >= 0) {
+      kept += found;
+    } else if (found) {
       first = frame;
       averaged = core.stats().averaged_frames;
     }
   }
   EXPECT_GE(first, 1) << "never found in " << kFrames << " frames";
   EXPECT_GE(averaged, 2) << "found in frame " << first << " on its own";
+  EXPECT_EQ(kept, kAfter) << "found again in " << kept << " of the next " << kAfter << " frames";
 }
 
 TEST(NoTag, TexturedImageHasNoDetection) {

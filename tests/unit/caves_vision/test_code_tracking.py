@@ -66,9 +66,11 @@ def kept(runs: Sequence[List[float]]) -> int:
 
 
 def test_a_tag_below_the_noise_is_kept_by_its_code(robots):
-    """2.5 grey levels of contrast under noise of 3: the cells, averaged, still hold the code."""
-    ours = list(errors(robots, True, 2.5, 3.0))
-    without = list(errors(robots, False, 2.5, 3.0))
+    """2.5 grey levels of contrast under noise of 3: the cells, averaged, still hold the code
+    (a still tag: the mean of frames, which would find it too, is left out of both)."""
+    single = dict(robots, low_contrast_frames="1")
+    ours = list(errors(single, True, 2.5, 3.0))
+    without = list(errors(single, False, 2.5, 3.0))
     assert kept(ours) >= 0.8 * len(SEEDS) * FRAMES, [len(r) for r in ours]
     assert kept(ours) >= kept(without) + 0.4 * len(SEEDS) * FRAMES
     assert max(np.median(r) for r in ours if r) <= 0.4 * CELL_PX

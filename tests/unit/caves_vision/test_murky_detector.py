@@ -41,10 +41,10 @@ def recall(shots, params, render, transmission, frames=FRAMES):
     return found / total
 
 
-# (transmission, recall floor, lead over stock libapriltag); measured: 0.91/0.83, 0.77/0.54,
-# 0.48/0.06, 0.19/0.00 (ours/stock)
-@pytest.mark.parametrize("transmission,floor,lead", [(0.2, 0.75, 0.0), (0.1, 0.6, 0.1),
-                                                     (0.05, 0.35, 0.2), (0.03, 0.1, 0.1)])
+# (transmission, recall floor, lead over stock libapriltag); measured: 0.91/0.83, 0.78/0.54,
+# 0.58/0.06, 0.30/0.00 (ours/stock)
+@pytest.mark.parametrize("transmission,floor,lead", [(0.2, 0.75, 0.0), (0.1, 0.65, 0.1),
+                                                     (0.05, 0.5, 0.3), (0.03, 0.22, 0.15)])
 def test_the_tag_is_kept_in_murky_water_where_libapriltag_loses_it(shots, robots, sim_config,
                                                                      transmission, floor, lead):
     render = sim_config.cameras.render
