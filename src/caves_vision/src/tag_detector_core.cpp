@@ -344,7 +344,7 @@ int TagDetectorCore::search_normalised(const GrayView& image, int x0, int y0, in
   return search(normalised_.data(), w, h, w, x0, y0, decimate);
 }
 
-int TagDetectorCore::search_average(const GrayView& image, ContrastStage stage) {
+int TagDetectorCore::search_average(const GrayView& image, const ContrastStage& stage) {
   // The mean of the last frames in which nothing was found (the searching robot holds still
   // relative to the other, or the tag would have moved into view elsewhere), or in which the tag
   // was found only in the mean: the noise falls as 1/sqrt(frames) while the tag stays. Searched

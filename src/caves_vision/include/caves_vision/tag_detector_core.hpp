@@ -172,7 +172,7 @@ class TagDetectorCore {
   std::vector<std::pair<int, CodeCheck>> code_checks_;  // by id, made on first use
   Pass pass_ = Pass::kPlain;             // of the search under way
   std::vector<Pass> passes_, track_passes_;  // of detections_ and tracks_
-  int search_average(const GrayView& image, ContrastStage stage);
+  int search_average(const GrayView& image, const ContrastStage& stage);
   cv::Mat average_;
   int average_frames_ = 0;
   double average_noise_ = 0.0;
