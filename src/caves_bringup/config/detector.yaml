@@ -21,7 +21,7 @@ low_contrast: true
 low_contrast_smoothing_px: 1.5   # full frames' Gaussian against noise (windows: a quarter cell)
 low_contrast_scale_px: 24.0      # full frames' radius of the local black and white
 low_contrast_noise_sigmas: 4.0   # contrast under this many noise sigmas is not amplified
-low_contrast_frames: 8           # frames in the mean while searching (1: none)
+low_contrast_frames: 8           # frames in the (box) mean while searching (1: none)
 code_tracking: true              # a tracked tag no window pass found: looked for by its code
 diagnostics_min_rate_hz: 20.0   # input and detection rate expected by diagnostics
 diagnostics_max_rate_hz: 60.0

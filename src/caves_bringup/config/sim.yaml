@@ -62,9 +62,9 @@ cameras:                      # intrinsics and mountings come from config/vet.ya
   # the water's optical depth c r ([c r, rate], interpolated; scripts/measure_water_curve.py)
   water_detection:
     auv: [[0.25, 1.0], [0.5, 1.0], [1.0, 1.0], [1.5, 1.0], [2.0, 1.0], [2.5, 0.983], [3.0, 0.733],
-          [3.5, 0.0], [4.0, 0.0], [4.5, 0.0]]
+          [3.5, 0.0], [4.0, 0.0], [4.5, 0.0], [5.0, 0.0], [5.5, 0.0], [6.0, 0.0]]
     asv: [[0.25, 1.0], [0.5, 1.0], [1.0, 1.0], [1.5, 1.0], [2.0, 1.0], [2.5, 1.0], [3.0, 1.0],
-          [3.5, 1.0], [4.0, 0.85], [4.5, 0.05]]
+          [3.5, 1.0], [4.0, 0.817], [4.5, 0.183], [5.0, 0.0], [5.5, 0.0], [6.0, 0.0]]
   render:                     # render mode: the images the detector nodelets read (docs/simulation.md)
     lens_blur_px: 0.7         # Gaussian sigma of the lens
     read_noise_grey: 2.0      # sensor noise variance = read^2 + shot_noise_gain * grey level

@@ -344,48 +344,69 @@ int TagDetectorCore::search_normalised(const GrayView& image, int x0, int y0, in
   return search(normalised_.data(), w, h, w, x0, y0, decimate);
 }
 
-int TagDetectorCore::search_average(const GrayView& image, const ContrastStage& stage) {
+bool TagDetectorCore::add_to_mean(const GrayView& image) {
   // The mean of the last frames in which nothing was found (the searching robot holds still
   // relative to the other, or the tag would have moved into view elsewhere), or in which the tag
-  // was found only in the mean: the noise falls as 1/sqrt(frames) while the tag stays. Searched
-  // with the stage's own curve (k = 3): k = 15 here lost recall on the murky photographs and
-  // changed nothing in U's backlit view (docs/vision.md).
+  // was found only in the mean: the noise falls as 1/sqrt(frames) while the tag stays. A box
+  // mean over a ring of the last low_contrast_frames frames, so that a tag gone from view is
+  // gone from the mean within that many frames. Each frame enters once; whether it holds two.
+  if (mean_has_frame_) return average_frames_ >= 2;
+  mean_has_frame_ = true;
   const cv::Mat frame(image.height, image.width, CV_8U, const_cast<uint8_t*>(image.data),
                       static_cast<size_t>(image.stride));
-  if (average_.size() != frame.size()) average_frames_ = 0;
-  const double noise = noise_sigma(image.data, image.width, image.height, image.stride);
+  const int capacity = params_.low_contrast_frames;
+  if (mean_sum_.size() != frame.size()) average_frames_ = 0;
   if (average_frames_ == 0) {
-    frame.convertTo(average_, CV_32F);
-    average_noise_ = noise;
-  } else {
-    const int n = std::min(average_frames_, params_.low_contrast_frames - 1);
-    cv::addWeighted(average_, n / (n + 1.0), frame, 1.0 / (n + 1.0), 0.0, average_, CV_32F);
-    average_noise_ = (n * average_noise_ + noise) / (n + 1.0);
+    mean_sum_ = cv::Mat::zeros(frame.size(), CV_32F);
+    mean_ring_.resize(static_cast<size_t>(capacity));
+    mean_noise_.assign(static_cast<size_t>(capacity), 0.0);
   }
+  cv::Mat& slot = mean_ring_[static_cast<size_t>(average_frames_ % capacity)];
+  // sums of at most 64 frames of 8 bits: exact in float
+  if (average_frames_ >= capacity) cv::subtract(mean_sum_, slot, mean_sum_, cv::noArray(), CV_32F);
+  frame.copyTo(slot);
+  cv::add(mean_sum_, slot, mean_sum_, cv::noArray(), CV_32F);
+  mean_noise_[static_cast<size_t>(average_frames_ % capacity)] =
+      noise_sigma(image.data, image.width, image.height, image.stride);
   average_frames_++;
+  return average_frames_ >= 2;
+}
+
+int TagDetectorCore::search_mean(int x0, int y0, int w, int h, double decimate,
+                                 const ContrastStage& stage) {
+  // With the stage's own curve (k = 3): k = 15 here lost recall on the murky photographs and
+  // changed nothing in U's backlit view (docs/vision.md).
+  if (w / decimate < kMinDecimatedSidePx || h / decimate < kMinDecimatedSidePx) return 0;
   const int n = std::min(average_frames_, params_.low_contrast_frames);
-  if (n < 2) return 0;
-  normaliser_.run(average_, average_noise_ / std::sqrt(static_cast<double>(n)), stage,
-                  normalised_);
+  double noise = 0.0;
+  for (int k = 0; k < n; ++k) noise += mean_noise_[static_cast<size_t>(k)] / n;
+  pass_ = Pass::kMean;
+  mean_sum_(cv::Rect(x0, y0, w, h)).convertTo(average_, CV_32F, 1.0 / n);
+  normaliser_.run(average_, noise / std::sqrt(static_cast<double>(n)), stage, normalised_);
   stats_.low_contrast_searches++;
   stats_.averaged_frames = n;
-  return search(normalised_.data(), image.width, image.height, image.width, 0, 0,
-                params_.decimate);
+  return search(normalised_.data(), w, h, w, x0, y0, decimate);
 }
 
 int TagDetectorCore::search_window(const GrayView& image, const Window& w) {
   // The pass that found the tag last frame first (the water and the light change slowly), then
   // the others in order: plain, the low-contrast stage, the same for a backlit tag (contrast.hpp).
+  // A tag found only in the mean of frames is looked for there first, this frame added to it.
   const int ww = w.x1 - w.x0, wh = w.y1 - w.y0;
   const Pass first = w.pass == Pass::kCode ? Pass::kPlain : w.pass;
   const Pass order[] = {first, Pass::kPlain, Pass::kContrast, Pass::kBacklit};
-  bool tried[3] = {false, false, false};
+  bool tried[kPasses] = {};
   for (const Pass p : order) {
     if (tried[static_cast<int>(p)] || (p != Pass::kPlain && !params_.low_contrast)) continue;
     tried[static_cast<int>(p)] = true;
     pass_ = p;
     int added = 0;
-    if (p == Pass::kPlain) {
+    if (p == Pass::kMean) {
+      if (add_to_mean(image)) {
+        added = search_mean(w.nx0, w.ny0, w.nx1 - w.nx0, w.ny1 - w.ny0, w.decimate,
+                            window_stage(w));
+      }
+    } else if (p == Pass::kPlain) {
       added = search(image.data + static_cast<size_t>(w.y0) * image.stride + w.x0, ww, wh,
                      image.stride, w.x0, w.y0, w.decimate);
     } else {
@@ -456,6 +477,7 @@ ContrastStage TagDetectorCore::window_stage(const Window& w) const {
 
 const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
   detections_.clear();
+  mean_has_frame_ = false;
   passes_.clear();
   stats_ = FrameStats{};
   // Intrinsics calibrated at another size would give a pose at the wrong distance (half of it
@@ -532,7 +554,6 @@ const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
       all_found &= found;
     }
   }
-  bool in_mean = false;
   if (!params_.roi_tracking || !all_found) {
     stats_.full_frame = true;
     pass_ = Pass::kPlain;
@@ -544,8 +565,8 @@ const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
       stage.noise_sigmas = params_.low_contrast_noise_sigmas;
       pass_ = Pass::kContrast;
       search_normalised(image, 0, 0, image.width, image.height, params_.decimate, stage);
-      if (detections_.empty() && params_.low_contrast_frames > 1) {
-        in_mean = search_average(image, stage) > 0;
+      if (detections_.empty() && params_.low_contrast_frames > 1 && add_to_mean(image)) {
+        search_mean(0, 0, image.width, image.height, params_.decimate, stage);
       }
     }
   }
@@ -566,7 +587,9 @@ const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
   }
   // A tag found in a frame of its own ends the mean; one found only in the mean keeps it (the
   // next frame alone would not show it either), and is reported where the mean's frames saw it.
-  if (!detections_.empty() && !in_mean) average_frames_ = 0;
+  if (std::any_of(passes_.begin(), passes_.end(), [](Pass p) { return p != Pass::kMean; })) {
+    average_frames_ = 0;
+  }
   tracks_ = detections_;
   track_passes_ = passes_;
   return detections_;

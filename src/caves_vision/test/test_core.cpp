@@ -167,35 +167,53 @@ TEST(LowContrast, BacklitTagIsFoundByTheCompressedStretchOnly) {
 
 // Two grey levels of contrast under noise of sigma 3: no single frame holds the tag, the mean
 // of the last frames does (the noise falls as 1 / sqrt(frames)); once found there it stays
-// found in every frame, the mean going on.
+// found in every frame, the mean going on, and with tracking in its window of the mean alone.
+// Taken away, it is not reported once the mean's frames are all without it.
 TEST(LowContrast, TheMeanOfFramesFindsWhatNoFrameHolds) {
   const Quad quad = caves_test::square(300.0, 250.0, 100, 0.2);
   cv::Mat clean = caves_test::blank(255);
   caves_test::draw_tag(clean, 5, quad);
   clean.convertTo(clean, CV_32F, 2.0 / 255.0, 127.0);   // black 127, white 129
-  std::mt19937 rng(3);
-  std::normal_distribution<float> noise(0.0f, 3.0f);
-  DetectorParams p = untracked();
-  p.id_whitelist = {5};
-  TagDetectorCore core(p);
-  int first = -1, averaged = 0, kept = 0;
-  constexpr int kFrames = 32, kAfter = 8;
-  for (int frame = 0; frame < kFrames && (first < 0 || frame <= first + kAfter); ++frame) {
-    cv::Mat image(clean.size(), CV_8UC1);
-    for (int y = 0; y < image.rows; ++y)
-      for (int x = 0; x < image.cols; ++x)
-        image.at<uint8_t>(y, x) = cv::saturate_cast<uint8_t>(clean.at<float>(y, x) + noise(rng));
-    const bool found = find_id(core.detect(caves_test::view(image)), 5) != nullptr;
-    if (first >= 0) {
-      kept += found;
-    } else if (found) {
-      first = frame;
-      averaged = core.stats().averaged_frames;
+  cv::Mat empty = caves_test::blank(255);
+  empty.convertTo(empty, CV_32F, 2.0 / 255.0, 127.0);
+  for (const bool tracking : {false, true}) {
+    std::mt19937 rng(3);
+    std::normal_distribution<float> noise(0.0f, 3.0f);
+    DetectorParams p = untracked();
+    p.id_whitelist = {5};
+    p.roi_tracking = tracking;
+    TagDetectorCore core(p);
+    int first = -1, averaged = 0, kept = 0, windowed = 0;
+    constexpr int kFrames = 32, kAfter = 8;
+    auto filmed = [&](bool tag) {
+      cv::Mat image(clean.size(), CV_8UC1);
+      for (int y = 0; y < image.rows; ++y)
+        for (int x = 0; x < image.cols; ++x)
+          image.at<uint8_t>(y, x) =
+              cv::saturate_cast<uint8_t>((tag ? clean : empty).at<float>(y, x) + noise(rng));
+      return image;
+    };
+    for (int frame = 0; frame < kFrames && (first < 0 || frame <= first + kAfter); ++frame) {
+      const bool found = find_id(core.detect(caves_test::view(filmed(true))), 5) != nullptr;
+      if (first >= 0) {
+        kept += found;
+        windowed += found && !core.stats().full_frame;
+      } else if (found) {
+        first = frame;
+        averaged = core.stats().averaged_frames;
+      }
+    }
+    EXPECT_GE(first, 1) << "never found in " << kFrames << " frames, tracking " << tracking;
+    EXPECT_GE(averaged, 2) << "found in frame " << first << " on its own";
+    EXPECT_EQ(kept, kAfter) << "found again in " << kept << " of the next " << kAfter
+                            << " frames, tracking " << tracking;
+    EXPECT_EQ(windowed, tracking ? kAfter : 0) << "in its window of the mean";
+    for (int frame = 0; frame < 2 * p.low_contrast_frames; ++frame) {
+      const bool found = find_id(core.detect(caves_test::view(filmed(false))), 5) != nullptr;
+      EXPECT_FALSE(found && frame >= p.low_contrast_frames)
+          << "reported " << frame + 1 << " frames after it was taken away";
     }
   }
-  EXPECT_GE(first, 1) << "never found in " << kFrames << " frames";
-  EXPECT_GE(averaged, 2) << "found in frame " << first << " on its own";
-  EXPECT_EQ(kept, kAfter) << "found again in " << kept << " of the next " << kAfter << " frames";
 }
 
 TEST(NoTag, TexturedImageHasNoDetection) {

@@ -18,8 +18,9 @@ from caves_sim.render import Renderer
 from caves_sim.sim_config import SimConfig
 from caves_sim.water import Water
 
-# Optical depths measured: from clear (e^-0.25 = 78 % transmission) to 1.1 % (c r = 4.5).
-DEPTHS = (0.25, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0, 4.5)
+# Optical depths measured: from clear (e^-0.25 = 78 % transmission) to 0.25 % (c r = 6, very_murky
+# at 1 m): the geometric mode holds the last rate beyond the table, so it ends where both are ~0.
+DEPTHS = (0.25, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0, 4.5, 5.0, 5.5, 6.0)
 U_POSE = (0.1, 0.0, -1.0, 0.0, 0.0, 0.0)   # exp1's start: S straight above U, 0.9 m apart
 SWAY_M = 0.1                               # S drifts at most this far from above U
 

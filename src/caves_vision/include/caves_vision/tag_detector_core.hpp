@@ -54,7 +54,7 @@ struct DetectorParams {
   double low_contrast_smoothing_px = 1.5;  // full frames; windows a quarter of a bit cell
   double low_contrast_scale_px = 24.0;     // full frames: radius of the local black and white
   double low_contrast_noise_sigmas = 4.0;  // contrast floor in smoothed-noise sigmas
-  int low_contrast_frames = 8;  // a full frame still without a tag: the mean of this many frames
+  int low_contrast_frames = 8;  // the mean of the last this many frames (docs/vision.md)
   // A tracked tag no window pass found is looked for at its predicted place by its own code
   // (code_check.hpp).
   bool code_tracking = true;
@@ -155,9 +155,10 @@ class TagDetectorCore {
   std::vector<Detection> detections_;
   std::vector<Detection> tracks_;
   std::vector<Point> motion_;
-  // How a detection was found: plainly, by the low-contrast stage, by it for a backlit tag, or
-  // by its code at the predicted place.
-  enum class Pass { kPlain = 0, kContrast = 1, kBacklit = 2, kCode = 3 };
+  // How a detection was found: plainly, by the low-contrast stage, by it for a backlit tag, by
+  // its code at the predicted place, or by the low-contrast stage in the mean of frames.
+  enum class Pass { kPlain = 0, kContrast = 1, kBacklit = 2, kCode = 3, kMean = 4 };
+  static constexpr int kPasses = 5;
   struct Window {
     int id, track, x0, y0, x1, y1;
     int nx0, ny0, nx1, ny1;    // the smaller window of the low-contrast passes
@@ -172,10 +173,15 @@ class TagDetectorCore {
   std::vector<std::pair<int, CodeCheck>> code_checks_;  // by id, made on first use
   Pass pass_ = Pass::kPlain;             // of the search under way
   std::vector<Pass> passes_, track_passes_;  // of detections_ and tracks_
-  int search_average(const GrayView& image, const ContrastStage& stage);
-  cv::Mat average_;
-  int average_frames_ = 0;
-  double average_noise_ = 0.0;
+  // The running mean of frames (add_to_mean: this frame into it, once; whether it holds two),
+  // and a region of it searched through the low-contrast stage.
+  bool add_to_mean(const GrayView& image);
+  int search_mean(int x0, int y0, int w, int h, double decimate, const ContrastStage& stage);
+  std::vector<cv::Mat> mean_ring_;  // the frames in the mean (CV_8U), frame k in slot k % size
+  std::vector<double> mean_noise_;   // their noise sigmas, in the same slots
+  cv::Mat mean_sum_, average_;       // their sum; a searched region of their mean (CV_32F)
+  bool mean_has_frame_ = false;      // this frame is in the mean
+  int average_frames_ = 0;           // frames added since the mean began (0: none)
   std::vector<Window> windows_;
   FrameStats stats_;
   ContrastNormaliser normaliser_;
