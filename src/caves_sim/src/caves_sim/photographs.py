@@ -8,12 +8,13 @@ render mode's image formation (caves_sim.render.degrade) at a chosen transmissio
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterator, List, Sequence, Tuple
+from typing import Iterator, List, Mapping, Sequence, Tuple
 
 import cv2
 import numpy as np
 
 from caves_common.paths import config_file
+from caves_control.tag_geometry import tag_geometry
 from caves_sim.render import degrade, patch_field
 from caves_sim.sim_config import RenderParams
 from caves_sim.water import Water, parse_water
@@ -47,24 +48,21 @@ def _reference(path: Path) -> List[np.ndarray]:
     return tags
 
 
-def _side(corners: np.ndarray) -> float:
-    return float(np.mean(np.linalg.norm(corners - np.roll(corners, 1, axis=0), axis=1)))
-
-
-def _tags_in(crop: np.ndarray) -> List[np.ndarray]:
-    """Every tag found in an enlarged crop in air by libapriltag at the reference's own settings
-    (full resolution, no edge refinement, its contrast floor) or by the robots' detector (without
-    a whitelist its low-contrast stage searches every frame): enlarged 3 times, tags that the
-    reference (made on the photographs at their own scale) does not list become readable."""
-    robots = dict(load_params(str(config_file("detector.yaml"))), roi_tracking="false")
-    return [np.array(f.corners) for params in (LIBRARY_IN_AIR, robots)
-            for f in Detector(params).detect(crop)]
+def _tags_in(crop: np.ndarray, finders: Sequence[Mapping[str, str]]) -> List[np.ndarray]:
+    """Every tag the detectors ``finders`` read in an enlarged crop in air."""
+    return [np.array(f.corners) for params in finders for f in Detector(params).detect(crop)]
 
 
 def shots(directory: Path, alone: bool = False) -> List[Shot]:
     """One crop per reference tag, centred on it, with every reference tag inside it; ``alone``:
     the other tags painted over, the reference's and those the library reads in the enlarged crop
     (the robots' case: one tag of the whitelisted id in view)."""
+    # Enlarged 3 times, tags that the reference (made on the photographs at their own scale) does
+    # not list become readable: libapriltag at the reference's own settings (full resolution, no
+    # edge refinement, its contrast floor) and the robots' detector (without a whitelist its
+    # low-contrast stage searches every frame) find them, to be painted over too.
+    finders = (LIBRARY_IN_AIR,
+               dict(load_params(str(config_file("detector.yaml"))), roi_tracking="false"))
     out = []
     for jpg in sorted(directory.glob("*.jpg")):
         grey = cv2.imread(str(jpg), cv2.IMREAD_GRAYSCALE)
@@ -82,9 +80,10 @@ def shots(directory: Path, alone: bool = False) -> List[Shot]:
             inside = [(t - [x0, y0] + 0.5) * ENLARGE - 0.5 for t in tags]
             if alone:
                 mine = inside[k]
+                own = tag_geometry([tuple(p) for p in mine])
                 others = inside[:k] + inside[k + 1:] + [
-                    seen for seen in _tags_in(crop)
-                    if np.linalg.norm(seen.mean(axis=0) - mine.mean(axis=0)) > _side(mine) / 2]
+                    seen for seen in _tags_in(crop, finders)
+                    if np.linalg.norm(seen.mean(axis=0) - own.centre) > own.side_px / 2]
                 for other in others:
                     # the other tag with its white border, in the grey of its surroundings
                     centre = other.mean(axis=0)
