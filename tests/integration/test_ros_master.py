@@ -26,3 +26,37 @@ def test_a_roscore_that_exits_after_its_master_came_up_is_refused(tmp_path):
 def test_a_whole_roscore_is_awaited_until_its_rosout_is_up(tmp_path):
     with ros_master(tmp_path) as (_, master):
         assert master.lookupNode("/rosout")
+
+
+
+@pytest.fixture(params=["another master", "a node's XML-RPC server"])
+def taken_port(request, tmp_path):
+    """A port already served: by a running roscore, or by an XML-RPC server that is no master
+    (every rospy node runs one on a port of its own)."""
+    if request.param == "another master":
+        with ros_master(tmp_path) as (env, _):
+            yield int(env["ROS_MASTER_URI"].rsplit(":", 1)[1])
+        return
+    import threading
+    from xmlrpc.server import SimpleXMLRPCServer
+    server = SimpleXMLRPCServer(("127.0.0.1", 0), logRequests=False)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    try:
+        yield server.server_address[1]
+    finally:
+        server.shutdown()
+        server.server_close()
+
+
+def test_a_port_served_by_another_is_left_for_a_fresh_one(taken_port, tmp_path, monkeypatch):
+    """Test workers and runs start masters and nodes side by side: a port that free_port gave
+    but another process bound first must not be taken for this roscore's master."""
+    import caves_experiments.runner as runner
+    ports = iter([taken_port])
+    free = runner.free_port
+    monkeypatch.setattr(runner, "free_port", lambda: next(ports, None) or free())
+    (tmp_path / "mine").mkdir()
+    with ros_master(tmp_path / "mine") as (env, master):
+        assert env["ROS_MASTER_URI"] != "http://127.0.0.1:%d" % taken_port
+        assert master.getPid() in runner.descendants(os.getpid())
+        assert master.lookupNode("/rosout")

@@ -19,6 +19,7 @@ import socket
 import subprocess
 import sys
 import time
+import xmlrpc.client
 from contextlib import contextmanager
 from pathlib import Path
 from typing import IO, Dict, Iterator, Optional, Sequence, Set, Tuple
@@ -201,37 +202,63 @@ def _stop(process: Optional[subprocess.Popen], grace_s: float = 10.0) -> None:
                 pass
 
 
-def _rosout_registered(master: rosgraph.Master) -> bool:
-    try:
-        master.lookupNode("/rosout")
-        return True
-    except (OSError, rosgraph.MasterException):
-        return False
+def _port_taken(port: int) -> bool:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        try:
+            s.bind(("127.0.0.1", port))
+            return False
+        except OSError:
+            return True
+
+
+def _own_master_up(roscore: subprocess.Popen, master: rosgraph.Master, port: int,
+                   logs: Path) -> bool:
+    """Waits until this roscore's master is up with its rosout registered (a roscore can bring
+    its master online and then exit, e.g. on a package found twice, and a node would wait for it
+    for ever). False if the port turned out to be another's: taken between free_port and
+    roscore's bind by another master or by a node's XML-RPC server."""
+    deadline = time.monotonic() + 30.0
+    while True:
+        try:
+            master.lookupNode("/rosout")
+            return master.getPid() in descendants(roscore.pid)
+        except xmlrpc.client.Fault:       # a node's XML-RPC server answers there, not a master
+            return False
+        except (OSError, rosgraph.MasterException):   # not up yet, or rosout not registered
+            pass
+        if roscore.poll() is not None and _port_taken(port):
+            return False
+        if roscore.poll() is not None or time.monotonic() > deadline:
+            raise RunError("roscore did not start on port %d (log: %s)"
+                           % (port, logs / "roscore.log"))
+        time.sleep(0.05)
 
 
 @contextmanager
 def ros_master(logs: Path, extra_env: Optional[Dict[str, str]] = None
                ) -> Iterator[Tuple[Dict[str, str], rosgraph.Master]]:
     """roscore on a free port, logging into logs/: yields the environment for processes that
-    use it and a client of it; stops it on leaving, also on failure."""
-    port = free_port()
-    uri = "http://127.0.0.1:%d" % port
-    env = dict(os.environ, ROS_MASTER_URI=uri, ROS_LOG_DIR=str(logs), ROS_HOME=str(logs),
-               **(extra_env or {}))
+    use it and a client of it; stops it on leaving, also on failure. A port that another master
+    took first (runs and test workers start masters side by side) is left for a fresh one."""
     roscore = None
     try:
-        with open(logs / "roscore.log", "w") as log:
-            roscore = subprocess.Popen(["roscore", "-p", str(port)], stdout=log,
-                                       stderr=subprocess.STDOUT, env=env, start_new_session=True)
-        master = rosgraph.Master("/caves_run", master_uri=uri)
-        deadline = time.monotonic() + 30.0
-        # up once its rosout node is registered: a roscore can bring the master online and then
-        # exit (e.g. on a package found twice), and a node would wait for it for ever
-        while not _rosout_registered(master):
-            if roscore.poll() is not None or time.monotonic() > deadline:
-                raise RunError("roscore did not start on port %d (log: %s)"
-                               % (port, logs / "roscore.log"))
-            time.sleep(0.05)
+        for _ in range(3):
+            port = free_port()
+            uri = "http://127.0.0.1:%d" % port
+            env = dict(os.environ, ROS_MASTER_URI=uri, ROS_LOG_DIR=str(logs), ROS_HOME=str(logs),
+                       **(extra_env or {}))
+            with open(logs / "roscore.log", "w") as log:
+                roscore = subprocess.Popen(["roscore", "-p", str(port)], stdout=log,
+                                           stderr=subprocess.STDOUT, env=env,
+                                           start_new_session=True)
+            master = rosgraph.Master("/caves_run", master_uri=uri)
+            if _own_master_up(roscore, master, port, logs):
+                break
+            _stop(roscore)
+            roscore = None
+        else:
+            raise RunError("every port tried for roscore was another master's (log: %s)"
+                           % (logs / "roscore.log"))
         yield env, master
     finally:
         _stop(roscore)
