@@ -74,10 +74,13 @@ def test_ardusub_alt_hold_arming_and_the_pilot_input_failsafe(rig_factory):
     response = rig.call("external_control")
     assert response.success and response.message == "ALT_HOLD", response.message
     assert rig.call("arm").success
+
+    def lost_control() -> int:   # also before the bridge's first MANUAL_CONTROL, if it was slow
+        return sum(e["text"] == "Lost manual control" for e in rig.record.events("text"))
+    before = lost_control()
     pid = frozen(rig)
     try:     # no MANUAL_CONTROL for FS_PILOT_TIMEOUT (3 s): "Lost manual control", disarmed
-        await_true(lambda: any(e["text"] == "Lost manual control"
-                               for e in rig.record.events("text")), 8.0, "the pilot failsafe")
+        await_true(lambda: lost_control() > before, 8.0, "the pilot failsafe")
         await_true(lambda: rig.record.last("armed")["armed"] is False, 2.0, "disarmed")
     finally:
         os.kill(pid, signal.SIGCONT)
