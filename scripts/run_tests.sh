@@ -7,6 +7,11 @@ cd "$(dirname "$0")/.."
 source scripts/ros_env.sh
 results=build/test_results
 status=0
+# pytest-xdist workers (tests sharing a module's fixture are one group: --dist loadgroup). The
+# unit tests and the simulated runs are CPU-bound: one worker per core. The robots' stack mostly
+# waits on MAVLink over UDP in real time (a third of two cores busy with one worker): two per core.
+cores=$(nproc)
+xdist() { echo "-n $1 --dist loadgroup"; }
 
 run_lint() {
   echo "== catkin_lint"
@@ -24,7 +29,8 @@ run_lint() {
 
 run_pytest() {
   echo "== pytest (pure logic)"
-  python -m pytest -q tests/unit --junitxml="$results/pytest/unit.xml" -p no:cacheprovider
+  python -m pytest -q tests/unit $(xdist "$cores") --junitxml="$results/pytest/unit.xml" \
+    -p no:cacheprovider
   local rc=$?
   [ $rc = 0 ] || status=1
 }
@@ -36,14 +42,14 @@ run_compat() {
 
 run_integration() {
   echo "== closed-loop simulation (./caves run, judged from the bags)"
-  python -m pytest -q tests/integration --junitxml="$results/pytest/integration.xml" \
-    -p no:cacheprovider || status=1
+  python -m pytest -q tests/integration $(xdist "$cores") \
+    --junitxml="$results/pytest/integration.xml" -p no:cacheprovider || status=1
 }
 
 run_robot() {
   echo "== the robots' stack (bridge against the fake PX4 over UDP, robot launch files)"
-  python -m pytest -q tests/robot --junitxml="$results/pytest/robot.xml" -p no:cacheprovider \
-    || status=1
+  python -m pytest -q tests/robot $(xdist $((2 * cores))) --junitxml="$results/pytest/robot.xml" \
+    -p no:cacheprovider || status=1
 }
 
 run_gtest() {
@@ -60,15 +66,23 @@ run_gtest() {
 }
 
 run_rostest() {
-  echo "== rostest"
+  echo "== rostest (one per core at a time: each spawns its own master on a port the kernel picks)"
+  local t name
+  rm -f build/rostest-*.rc
   for t in tests/caves_tests/*.test; do
-    echo "-- $t"
-    local name
     name=$(basename "$t" .test)
-    rostest --results-filename="rostest-$name.xml" --results-base-dir="$PWD/$results" \
-      "$t" > "build/rostest-$name.log" 2>&1
-    local rc=$?
-    if [ $rc != 0 ]; then
+    while [ "$(jobs -rp | wc -l)" -ge "$cores" ]; do wait -n; done
+    ( rostest --results-filename="rostest-$name.xml" --results-base-dir="$PWD/$results" \
+        "$t" > "build/rostest-$name.log" 2>&1
+      echo $? > "build/rostest-$name.rc" ) &
+  done
+  wait
+  for t in tests/caves_tests/*.test; do
+    name=$(basename "$t" .test)
+    local rc
+    rc=$(cat "build/rostest-$name.rc" 2>/dev/null || echo "none")
+    echo "-- $t: exit $rc"
+    if [ "$rc" != 0 ]; then
       status=1
       echo "FAILED (exit $rc): $t, log in build/rostest-$name.log"; tail -40 "build/rostest-$name.log"
     fi

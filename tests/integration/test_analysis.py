@@ -14,6 +14,10 @@ SCENARIOS = ROOT / "config" / "scenarios"
 PNP_RMS_LIMIT_M = 0.02      # stated in docs/analysis.md
 
 
+# the tests sharing exp2_bag run in one xdist worker (make test: --dist loadgroup)
+pytestmark = pytest.mark.xdist_group(__name__)
+
+
 @pytest.fixture(scope="module")
 def exp2_bag(tmp_path_factory):
     out = tmp_path_factory.mktemp("exp2")

@@ -16,6 +16,10 @@ from conftest import ROOT
 SCENARIOS = ROOT / "config" / "scenarios"
 
 
+# the tests sharing finished_campaign run in one xdist worker (make test: --dist loadgroup)
+pytestmark = pytest.mark.xdist_group(__name__)
+
+
 @pytest.fixture(scope="module")
 def short_scenario(tmp_path_factory):
     tree = yaml.safe_load((SCENARIOS / "exp2_perturbation.yaml").read_text())

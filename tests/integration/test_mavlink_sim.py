@@ -7,6 +7,9 @@ from test_scenarios import caves_run
 
 from caves_analysis.bagio import read_topics
 
+# the tests sharing mavlink_run run in one xdist worker (make test: --dist loadgroup)
+pytestmark = pytest.mark.xdist_group(__name__)
+
 
 @pytest.fixture(scope="module")
 def mavlink_run(tmp_path_factory):

@@ -14,6 +14,9 @@ from caves_experiments.runner import _stop
 
 from conftest import ROOT, await_true, free_udp_port, node_pid, write_tag_video
 
+# the tests sharing prefix run in one xdist worker (make test: --dist loadgroup)
+pytestmark = pytest.mark.xdist_group(__name__)
+
 
 @pytest.fixture(scope="module")
 def prefix(tmp_path_factory) -> Path:
