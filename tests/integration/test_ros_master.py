@@ -29,17 +29,20 @@ def test_a_whole_roscore_is_awaited_until_its_rosout_is_up(tmp_path):
 
 
 
-@pytest.fixture(params=["another master", "a node's XML-RPC server"])
+@pytest.fixture(params=["another master", "a node's XML-RPC server", "a plain HTTP server"])
 def taken_port(request, tmp_path):
-    """A port already served: by a running roscore, or by an XML-RPC server that is no master
-    (every rospy node runs one on a port of its own)."""
+    """A port already served: by a running roscore, by an XML-RPC server that is no master
+    (every rospy node runs one on a port of its own), or by a server that speaks no XML-RPC."""
     if request.param == "another master":
         with ros_master(tmp_path) as (env, _):
             yield int(env["ROS_MASTER_URI"].rsplit(":", 1)[1])
         return
     import threading
+    from http.server import BaseHTTPRequestHandler, HTTPServer
     from xmlrpc.server import SimpleXMLRPCServer
-    server = SimpleXMLRPCServer(("127.0.0.1", 0), logRequests=False)
+    server = (SimpleXMLRPCServer(("127.0.0.1", 0), logRequests=False)
+              if request.param == "a node's XML-RPC server"
+              else HTTPServer(("127.0.0.1", 0), BaseHTTPRequestHandler))
     threading.Thread(target=server.serve_forever, daemon=True).start()
     try:
         yield server.server_address[1]

@@ -12,6 +12,7 @@ DIR/.lock); a second one is refused naming the first one's pid.
 """
 import argparse
 import fcntl
+import http.client
 import json
 import os
 import signal
@@ -23,6 +24,7 @@ import xmlrpc.client
 from contextlib import contextmanager
 from pathlib import Path
 from typing import IO, Dict, Iterator, Optional, Sequence, Set, Tuple
+from xml.parsers.expat import ExpatError
 
 import numpy as np
 import rosgraph
@@ -203,6 +205,7 @@ def _stop(process: Optional[subprocess.Popen], grace_s: float = 10.0) -> None:
 
 
 def _port_taken(port: int) -> bool:
+    """Whether some process holds the loopback TCP port."""
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
         try:
             s.bind(("127.0.0.1", port))
@@ -222,8 +225,8 @@ def _own_master_up(roscore: subprocess.Popen, master: rosgraph.Master, port: int
         try:
             master.lookupNode("/rosout")
             return master.getPid() in descendants(roscore.pid)
-        except xmlrpc.client.Fault:       # a node's XML-RPC server answers there, not a master
-            return False
+        except (xmlrpc.client.Error, http.client.HTTPException, ExpatError):
+            return False   # another server answers there (a node's XML-RPC server: a Fault)
         except (OSError, rosgraph.MasterException):   # not up yet, or rosout not registered
             pass
         if roscore.poll() is not None and _port_taken(port):
@@ -239,7 +242,7 @@ def ros_master(logs: Path, extra_env: Optional[Dict[str, str]] = None
                ) -> Iterator[Tuple[Dict[str, str], rosgraph.Master]]:
     """roscore on a free port, logging into logs/: yields the environment for processes that
     use it and a client of it; stops it on leaving, also on failure. A port that another master
-    took first (runs and test workers start masters side by side) is left for a fresh one."""
+    or node took first (runs and test workers start them side by side) is left for a fresh one."""
     roscore = None
     try:
         for _ in range(3):
