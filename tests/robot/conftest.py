@@ -1,6 +1,6 @@
-"""The robots' stack tested on one roscore (free port) shared by this session, with this process as
-a rospy node (cmd_vel in, telemetry and diagnostics out, service calls); each test starts its own
-bridge and fake PX4 on a fresh loopback UDP port."""
+"""The robots' stack tested on one roscore (free port) per pytest session, that is per xdist
+worker in make test, with this process as a rospy node (cmd_vel in, telemetry and diagnostics
+out, service calls); each test starts its own bridge and fake PX4 on a fresh loopback UDP port."""
 import json
 import math
 import os
