@@ -16,6 +16,9 @@ constexpr int kHaloScale = 4;       // the halo is smooth: blurred at 1/4 resolu
 constexpr int kBlock = 8;           // JPEG block: a grey JPEG codes every block on its own
 constexpr double kHaloMargin = 2.5; // crop margin in halo standard deviations (the rest < 1 %)
 constexpr int kSupersample = 2;     // the tag's coverage: 2x2 samples per pixel
+// The samples' offset from the pixel's centre, (1 - 1/kSupersample) / 2 px along each axis, with a
+// quarter more for the map's curvature over it (tag_layers' single-sample test).
+constexpr float kSampleReach = 1.25f * (1.0f - 1.0f / kSupersample) / 2.0f;
 
 cv::Mat wrap(const float* data, int width, int height) {
   return cv::Mat(height, width, CV_32F, const_cast<float*>(data));
@@ -53,6 +56,52 @@ void halo(const caves_formation& f, const cv::Mat& source, cv::Mat out) {
   cv::resize(small, out, source.size(), 0.0, 0.0, cv::INTER_LINEAR);
 }
 
+// The halo of the tag's difference from the background over `area` (whole halo blocks): G_halo *
+// source, where source is given over `box` and zero elsewhere (area's coordinates; box of whole
+// blocks). Equal to halo() of the whole area where it is computed: only box's blocks are shrunk
+// (a block's mean depends on that block alone), and `out` (area's size) is enlarged over `need`
+// and wherever the halo reaches half a grey level (a block of the enlarged halo is a mix of its
+// own and its neighbours' blurred values; elsewhere a finished pixel plus the halo rounds to
+// itself). Returns that second region.
+cv::Rect tag_halo(const caves_formation& f, cv::Size area, const cv::Mat& source, cv::Rect box,
+                  cv::Rect need, cv::Mat out) {
+  if (f.halo_px <= 0.0) {
+    out(need).setTo(0.0f);
+    return {};
+  }
+  const int s = kHaloScale;
+  cv::Mat small = scratch(kSmall, area.height / s, area.width / s);
+  small.setTo(0.0f);
+  const cv::Rect shrunk(box.x / s, box.y / s, box.width / s, box.height / s);
+  cv::resize(source, small(shrunk), shrunk.size(), 0.0, 0.0, cv::INTER_AREA);
+  cv::GaussianBlur(small, small, cv::Size(), f.halo_px / s, 0.0, cv::BORDER_REPLICATE);
+  int lo_x = small.cols, lo_y = small.rows, hi_x = -1, hi_y = -1;
+  for (int y = 0; y < small.rows; ++y) {
+    const float* v = small.ptr<float>(y);
+    for (int x = 0; x < small.cols; ++x) {
+      if (std::abs(v[x]) < 0.5f) continue;
+      lo_x = std::min(lo_x, x), hi_x = std::max(hi_x, x);
+      lo_y = std::min(lo_y, y), hi_y = std::max(hi_y, y);
+    }
+  }
+  const cv::Rect blocks(0, 0, small.cols, small.rows);
+  cv::Rect ring;   // in blocks, then pixels
+  if (hi_x >= 0) {
+    ring = cv::Rect(lo_x - 1, lo_y - 1, hi_x - lo_x + 3, hi_y - lo_y + 3) & blocks;
+    ring = cv::Rect(ring.x * s, ring.y * s, ring.width * s, ring.height * s);
+  }
+  // Enlarged over the blocks of both regions and one block more around them, so that each of
+  // their pixels mixes the same neighbours as in the whole area's enlargement.
+  const cv::Rect wanted = ring.area() > 0 ? (need | ring) : need;
+  const cv::Rect from = cv::Rect(wanted.x / s - 1, wanted.y / s - 1,
+                                 (wanted.x + wanted.width + s - 1) / s - wanted.x / s + 2,
+                                 (wanted.y + wanted.height + s - 1) / s - wanted.y / s + 2) &
+                       blocks;
+  const cv::Rect to(from.x * s, from.y * s, from.width * s, from.height * s);
+  cv::resize(small(from), out(to), to.size(), 0.0, 0.0, cv::INTER_LINEAR);
+  return ring;
+}
+
 void finish(const caves_formation& f, cv::Mat image, const cv::Mat& noise, cv::Mat out) {
   if (f.lens_blur_px > 0.0) {
     cv::GaussianBlur(image, image, cv::Size(), f.lens_blur_px, 0.0, cv::BORDER_REPLICATE);
@@ -61,11 +110,12 @@ void finish(const caves_formation& f, cv::Mat image, const cv::Mat& noise, cv::M
   const float gain = static_cast<float>(f.shot_noise_gain);
   thread_local cv::Mat grey;
   grey.create(image.size(), CV_8U);
+  const int cols = image.cols;   // a local: the stores through uint8_t* could alias a member
   for (int y = 0; y < image.rows; ++y) {
     const float* v = image.ptr<float>(y);
     const float* n = noise.ptr<float>(y);
     uint8_t* o = grey.ptr<uint8_t>(y);
-    for (int x = 0; x < image.cols; ++x) {
+    for (int x = 0; x < cols; ++x) {
       const float sigma = std::sqrt(read2 + gain * std::max(v[x], 0.0f));
       o[x] = static_cast<uint8_t>(std::clamp(v[x] + sigma * n[x] + 0.5f, 0.0f, 255.0f));
     }
@@ -142,7 +192,30 @@ void tag_layers(const uint8_t* bitmap, int size, int border, const double corner
     float* c = cover.ptr<float>(y);
     const int from = std::max(0, static_cast<int>(std::floor(left)) - 1);
     const int to = std::min(value.cols, static_cast<int>(std::ceil(right)) + 2);
+    const float yc = static_cast<float>(y);
+    const float uc0 = h01 * yc + h02, tc0 = h11 * yc + h12, wc0 = h21 * yc + h22;
     for (int x = from; x < to; ++x) {
+      // The pixel's centre and how far (in bitmap cells) its samples can lie from it: the
+      // map's derivatives times the samples' offset, with a quarter to spare. If that reach
+      // stays inside one cell of the bitmap, every sample reads that cell: one sample serves.
+      const float xc = static_cast<float>(x);
+      const float wc = h20 * xc + wc0;
+      if (wc > 0.0f) {
+        const float inv = 1.0f / wc;
+        const float u = (h00 * xc + uc0) * inv, t = (h10 * xc + tc0) * inv;
+        const float reach = kSampleReach * inv;
+        const float reach_u = reach * (std::abs(h00 - u * h20) + std::abs(h01 - u * h21));
+        const float reach_t = reach * (std::abs(h10 - t * h20) + std::abs(h11 - t * h21));
+        const float ul = u - reach_u, uh = u + reach_u, tl = t - reach_t, th = t + reach_t;
+        // (all four are >= 0 there, so truncation is their floor)
+        if (ul >= 0.0f && uh < extent && tl >= 0.0f && th < extent &&
+            static_cast<int>(ul) == static_cast<int>(uh) &&
+            static_cast<int>(tl) == static_cast<int>(th)) {
+          c[x] = 1.0f;
+          v[x] = bitmap[static_cast<int>(t) * size + static_cast<int>(u)] != 0 ? 1.0f : 0.0f;
+          continue;
+        }
+      }
       int inside = 0, white = 0;
       for (int j = 0; j < kSupersample; ++j) {
         for (int i = 0; i < kSupersample; ++i) {
@@ -231,7 +304,12 @@ void caves_render_tag(const caves_formation* f, const caves_background* bg,
   aligned(std::min<double>(x0, tx0 - far), std::max<double>(x1, tx1 + far), width, hx0, hx1);
   aligned(std::min<double>(y0, ty0 - far), std::max<double>(y1, ty1 + far), height, hy0, hy1);
   const cv::Rect around(hx0, hy0, hx1 - hx0, hy1 - hy0);
-  cv::Mat diff = scratch(kDiff, around.height, around.width);
+  // the difference is formed over the tag's box widened to whole halo blocks of `around`
+  const int s = kHaloScale;
+  const int bx0 = (tx0 - hx0) / s * s, by0 = (ty0 - hy0) / s * s;
+  const cv::Rect box(bx0, by0, (tx1 - hx0 + s - 1) / s * s - bx0,
+                     (ty1 - hy0 + s - 1) / s * s - by0);
+  cv::Mat diff = scratch(kDiff, box.height, box.width);
   diff.setTo(0.0f);
   // over the tag: its premultiplied radiance L = black cover + (white - black) value through the
   // water at its range, L e^(-c r) + cover B_inf (1 - e^(-beta_B r)) + (1 - cover) background,
@@ -254,21 +332,23 @@ void caves_render_tag(const caves_formation* f, const caves_background* bg,
     const float* direct = bg->direct + row;
     const float* source = bg->halo_source + row;
     float* out = formed_tag.ptr<float>(y);
-    float* d = diff.ptr<float>(ty0 - hy0 + y) + (tx0 - hx0);
+    float* d = diff.ptr<float>(ty0 - hy0 - box.y + y) + (tx0 - hx0 - box.x);
     for (int x = 0; x < tag.width; ++x) {
       const float radiance = black * c[x] + contrast * v[x];
       out[x] = radiance * t[x] + c[x] * veil[x] + (1.0f - c[x]) * direct[x];
       d[x] = halo_w[x] * radiance - c[x] * source[x];
     }
   }
+  const cv::Rect crop(x0, y0, x1 - x0, y1 - y0);
   cv::Mat halo_tag = scratch(kHaloTag, around.height, around.width);
-  halo(*f, diff, halo_tag);
+  const cv::Rect ring = tag_halo(*f, around.size(), diff, box, crop - around.tl(), halo_tag);
   // far from the tag the halo is smooth and faint: added to the finished background there
   cv::Mat frame(height, width, CV_8U, image);
-  cv::Mat ring = frame(around);
-  cv::add(ring, halo_tag, ring, cv::noArray(), CV_8U);   // rounded, saturated
+  if (ring.area() > 0) {
+    cv::Mat finished = frame(ring + around.tl());
+    cv::add(finished, halo_tag(ring), finished, cv::noArray(), CV_8U);   // rounded, saturated
+  }
   // near it, the whole formation, with the background's halo and the tag's
-  const cv::Rect crop(x0, y0, x1 - x0, y1 - y0);
   cv::Mat formed = scratch(kFormed, crop.height, crop.width);
   wrap(bg->direct, width, height)(crop).copyTo(formed);
   formed_tag.copyTo(formed(tag - crop.tl()));

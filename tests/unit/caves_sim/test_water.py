@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 
+from caves_common.validation import ConfigError
 from caves_sim.cameras import Camera
 from caves_sim.render import Formation, Renderer, background_range, patch_field
 from caves_sim.water import parse_water
@@ -109,12 +110,14 @@ def test_the_tag_fades_with_the_water_and_the_upward_view_is_backlit(cams, sim_c
     assert background_range(down, sim_config.tank.depth) == pytest.approx(2.61)  # 5 cm down
 
 
-def test_the_tag_crop_is_the_whole_frame_formed(cams, sim_config):
+@pytest.mark.parametrize("name,dx", [("tank", 0.1), ("murky_pond", 0.1), ("very_murky", 0.1),
+                                     ("murky_pond", 0.45)])   # 0.45: across the image's edge
+def test_the_tag_crop_is_the_whole_frame_formed(cams, sim_config, name, dx):
     """Rendering the tag's crop into a banked frame equals forming the whole frame: same noise,
     same 8x8 JPEG blocks (up to the blur at the crop's own border)."""
-    water = sim_config.water("murky_pond")
+    water = sim_config.water(name)
     renderer = Renderer(cams["asv"], sim_config, water, 5)
-    view = cams["asv"].view(S, (0.2, 0.05, -0.9, 0.0, 0.0, 0.4))
+    view = cams["asv"].view(S, (0.1 + dx, 0.05, -0.9, 0.0, 0.0, 0.4))
     image = renderer.render(view, False).astype(int)
     # the reference: the whole frame formed at once
     from caves_vision.tag_image import tag_layers
@@ -133,3 +136,36 @@ def test_the_tag_crop_is_the_whole_frame_formed(cams, sim_config):
     reference = form.finish(direct + halo, renderer.noise[0]).astype(int)
     diff = np.abs(image - reference)
     assert np.percentile(diff, 99) <= 2 and diff.max() <= 12
+
+
+def test_beyond_the_crop_the_tags_halo_is_added_to_the_finished_frame(cams, sim_config):
+    """Far from the tag (40 px beyond it: outside the crop) the frame is the banked one plus the
+    halo of the tag's difference from the background, rounded: where it reaches half a grey
+    level, and nowhere else."""
+    renderer = Renderer(cams["asv"], sim_config, sim_config.water("very_murky"), 5)
+    view = cams["asv"].view(S, (0.2, 0.05, -0.6, 0.0, 0.0, 0.4))
+    r_bg = background_range(view, sim_config.tank.depth)
+    banked = renderer.background(r_bg).astype(int)      # the frame render() starts from
+    added = renderer.render(view, False).astype(int) - banked
+    from caves_vision.tag_image import tag_layers
+    value, cover = tag_layers(cams["asv"].target.tag_id, [tuple(p) for p in view.corners],
+                              (0, 0, 640, 480), 2)
+    scene, form = renderer.scene, renderer.form
+    radiance_tag = cover * scene.tag_black_grey + value * (scene.tag_white_grey
+                                                           - scene.tag_black_grey)
+    _, h_bg, _ = form.weights(renderer.c_map, r_bg)
+    _, h_tag, _ = form.weights(renderer.c_map, view.range_m)
+    halo = form.halo(h_tag * radiance_tag - cover * h_bg * renderer.radiance)
+    ys, xs = np.nonzero(cover)
+    far = np.ones(cover.shape, bool)
+    far[max(0, ys.min() - 40):ys.max() + 41, max(0, xs.min() - 40):xs.max() + 41] = False
+    clear = np.abs(np.abs(halo) % 1.0 - 0.5) > 0.05      # not at a rounding tie
+    expected = np.round(halo).astype(int)
+    assert (expected[far] != 0).sum() > 100
+    assert np.array_equal(added[far & clear], expected[far & clear])
+
+
+def test_render_mode_needs_whole_jpeg_blocks(config, sim_config):
+    odd = dataclasses.replace(config, camera=dataclasses.replace(config.camera, width=642))
+    with pytest.raises(ConfigError, match="multiples of 8.*642x480"):
+        Renderer(Camera(odd, sim_config.cameras, "auv", []), sim_config, sim_config.water(), 1)

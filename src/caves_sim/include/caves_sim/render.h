@@ -37,7 +37,7 @@ void caves_render_finish(const caves_formation* f, const float* image, const flo
 
 // The scene of one camera: its background formed at its range (direct signal and veil; its halo;
 // the halo's source eta (e^(-a r) - e^(-c r)) J), the medium's c, and the noise of this frame;
-// all width x height.
+// all width x height, both multiples of 8 (whole JPEG blocks; caves_sim.render checks).
 typedef struct {
   int width, height;
   const float* c;

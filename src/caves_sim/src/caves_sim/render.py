@@ -26,11 +26,13 @@ import cv2
 import numpy as np
 
 from caves_common.native import load_library
+from caves_common.validation import ConfigError
 from caves_sim.cameras import Camera, View
 from caves_sim.sim_config import RenderParams, SimConfig
 from caves_sim.water import Water
 
 NOISE_BANK = 8
+JPEG_BLOCK = 8                # the crop is cut along MJPEG's 8x8 blocks: the frame is whole blocks
 BACKGROUND_TOLERANCE = 0.02   # relative change of the background's range
 PATCH_SCALE = 0.2             # the patchy medium's blobs: this fraction of the image width
 GLARE_GREY = 245.0            # a dropped frame: glare, 2 % of the contrast left
@@ -163,6 +165,9 @@ class Renderer:
         self.params = camera.params.render
         self.scene = self.params.scene[camera.robot.name]
         self.w, self.h = camera.vet.camera.width, camera.vet.camera.height
+        if self.w % JPEG_BLOCK or self.h % JPEG_BLOCK:
+            raise ConfigError("render mode: the camera's width and height must be multiples of "
+                              "%d (MJPEG's blocks), got %dx%d" % (JPEG_BLOCK, self.w, self.h))
         self.form = Formation(water, self.scene.veil_grey, self.params, camera.vet.camera.fx)
         rng = np.random.default_rng(seed)
         texture = cv2.GaussianBlur(rng.normal(0.0, 1.0, (self.h, self.w)).astype(np.float32),
