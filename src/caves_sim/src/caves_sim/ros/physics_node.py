@@ -78,15 +78,15 @@ class PhysicsNode:
             self.fcu = fcu_mode(rospy.get_param("~fcu", "ros"), rospy.get_param("~fcu_urls", {}),
                                 rospy.get_param("~autopilots", {}), self.vet, self.answers,
                                 self.timeout)
+            self.cameras = {r: Camera(self.vet, self.sim.cameras, r, self.scenario.dropouts,
+                                      self.water) for r in ROBOTS}
+            seed = self.scenario.seed
+            self.renderers = ({r: Renderer(self.cameras[r], self.sim, self.water, seed + i)
+                               for i, r in enumerate(ROBOTS)} if self.mode == "render" else {})
         except (ConfigError, KeyError, OSError) as error:
             rospy.logfatal("physics: configuration refused: %s", error)
             sys.exit(1)
         self.real_time = rospy.get_param("~real_time", False) or self.fcu.real_time
-        self.cameras = {r: Camera(self.vet, self.sim.cameras, r, self.scenario.dropouts,
-                                  self.water) for r in ROBOTS}
-        seed = self.scenario.seed
-        self.renderers = ({r: Renderer(self.cameras[r], self.sim, self.water, seed + i)
-                           for i, r in enumerate(ROBOTS)} if self.mode == "render" else {})
         self.base_link = {r: robots[r].frame(BASE_LINK) for r in ROBOTS}
         self.camera_frame = {r: robots[r].frame(CAMERA_FRAME) for r in ROBOTS}
         # Synchronous publishers (queue_size=None): no hand-over to a sender thread per frame and
