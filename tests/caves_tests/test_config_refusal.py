@@ -59,6 +59,23 @@ class ConfigRefusalTest(unittest.TestCase):
     def test_unknown_robot_is_refused(self) -> None:
         self.assert_refused(self.start(copy.deepcopy(self.tree), robot="rov"), "robot")
 
+    def test_physics_refuses_a_camera_the_render_mode_cannot_draw(self) -> None:
+        """The render mode's crops are whole 8x8 JPEG blocks: a 642 px wide camera is refused at
+        start-up, naming the size, not a traceback."""
+        tree = copy.deepcopy(self.tree)
+        tree["camera"]["width"] = 642
+        name = "/physics_refused"
+        for key, value in (("vet", tree), ("camera_mode", "render"),
+                           ("sim_config", os.path.join(ROOT, "config", "sim.yaml")),
+                           ("scenario", os.path.join(ROOT, "config", "scenarios",
+                                                     "exp2_perturbation.yaml"))):
+            rospy.set_param("%s/%s" % (name, key), value)
+        env = dict(os.environ, ROS_MASTER_URI=rosgraph.get_master_uri())
+        result = subprocess.run([roslib.packages.find_node("caves_sim", "physics")[0],
+                                 "__name:=" + name.lstrip("/")],
+                                capture_output=True, text=True, timeout=60, env=env)
+        self.assert_refused(result, "multiples of 8", "642x480")
+        self.assertNotIn("Traceback", result.stdout + result.stderr)
 
     def launch(self, config_tree, what: str) -> str:
         """roslaunch launch/controller.launch for U with this configuration on the test's master,
