@@ -1,14 +1,25 @@
 """The shipped rviz view: sim.launch rviz:=true at 1x on a virtual screen (Xvfb); rviz loads
-config/caves.rviz, subscribes to the world markers and the cameras, and keeps running."""
+config/caves.rviz, subscribes to the world markers and the cameras, and keeps running.
+
+rviz 1.14 on Mesa's software renderer (llvmpipe) now and then aborts while it starts, in
+glibc's heap checks ("corrupted size vs. prev_size", "free(): invalid next size"; exit code -6),
+before the physics node has published anything it shows: seen in 2 of 3 fresh-clone runs of
+make test on 2026-12-16, never in 12 runs of this test alone. Such an abort, and only it, gets
+one fresh start; any death once rviz is up, a second abort, or another node's death fails."""
+import contextlib
+import re
 import subprocess
 import time
 from pathlib import Path
-
-import pytest
+from typing import Iterator, Optional, Tuple
 
 from caves_experiments.runner import _stop, ros_master
 
 from conftest import ROOT
+
+WANTED = {"/sim/markers", "/sim/auv/ground_truth", "/bluerov/camera/image_raw",
+          "/mallard/camera/image_raw", "/bluerov/tag_detector/debug_image"}
+DIED = re.compile(r"\[([\w/.-]+)\] process has died \[pid \d+, exit code (-?\d+)")
 
 
 def free_display() -> int:
@@ -18,8 +29,9 @@ def free_display() -> int:
     raise RuntimeError("no free X display number")
 
 
-@pytest.fixture
-def rviz_sim(tmp_path):
+@contextlib.contextmanager
+def rviz_sim(tmp_path: Path) -> Iterator[Tuple[object, Path]]:
+    tmp_path.mkdir(parents=True, exist_ok=True)
     display = free_display()
     xvfb = launch = None
     try:
@@ -46,16 +58,24 @@ def rviz_sim(tmp_path):
         _stop(xvfb)
 
 
-def test_rviz_shows_the_world_and_the_cameras(rviz_sim):
-    master, logs = rviz_sim
-    wanted = {"/sim/markers", "/sim/auv/ground_truth", "/bluerov/camera/image_raw",
-              "/mallard/camera/image_raw", "/bluerov/tag_detector/debug_image"}
+def deaths(logs: Path):
+    return DIED.findall((logs / "launch.log").read_text())
+
+
+def shown(master, logs: Path) -> Optional[str]:
+    """None once rviz reads every topic of the view and has kept running for ten seconds;
+    'start-up abort' if rviz aborted before that and nothing else died. Fails otherwise."""
     deadline = time.monotonic() + 90
     while True:
+        died = deaths(logs)
+        if died:
+            assert len(died) == 1 and died[0][0].startswith("rviz-") and died[0][1] == "-6", \
+                "died while starting: %s (log %s)" % (died, logs)
+            return "start-up abort"
         _, subscribers, _ = master.getSystemState()
         read = {topic for topic, nodes in subscribers if "/rviz" in nodes}
         physics_up = any("/physics" in nodes for _, nodes in subscribers)
-        if wanted <= read and physics_up:    # rviz can be up before the physics has registered
+        if WANTED <= read and physics_up:    # rviz can be up before the physics has registered
             break
         assert time.monotonic() < deadline, "rviz reads only %s (log %s)" % (sorted(read), logs)
         time.sleep(0.2)
@@ -65,5 +85,14 @@ def test_rviz_shows_the_world_and_the_cameras(rviz_sim):
     while time.monotonic() < watch:
         nodes = {n for _, ns in master.getSystemState()[1] for n in ns}
         assert "/rviz" in nodes and "/physics" in nodes
-        assert "process has died" not in (logs / "launch.log").read_text()
+        assert not deaths(logs), "died while shown: %s (log %s)" % (deaths(logs), logs)
         time.sleep(0.5)
+    return None
+
+
+def test_rviz_shows_the_world_and_the_cameras(tmp_path):
+    for attempt in ("first", "again"):
+        with rviz_sim(tmp_path / attempt) as (master, logs):
+            if shown(master, logs) is None:
+                return
+    raise AssertionError("rviz aborted while starting, twice (logs %s)" % tmp_path)
