@@ -36,6 +36,7 @@ class LockstepFcus:
         # synchronous, as the node's other publishers (caves_sim.ros.physics_node)
         self._depth = rospy.Publisher(auv.topic("depth"), Depth, queue_size=None)
         self._imu = rospy.Publisher(auv.topic("imu/data"), Imu, queue_size=None)
+        self.sensor_publishers = (self._depth, self._imu)   # U's lockstep self-state
 
     def connected(self, world: World) -> bool:
         return self._depth.get_num_connections() > 0
@@ -70,6 +71,7 @@ class MavlinkFcus:
     """~fcu:=mavlink."""
     real_time = True
     takes_cmd_vel = False   # the bridges take it
+    sensor_publishers = ()  # U's bridge publishes them
 
     def __init__(self, urls: Mapping[str, str], autopilots: Mapping[str, str]) -> None:
         self._fcus = SimulatedFcus(urls, autopilots)

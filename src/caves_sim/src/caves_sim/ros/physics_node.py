@@ -26,8 +26,9 @@ import gc
 import sys
 import threading
 import time
-from typing import Dict, Optional
+from typing import Dict, Iterable, Optional
 
+import rosgraph
 import rospy
 from geometry_msgs.msg import PoseStamped, Twist, WrenchStamped
 from nav_msgs.msg import Odometry, Path
@@ -153,13 +154,28 @@ class PhysicsNode:
                 all(self.camera_pub[r].get_num_connections() > 0 for r in ROBOTS) and \
                 all(s.get_num_connections() > 0 for s in self.subs) and \
                 self.pose_pub.get_num_connections() > 0 and \
-                (self.recorder is None or self.recorder.connected())
+                (self.recorder is None or self.recorder.connected()) and \
+                self.subscribers_connected([self.pose_pub, *self.camera_pub.values(),
+                                            *self.fcu.sensor_publishers])
             if ready:
                 return
             if time.monotonic() > deadline:
                 rospy.logfatal("physics: the robot stacks did not connect within 60 s")
                 sys.exit(1)
             time.sleep(0.02)
+
+    def subscribers_connected(self, pubs: Iterable[rospy.Publisher]) -> bool:
+        """Every node of the robots' stacks (their namespaces: not a viewer such as rviz) that
+        the master lists as subscribed to these topics holds its connection. A subscription
+        registers at once and connects later (rospy, in a thread): a count met by S's planner let
+        the first frame go while S's controller still missed the first pose, and it answered that
+        frame without it (once, on a fully loaded machine). rospy keeps each connection's
+        subscriber in its transport's endpoint_id; ROS 1 is frozen, so is this."""
+        stacks = tuple("/%s/" % self.vet.robot(r).namespace.strip("/") for r in ROBOTS)
+        _, subscribed, _ = rosgraph.Master(rospy.get_name()).getSystemState()
+        listed = {topic: {n for n in nodes if n.startswith(stacks)} for topic, nodes in subscribed}
+        return all(listed.get(p.resolved_name, set()) <=
+                   {c.endpoint_id for c in p.impl.connections} for p in pubs)
 
     def publish_sensors(self, stamp: rospy.Time, s: Sensors, record: bool = True) -> None:
         """S's SLAM pose, and the FCU mode's (U's depth and IMU unless its bridge gives them);
