@@ -84,20 +84,23 @@ cv::Rect tag_halo(const caves_formation& f, cv::Size area, const cv::Mat& source
       lo_y = std::min(lo_y, y), hi_y = std::max(hi_y, y);
     }
   }
+  // Regions of blocks and one block more around them (within the area), so that each of their
+  // pixels mixes the same neighbours as in the whole area's enlargement.
   const cv::Rect blocks(0, 0, small.cols, small.rows);
-  cv::Rect ring;   // in blocks, then pixels
-  if (hi_x >= 0) {
-    ring = cv::Rect(lo_x - 1, lo_y - 1, hi_x - lo_x + 3, hi_y - lo_y + 3) & blocks;
-    ring = cv::Rect(ring.x * s, ring.y * s, ring.width * s, ring.height * s);
-  }
-  // Enlarged over the blocks of both regions and one block more around them, so that each of
-  // their pixels mixes the same neighbours as in the whole area's enlargement.
+  auto grown = [&blocks](const cv::Rect& r) {
+    return cv::Rect(r.x - 1, r.y - 1, r.width + 2, r.height + 2) & blocks;
+  };
+  auto pixels = [s](const cv::Rect& r) {
+    return cv::Rect(r.x * s, r.y * s, r.width * s, r.height * s);
+  };
+  const cv::Rect ring = hi_x >= 0
+      ? pixels(grown(cv::Rect(lo_x, lo_y, hi_x - lo_x + 1, hi_y - lo_y + 1))) : cv::Rect();
+  // Enlarged over the blocks of both regions.
   const cv::Rect wanted = ring.area() > 0 ? (need | ring) : need;
-  const cv::Rect from = cv::Rect(wanted.x / s - 1, wanted.y / s - 1,
-                                 (wanted.x + wanted.width + s - 1) / s - wanted.x / s + 2,
-                                 (wanted.y + wanted.height + s - 1) / s - wanted.y / s + 2) &
-                       blocks;
-  const cv::Rect to(from.x * s, from.y * s, from.width * s, from.height * s);
+  const cv::Rect from = grown(cv::Rect(wanted.x / s, wanted.y / s,
+                                       (wanted.x + wanted.width + s - 1) / s - wanted.x / s,
+                                       (wanted.y + wanted.height + s - 1) / s - wanted.y / s));
+  const cv::Rect to = pixels(from);
   cv::resize(small(from), out(to), to.size(), 0.0, 0.0, cv::INTER_LINEAR);
   return ring;
 }
@@ -146,10 +149,11 @@ void motion_blur(cv::Mat& image, const double d[2]) {
   cv::filter2D(image, image, -1, kernel, cv::Point(-1, -1), 0.0, cv::BORDER_REPLICATE);
 }
 
-// Over the box [x0, x1) x [y0, y1): the tag's reflectance (0 black, 1 white) premultiplied by its
-// coverage, and the coverage, from kSupersample^2 samples per pixel mapped into the bitmap.
+// Over the box at (x0, y0) of value's size: the tag's reflectance (0 black, 1 white)
+// premultiplied by its coverage, and the coverage, from kSupersample^2 samples per pixel mapped
+// into the bitmap.
 void tag_layers(const uint8_t* bitmap, int size, int border, const double corners[8], int x0,
-                int y0, int x1, int y1, cv::Mat value, cv::Mat cover) {
+                int y0, cv::Mat value, cv::Mat cover) {
   const float lo = static_cast<float>(border), hi = static_cast<float>(size - border);
   const float extent = static_cast<float>(size);
   std::vector<cv::Point2f> pixels;
@@ -297,7 +301,7 @@ void caves_render_tag(const caves_formation* f, const caves_background* bg,
   const cv::Rect tag(tx0, ty0, tx1 - tx0, ty1 - ty0);
   cv::Mat value = scratch(kValue, tag.height, tag.width);
   cv::Mat cover = scratch(kCover, tag.height, tag.width);
-  tag_layers(bitmap, size, border, corners, tx0, ty0, tx1, ty1, value, cover);
+  tag_layers(bitmap, size, border, corners, tx0, ty0, value, cover);
   // the halo of the tag's difference from the background, over kHaloMargin widths around it
   const double far = kHaloMargin * f->halo_px;
   int hx0, hx1, hy0, hy1;

@@ -149,14 +149,15 @@ class PhysicsNode:
         own subscriptions too, so that the bag holds the run from its first frame, and the FCU
         mode's sensors (~fcu:=mavlink: both fake autopilots armed in external control)."""
         deadline = time.monotonic() + 60.0
+        master = rosgraph.Master(rospy.get_name())
         while not rospy.is_shutdown():
             ready = self.fcu.connected(self.world) and \
                 all(self.camera_pub[r].get_num_connections() > 0 for r in ROBOTS) and \
                 all(s.get_num_connections() > 0 for s in self.subs) and \
                 self.pose_pub.get_num_connections() > 0 and \
                 (self.recorder is None or self.recorder.connected()) and \
-                self.subscribers_connected([self.pose_pub, *self.camera_pub.values(),
-                                            *self.fcu.sensor_publishers])
+                self.subscribers_connected(master, [self.pose_pub, *self.camera_pub.values(),
+                                                    *self.fcu.sensor_publishers])
             if ready:
                 return
             if time.monotonic() > deadline:
@@ -164,7 +165,8 @@ class PhysicsNode:
                 sys.exit(1)
             time.sleep(0.02)
 
-    def subscribers_connected(self, pubs: Iterable[rospy.Publisher]) -> bool:
+    def subscribers_connected(self, master: rosgraph.Master,
+                              pubs: Iterable[rospy.Publisher]) -> bool:
         """Every node of the robots' stacks (their namespaces: not a viewer such as rviz) that
         the master lists as subscribed to these topics holds its connection. A subscription
         registers at once and connects later (rospy, in a thread): a count met by S's planner let
@@ -172,7 +174,7 @@ class PhysicsNode:
         frame without it (once, on a fully loaded machine). rospy keeps each connection's
         subscriber in its transport's endpoint_id; ROS 1 is frozen, so is this."""
         stacks = tuple("/%s/" % self.vet.robot(r).namespace.strip("/") for r in ROBOTS)
-        _, subscribed, _ = rosgraph.Master(rospy.get_name()).getSystemState()
+        _, subscribed, _ = master.getSystemState()
         listed = {topic: {n for n in nodes if n.startswith(stacks)} for topic, nodes in subscribed}
         return all(listed.get(p.resolved_name, set()) <=
                    {c.endpoint_id for c in p.impl.connections} for p in pubs)
