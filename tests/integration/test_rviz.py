@@ -1,15 +1,20 @@
 """The shipped rviz view: sim.launch rviz:=true at 1x on a virtual screen (Xvfb); rviz loads
 config/caves.rviz, subscribes to the world markers and the cameras, and keeps running.
 
-rviz 1.14 on Mesa's software renderer (llvmpipe) now and then aborts while it starts, in
-glibc's heap checks ("corrupted size vs. prev_size", "free(): invalid next size"; exit code -6),
-before the physics node has published anything it shows: seen in 2 of 3 fresh-clone runs of
-make test on 2026-12-16, never in 12 runs of this test alone. Such an abort, and only it, gets
-one fresh start; any death once rviz is up, a second abort, or another node's death fails."""
+rviz 1.14 on Mesa's software renderer (llvmpipe) now and then crashes while it starts, right
+after it forces its OpenGL version and before it reads a topic: glibc's heap checks abort it
+("corrupted size vs. prev_size", "free(): invalid next size"; exit code -6), or it segfaults
+(-11). Seen in 4 of 6 fresh-clone runs of make test (2026-12-16/17), never in 12 runs of this
+test alone nor in 75 starts of rviz alone (idle, loaded, each on a fresh Xvfb). Such a crash,
+and only it, gets one fresh start, and its backtrace (from the core file) is kept in the test's
+logs and shown as a warning; any death once rviz is up, a second crash, or another node's death
+fails."""
 import contextlib
 import re
+import resource
 import subprocess
 import time
+import warnings
 from pathlib import Path
 from typing import Iterator, Optional, Tuple
 
@@ -20,6 +25,15 @@ from conftest import ROOT
 WANTED = {"/sim/markers", "/sim/auv/ground_truth", "/bluerov/camera/image_raw",
           "/mallard/camera/image_raw", "/bluerov/tag_detector/debug_image"}
 DIED = re.compile(r"\[([\w/.-]+)\] process has died \[pid \d+, exit code (-?\d+)")
+CRASHES = {"-6": "SIGABRT", "-11": "SIGSEGV"}
+RVIZ = Path("/usr/lib/rviz/rviz")   # the binary behind /usr/bin/rviz (Debian's ros-rviz)
+
+
+def dump_cores() -> None:
+    """In the launched processes: core files up to the hard limit (written to ROS_HOME, the
+    nodes' working directory)."""
+    _, hard = resource.getrlimit(resource.RLIMIT_CORE)
+    resource.setrlimit(resource.RLIMIT_CORE, (hard, hard))
 
 
 def free_display() -> int:
@@ -50,7 +64,8 @@ def rviz_sim(tmp_path: Path) -> Iterator[Tuple[object, Path]]:
                         ["roslaunch", str(ROOT / "launch" / "sim.launch"),
                          "scenario:=%s" % (ROOT / "config" / "scenarios" / "exp1_nominal.yaml"),
                          "camera_mode:=render", "real_time:=true", "rviz:=true"],
-                        stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
+                        stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True,
+                        preexec_fn=dump_cores)
                 yield master, tmp_path
             finally:
                 _stop(launch)
@@ -62,16 +77,37 @@ def deaths(logs: Path):
     return DIED.findall((logs / "launch.log").read_text())
 
 
+def keep_backtrace(logs: Path, signal: str) -> None:
+    """The crashed rviz's backtrace from its core file, into the logs and a warning (the core
+    itself is removed: hundreds of MB)."""
+    cores = sorted(logs.glob("core*"))
+    if not cores:
+        warnings.warn("rviz crashed while starting (%s); no core file in %s" % (signal, logs))
+        return
+    # the crashed thread's stack first (a core's current thread), then every thread's top
+    trace = subprocess.run(["gdb", "-batch", "-ex", "bt 20", "-ex", "thread apply all bt 12",
+                            str(RVIZ), str(cores[0])],
+                           capture_output=True, text=True, timeout=120).stdout
+    for core in cores:
+        core.unlink()
+    (logs / "rviz-backtrace.txt").write_text(trace)
+    crashed = trace.split("\nThread ")[0]
+    frames = [line for line in crashed.splitlines() if line.startswith("#")]
+    warnings.warn("rviz crashed while starting (%s); backtrace in %s:\n%s"
+                  % (signal, logs / "rviz-backtrace.txt", "\n".join(frames)))
+
+
 def shown(master, logs: Path) -> Optional[str]:
     """None once rviz reads every topic of the view and has kept running for ten seconds;
-    'start-up abort' if rviz aborted before that and nothing else died. Fails otherwise."""
+    'start-up crash' if rviz crashed before that and nothing else died. Fails otherwise."""
     deadline = time.monotonic() + 90
     while True:
         died = deaths(logs)
         if died:
-            assert len(died) == 1 and died[0][0].startswith("rviz-") and died[0][1] == "-6", \
+            assert len(died) == 1 and died[0][0].startswith("rviz-") and died[0][1] in CRASHES, \
                 "died while starting: %s (log %s)" % (died, logs)
-            return "start-up abort"
+            keep_backtrace(logs, CRASHES[died[0][1]])
+            return "start-up crash"
         _, subscribers, _ = master.getSystemState()
         read = {topic for topic, nodes in subscribers if "/rviz" in nodes}
         physics_up = any("/physics" in nodes for _, nodes in subscribers)
@@ -95,4 +131,4 @@ def test_rviz_shows_the_world_and_the_cameras(tmp_path):
         with rviz_sim(tmp_path / attempt) as (master, logs):
             if shown(master, logs) is None:
                 return
-    raise AssertionError("rviz aborted while starting, twice (logs %s)" % tmp_path)
+    raise AssertionError("rviz crashed while starting, twice (logs %s)" % tmp_path)
