@@ -235,6 +235,14 @@ def run_checks(config: BridgeConfig, robot: str, timeout_s: float = 5.0,
     return 0 if all(i.ok for i in items) else 1
 
 
+def stream_rate_hz(stamps_ms: List[int], window_s: float) -> float:
+    """Messages per second of the FCU's own clock (their time_boot_ms): what the link delivers,
+    whatever this process's own scheduling (a starved check reads late, and would count fewer
+    within its window). Fewer than two, or one instant: the count over the window."""
+    span_s = (max(stamps_ms) - min(stamps_ms)) / 1000.0 if len(stamps_ms) >= 2 else 0.0
+    return (len(stamps_ms) - 1) / span_s if span_s > 0.0 else len(stamps_ms) / window_s
+
+
 def telemetry(link: Link, config: BridgeConfig, robot: str, window_s: float = 2.0) -> List[Item]:
     """ATTITUDE (and U's pressure message) at the rates the bridge will ask for."""
     wanted: Dict[str, float] = {"ATTITUDE": config.attitude_rate_hz}
@@ -247,18 +255,18 @@ def telemetry(link: Link, config: BridgeConfig, robot: str, window_s: float = 2.
                                         1e6 / rate, 0, 0, 0, 0, 0)
     start = time.monotonic() + 0.5            # the new rates take a moment to apply
     link.recv(["NONE"], start)
-    counts = {m: 0 for m in wanted}
+    stamps: Dict[str, List[int]] = {m: [] for m in wanted}
     pressures: List[float] = []
     while time.monotonic() < start + window_s:
         msg = link.recv(list(wanted), start + window_s)
         if msg is None:
             break
-        counts[msg.get_type()] += 1
+        stamps[msg.get_type()].append(msg.time_boot_ms)
         if msg.get_type() == config.pressure_message:
             pressures.append(msg.press_abs)
     items = []
     for message, rate in wanted.items():
-        got = counts[message] / window_s
+        got = stream_rate_hz(stamps[message], window_s)
         items.append(Item(got >= 0.8 * rate, "%s at %.1f Hz" % (message, got),
                           "" if got >= 0.8 * rate else "the controllers need %.0f Hz: check "
                           "the link's rate (SET_MESSAGE_INTERVAL refused?)" % rate))
