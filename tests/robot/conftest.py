@@ -167,6 +167,11 @@ class Rig:
     def diagnostic(self) -> Optional[tuple]:
         return self.diagnostics[-1] if self.diagnostics else None
 
+    def link(self) -> dict:
+        """The last diagnostics' values of the FCU link; {} before the bridge's first."""
+        diag = self.diagnostic()
+        return diag[3] if diag else {}
+
     def await_link(self, timeout_s: float = 20.0) -> None:
         await_true(lambda: self.diagnostic() and self.diagnostic()[3]["link"] == "up", timeout_s,
                    "the bridge's diagnostics to report the FCU link up (log: %s)"

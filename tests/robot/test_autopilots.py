@@ -225,8 +225,10 @@ def test_fcu_check_names_what_to_change_on_a_misconfigured_fcu(tmp_path, autopil
 
 def test_fcu_check_on_another_firmware_and_on_no_fcu(tmp_path):
     with standalone(tmp_path, "px4_velocity") as (_, _, port):
-        result = fcu_check(port, "--autopilot", "ardusub", "--timeout", "1")
-    assert result.returncode == 1
+        # its default wait: the FCU is there, and its 1 Hz heartbeat may take a second and more
+        # to arrive on a loaded machine
+        result = fcu_check(port, "--autopilot", "ardusub")
+    assert result.returncode == 1, result.stdout
     assert "FIX  autopilot PX4" in result.stdout and "choose the profile" in result.stdout
     result = fcu_check(free_udp_port(), "--timeout", "1")
     assert result.returncode == 2 and "no HEARTBEAT" in result.stdout, result.stdout

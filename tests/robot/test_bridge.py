@@ -53,8 +53,8 @@ def test_out_of_range_commands_are_clamped_and_malformed_ones_zeroed_and_counted
     since = rig.record.events("setpoint")[-1]["t"]
     rig.await_setpoint(lambda e: e["v"] == [0.0, 0.0, 0.0] and e["yaw_rate"] == 0.0,
                        "zero velocity for a NaN command", after=since)
-    await_true(lambda: int(rig.diagnostic()[3]["cmd_vel_clamped"]) >= 1
-               and int(rig.diagnostic()[3]["cmd_vel_malformed"]) >= 1, 5.0, "the counters")
+    await_true(lambda: int(rig.link().get("cmd_vel_clamped", 0)) >= 1
+               and int(rig.link().get("cmd_vel_malformed", 0)) >= 1, 5.0, "the counters")
     assert all(math.isfinite(x)
                for e in rig.record.events("setpoint") for x in e["v"] + [e["yaw_rate"]])
 
@@ -84,8 +84,8 @@ def test_offboard_handshake_arming_and_the_loss_of_the_stream(rig):
         "OFFBOARD requested before the setpoints streamed for 1 s"
     response = rig.call("arm")
     assert response.success and rig.record.last("armed")["armed"], response.message
-    await_true(lambda: rig.diagnostic()[3]["mode"] == "OFFBOARD"
-               and rig.diagnostic()[3]["armed"] == "True", 5.0, "diagnostics: OFFBOARD, armed")
+    await_true(lambda: rig.link().get("mode") == "OFFBOARD" and rig.link().get("armed") == "True",
+               5.0, "diagnostics: OFFBOARD, armed")
     # the bridge stops streaming (frozen): PX4 leaves OFFBOARD after 0.5 s
     bridge = node_pid("/bluerov/fcu_bridge")
     os.kill(bridge, signal.SIGSTOP)
@@ -436,23 +436,32 @@ def test_a_forged_signed_packet_does_not_cut_the_link(rig_factory, tmp_path):
     assert rig.diagnostic()[3]["heartbeat_losses"] == "0"
 
 
+def refusals_counted(rig):
+    """The diagnostics once the link is up and more than ten of each impossible message were
+    refused; None before (also before the bridge's first diagnostics)."""
+    link = rig.link()
+    counted = int(link.get("pressure_rejected", 0)) > 10 and \
+        int(link.get("attitude_rejected", 0)) > 10
+    return rig.diagnostic() if link.get("link") == "up" and counted else None
+
+
 def test_impossible_telemetry_from_the_fcu_is_refused_where_it_enters(rig_factory):
     """An FCU (here scripted) sending SCALED_PRESSURE2 of 1e30 hPa and an ATTITUDE of 1e30 rad:
     no depth of -1e28 m nor such an attitude is published; both are counted."""
     rig = rig_factory(fake=False)
     fcu = Rogue(rig, 1, 1)
     try:
-        deadline = time.monotonic() + 3.0
-        while time.monotonic() < deadline:
+        # sent until the bridge's diagnostics count the refusals, the link up all along
+        deadline = time.monotonic() + 30.0
+        diag = None
+        while diag is None:
+            assert time.monotonic() < deadline, "the refusals counted: %s" % (rig.diagnostic(),)
             fcu.mav.heartbeat_send(mavlink.MAV_TYPE_SUBMARINE, mavlink.MAV_AUTOPILOT_PX4, 0,
                                    px4.custom_mode(1), 4)
             fcu.mav.scaled_pressure2_send(0, 1e30, 0.0, 2000)
             fcu.mav.attitude_send(0, 1e30, 0.0, 0.0, 0.0, 0.0, 0.0)
             time.sleep(0.05)
-        diag = await_true(lambda: rig.diagnostic() if rig.diagnostic()[3]["link"] == "up"
-                          and int(rig.diagnostic()[3]["pressure_rejected"]) > 10
-                          and int(rig.diagnostic()[3]["attitude_rejected"]) > 10 else None,
-                          5.0, "the refusals counted")
+            diag = refusals_counted(rig)
     finally:
         fcu.close()
     assert diag[3]["surface_pressure_hpa"] == "calibrating"
