@@ -6,10 +6,9 @@ after it forces its OpenGL version and before it reads a topic: glibc's heap che
 ("corrupted size vs. prev_size", "free(): invalid next size"; exit code -6), or it segfaults
 (-11). Seen in 3 of the 10 fresh-clone runs of make test whose logs were read (2026-12-16/17),
 never in 22 runs of this test alone (10 beside a loaded make test) nor in 75 starts of rviz
-alone (idle, loaded, each on a fresh Xvfb). Such a crash,
-and only it, gets one fresh start, and its backtrace (from the core file) is kept in the test's
-logs and shown as a warning; any death once rviz is up, a second crash, or another node's death
-fails."""
+alone (idle, loaded, each on a fresh Xvfb). Such a crash, and only it, gets one fresh start, and
+its backtrace (from the core file) is kept in the test's logs and shown as a warning; any death
+once rviz is up, a second crash, or another node's death fails."""
 import contextlib
 import re
 import resource
