@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """rostest node: caves_vision/TagDetector, in a nodelet manager or as its standalone node
-(~standalone), fed rendered frames at 30 Hz."""
+(~standalone), fed rendered frames at 30 Hz (a frame once the last is answered, so that a busy
+machine slows the pace rather than the detector dropping frames: it keeps only the newest)."""
 import subprocess
 import unittest
 
@@ -61,6 +62,19 @@ class DetectorNodeletTest(unittest.TestCase):
             cls.pub.publish(image_msg(frame(0)[0], rospy.Time.now()))
             assert rospy.Time.now() - stamp < rospy.Duration(30.0), "no tag_detections"
 
+    def paced(self, images, hz: float = 30.0):
+        """Publishes the images at hz, each once the last is answered; their stamps."""
+        rate = rospy.Rate(hz)
+        stamps = []
+        for pixels in images:
+            stamps.append(rospy.Time.now())
+            self.pub.publish(image_msg(pixels, stamps[-1]))
+            self.assertTrue(self.detections.wait_for(
+                lambda m: answered(m, stamps[-1]) is not None, 10.0),
+                "frame %d was not answered" % (len(stamps) - 1))
+            rate.sleep()
+        return stamps
+
     def max_corner_error(self, message, corners) -> float:
         self.assertEqual(len(message.detections), 1)
         d = message.detections[0]
@@ -69,15 +83,7 @@ class DetectorNodeletTest(unittest.TestCase):
 
     def test_1_every_frame_answered_at_30_hz(self) -> None:
         frames = [frame(i) for i in range(90)]
-        rate = rospy.Rate(30)
-        stamps = []
-        for pixels, _ in frames:
-            stamps.append(rospy.Time.now())
-            self.pub.publish(image_msg(pixels, stamps[-1]))
-            rate.sleep()
-        self.assertTrue(self.detections.wait_for(
-            lambda m: all(answered(m, s) is not None for s in stamps), 10.0),
-            "not every frame was answered")
+        stamps = self.paced(pixels for pixels, _ in frames)
         messages = self.detections.snapshot()
         for stamp, (_, corners) in zip(stamps, frames):
             m = answered(messages, stamp)
@@ -124,8 +130,8 @@ class DetectorNodeletTest(unittest.TestCase):
         empty.header.stamp, empty.encoding = rospy.Time.now(), "rgb8"
         empty.width, empty.height = 0, 480
         self.pub.publish(empty)
-        for shape in ((1, 1), (1, 640), (3, 3), (4, 4)):
-            self.pub.publish(image_msg(np.full(shape, 128, np.uint8), rospy.Time.now()))
+        # each answered (empty) before the next: frames that come while one is searched are dropped
+        self.paced(np.full(shape, 128, np.uint8) for shape in ((1, 1), (1, 640), (3, 3), (4, 4)))
         good = rospy.Time.now() + rospy.Duration(0.01)
         self.pub.publish(image_msg(frame(5)[0], good))
         self.assertTrue(self.detections.wait_for(lambda m: answered(m, good) is not None))
@@ -174,14 +180,7 @@ class DetectorNodeletTest(unittest.TestCase):
         views = [camera.view((0.1 + 0.002 * i, 0.001 * i, 0.0, 0.0, 0.0, 0.01 * i),
                              (0.1, 0.0, -1.0, 0.0, 0.0, 0.0)) for i in range(60)]
         n = len(self.diagnostics.snapshot())
-        rate = rospy.Rate(30)
-        stamps = []
-        for view in views:
-            stamps.append(rospy.Time.now())
-            self.pub.publish(image_msg(renderer.render(view, False), stamps[-1]))
-            rate.sleep()
-        self.assertTrue(self.detections.wait_for(
-            lambda m: all(answered(m, s) is not None for s in stamps), 10.0))
+        stamps = self.paced(renderer.render(view, False) for view in views)
         messages = self.detections.snapshot()
         found = 0
         for stamp, view in zip(stamps, views):
@@ -197,6 +196,29 @@ class DetectorNodeletTest(unittest.TestCase):
             self.pub.publish(image_msg(renderer.render(views[-1], False), rospy.Time.now()))
             self.assertLess(rospy.get_time(), deadline, "no low-contrast frames in diagnostics")
             rospy.rostime.wallsleep(0.05)
+
+    def test_4c_slow_frames_leave_no_backlog(self) -> None:
+        """Frames that come while one is searched wait one deep. Nine tag-free murky frames four
+        times the size of the robots' (each searched whole through the low-contrast stage: 10-40
+        times as long as a tracked frame, and 20 times as long as it takes to send one), sent at
+        once, and then one with the tag: the detector answers the frame it began with (two, if
+        the second came before it began), then the newest. With a queue of 5 it would answer
+        the first and the last four of the nine, one by one, before the newest."""
+        rng = np.random.default_rng(7)
+        background = cv2.GaussianBlur(rng.normal(150.0, 6.0, (2 * H, 2 * W)), (0, 0), 8.0)
+        stale = [np.clip(background + rng.normal(0.0, 3.0, background.shape), 0, 255)
+                 .astype(np.uint8) for _ in range(9)]
+        newest, corners = frame(30)
+        first = rospy.Time.now()
+        stamps = [first + rospy.Duration(0.001 * k) for k in range(10)]
+        for stamp, pixels in zip(stamps, stale + [newest]):
+            self.pub.publish(image_msg(pixels, stamp))
+        self.assertTrue(self.detections.wait_for(
+            lambda m: answered(m, stamps[-1]) is not None, 30.0), "the newest frame unanswered")
+        messages = self.detections.snapshot()
+        late = [s for s in stamps[:-1] if answered(messages, s) is not None]
+        self.assertLessEqual(len(late), 2, "%d of 9 stale frames answered" % len(late))
+        self.assertLess(self.max_corner_error(answered(messages, stamps[-1]), corners), 0.5)
 
     def test_5_invalid_parameter_refuses_the_load(self) -> None:
         if rospy.get_param("~standalone", False):

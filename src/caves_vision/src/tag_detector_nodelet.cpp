@@ -30,6 +30,13 @@ namespace caves_vision {
 
 namespace enc = sensor_msgs::image_encodings;
 
+// Frames waiting for the detector: the newest only. A detector slower than its camera (a frame
+// searched whole in murky water takes 15-25 ms here, 2-3 times that on a Pi 4, against 33 ms
+// between frames) then drops the stale frames and answers the newest, instead of falling a
+// queue behind and acting on the past (apriltag_ros's continuous_detector subscribes with 1
+// too). The simulations' lockstep has one frame in flight per camera: nothing is dropped there.
+constexpr uint32_t kImageQueue = 1;
+
 class TagDetectorNodelet : public nodelet::Nodelet {
  public:
   ~TagDetectorNodelet() override = default;
@@ -122,7 +129,7 @@ void TagDetectorNodelet::onInit() {
   it_ = std::make_unique<image_transport::ImageTransport>(nh);
   private_it_ = std::make_unique<image_transport::ImageTransport>(pnh);
   debug_pub_ = private_it_->advertise("debug_image", 1);
-  image_sub_ = it_->subscribe("image", 5, &TagDetectorNodelet::on_image, this);
+  image_sub_ = it_->subscribe("image", kImageQueue, &TagDetectorNodelet::on_image, this);
   if (params.estimate_pose) {
     info_sub_ = nh.subscribe("camera_info", 1, &TagDetectorNodelet::on_camera_info, this);
   }
