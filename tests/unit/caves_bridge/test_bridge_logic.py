@@ -1,6 +1,7 @@
 """The bridge's pure parts: REP 103 <-> PX4 conversion, the command gate, depth from pressure, the
 link monitor, PX4's offboard rules and the configuration."""
 import math
+import time
 
 import numpy as np
 import pytest
@@ -202,11 +203,18 @@ def test_a_serial_device_that_vanishes_is_dropped_said_once_and_reopened_at_the_
     assert bridge.conn is not None and not logs
     os.close(master)
     os.close(slave)
-    for _ in range(200):   # 200 loops within one reopen period (simulated clock)
+
+    def read_errors():
+        return [text for level, text in logs if "read failed" in text]
+    # the kernel hangs the pty up in its own time (a starved machine: after the reads of a few
+    # hundred loops): the simulated clock stands still until the first failed read
+    deadline = time.monotonic() + 10.0
+    while not read_errors() and time.monotonic() < deadline:
+        bridge.spin_once(0.0)
+    for _ in range(200):   # then 200 loops within one reopen period (simulated clock)
         now[0] += 0.001
         bridge.spin_once(0.0)
-    read_errors = [text for level, text in logs if "read failed" in text]
-    assert len(read_errors) == 1 and "reopening every" in read_errors[0]
+    assert len(read_errors()) == 1 and "reopening every" in read_errors()[0]
     assert bridge.conn is None and bridge.reconnects == 1
     now[0] += config.reconnect_period_s          # the next period: one reopen attempt, refused
     bridge.spin_once(0.0)
