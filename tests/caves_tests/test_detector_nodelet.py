@@ -198,12 +198,12 @@ class DetectorNodeletTest(unittest.TestCase):
             rospy.rostime.wallsleep(0.05)
 
     def test_4c_slow_frames_leave_no_backlog(self) -> None:
-        """Frames that come while one is searched wait one deep. Nine tag-free murky frames four
-        times the size of the robots' (each searched whole through the low-contrast stage: 10-40
-        times as long as a tracked frame, and 20 times as long as it takes to send one), sent at
-        once, and then one with the tag: the detector answers the frame it began with (two, if
-        the second came before it began), then the newest. With a queue of 5 it would answer
-        the first and the last four of the nine, one by one, before the newest."""
+        """Frames that come while one is searched wait one deep. Nine tag-free low-contrast
+        frames of four times the robots' pixels (each searched whole through the low-contrast
+        stage, ~80 ms here: far longer than it takes to send one), sent at once, and then one
+        with the tag: the detector answers the frame it began with (two, if the second came
+        before it began), then the newest. With a queue of 5 it answered five of the nine (the
+        first and the last four), one by one, before the newest."""
         rng = np.random.default_rng(7)
         background = cv2.GaussianBlur(rng.normal(150.0, 6.0, (2 * H, 2 * W)), (0, 0), 8.0)
         stale = [np.clip(background + rng.normal(0.0, 3.0, background.shape), 0, 255)
