@@ -173,7 +173,7 @@ class Rig:
         return diag[3] if diag else {}
 
     def await_link(self, timeout_s: float = 20.0) -> None:
-        await_true(lambda: self.diagnostic() and self.diagnostic()[3]["link"] == "up", timeout_s,
+        await_true(lambda: self.link().get("link") == "up", timeout_s,
                    "the bridge's diagnostics to report the FCU link up (log: %s)"
                    % (self.tmp / "bridge.log"))
 
