@@ -41,8 +41,8 @@ def recall(shots, params, render, transmission, frames=FRAMES):
     return found / total
 
 
-# (transmission, recall floor, lead over stock libapriltag); measured: 0.91/0.83, 0.78/0.54,
-# 0.58/0.06, 0.30/0.00 (ours/stock)
+# (transmission, recall floor, lead over stock libapriltag); measured: 0.93/0.84, 0.78/0.55,
+# 0.58/0.05, 0.32/0.01 (ours/stock)
 @pytest.mark.parametrize("transmission,floor,lead", [(0.2, 0.75, 0.0), (0.1, 0.65, 0.1),
                                                      (0.05, 0.5, 0.3), (0.03, 0.22, 0.15)])
 def test_the_tag_is_kept_in_murky_water_where_libapriltag_loses_it(shots, robots, sim_config,
@@ -63,6 +63,17 @@ def test_each_shot_shows_one_tag(shots, robots):
         for params in (photographs.LIBRARY_IN_AIR, dict(robots, roi_tracking="false")):
             for f in Detector(params).detect(shot.image):
                 assert np.linalg.norm(np.mean(f.corners, axis=0) - mine) < 3.0, shot.name
+
+
+def test_the_painting_leaves_the_tag_under_test_whole(shots):
+    """The other tags' paint never reaches the tag under test or its white margin (on a cube
+    seen at an angle a neighbouring face's painted border covered a fifth of one)."""
+    for shot, whole in zip(shots, photographs.shots(PHOTOS)[::EVERY]):
+        corners = shot.tags[0]
+        centre = corners.mean(axis=0)
+        own = np.zeros(shot.image.shape, np.uint8)
+        cv2.fillConvexPoly(own, np.int32(np.round(centre + (corners - centre) * 1.2)), 1)
+        assert np.array_equal(shot.image[own > 0], whole.image[own > 0]), shot.name
 
 
 def test_clear_photographs_are_found_as_before(shots, robots):

@@ -19,6 +19,7 @@ from caves_sim.render import degrade, patch_field
 from caves_sim.sim_config import RenderParams
 from caves_sim.water import Water, parse_water
 from caves_vision.detector import Detector, load_params
+from caves_vision.tag_image import tag_bitmap
 
 ENLARGE = 3
 WIDTH, HEIGHT = 640, 480
@@ -53,6 +54,26 @@ def _tags_in(crop: np.ndarray, finders: Sequence[Mapping[str, str]]) -> List[np.
     return [np.array(f.corners) for params in finders for f in Detector(params).detect(crop)]
 
 
+def _outline(corners: np.ndarray, scale: float) -> np.ndarray:
+    centre = corners.mean(axis=0)
+    return np.round(centre + (corners - centre) * scale).astype(np.int32)
+
+
+def _paint_over(crop: np.ndarray, others: Sequence[np.ndarray], mine: np.ndarray) -> np.ndarray:
+    """Each other tag with its white border (1.4 times its black square, for the enlarged crop's
+    blur) in the grey of the crop's surroundings, but never the tag under test with its own
+    white margin (its outline over the black square's, from the family's bitmap): on a cube seen
+    at an angle a neighbouring face's painted border would otherwise cover part of it."""
+    painted = crop.copy()
+    grey = int(np.median(crop))
+    for other in others:
+        cv2.fillConvexPoly(painted, _outline(other, 1.4), grey)
+    bitmap, border = tag_bitmap(0)
+    own = np.zeros(crop.shape, np.uint8)
+    cv2.fillConvexPoly(own, _outline(mine, len(bitmap) / (len(bitmap) - 2 * border)), 1)
+    return np.where(own > 0, crop, painted)
+
+
 def shots(directory: Path, alone: bool = False) -> List[Shot]:
     """One crop per reference tag, centred on it, with every reference tag inside it; ``alone``:
     the other tags painted over, the reference's and those the library reads in the enlarged crop
@@ -84,11 +105,7 @@ def shots(directory: Path, alone: bool = False) -> List[Shot]:
                 others = inside[:k] + inside[k + 1:] + [
                     seen for seen in _tags_in(crop, finders)
                     if np.linalg.norm(seen.mean(axis=0) - own.centre) > own.side_px / 2]
-                for other in others:
-                    # the other tag with its white border, in the grey of its surroundings
-                    centre = other.mean(axis=0)
-                    outer = np.round(centre + (other - centre) * 1.4).astype(np.int32)
-                    cv2.fillConvexPoly(crop, outer, int(np.median(crop)))
+                crop = _paint_over(crop, others, mine)
                 inside = [mine]
             inside = [t for t in inside if np.all((t >= 4) & (t <= [WIDTH - 5, HEIGHT - 5]))]
             out.append(Shot("%s#%d" % (jpg.stem, k), crop, inside))
