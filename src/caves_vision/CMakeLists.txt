@@ -66,4 +66,5 @@ if(CATKIN_ENABLE_TESTING)
     CAVES_DEFAULT_TEST_DATA_DIR="${CAVES_TEST_DATA_DIR}")
   target_link_libraries(gtest_tag_detector_core ${PROJECT_NAME}_core apriltag::apriltag
     ${OpenCV_LIBS})
+  catkin_add_gtest(gtest_frame_stamp test/test_frame_stamp.cpp)
 endif()

@@ -8,9 +8,12 @@
 //            ~width 640, ~height 480, ~rate_hz 30, ~fourcc "MJPG" (V4L2 only; "" = driver's),
 //            ~encoding mono8 | bgr8, ~frame_id, ~camera_name, ~camera_info_url (file:///...yaml),
 //            ~loop (video files: start again at the end), ~reopen_period_s 1
+// Stamps      a V4L2 frame by the driver's capture time (frame_stamp.hpp), else when read.
 #include <atomic>
 #include <cctype>
+#include <chrono>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -26,6 +29,8 @@
 #include <ros/ros.h>
 #include <sensor_msgs/image_encodings.h>
 
+#include "caves_vision/frame_stamp.hpp"
+
 namespace caves_vision {
 
 class CameraDriverNodelet : public nodelet::Nodelet {
@@ -39,7 +44,8 @@ class CameraDriverNodelet : public nodelet::Nodelet {
   void onInit() override;
   bool open();
   void capture_loop();
-  bool publish(const cv::Mat& frame);
+  // age: how long ago the driver captured the frame (frame_stamp.hpp); none: stamped now
+  bool publish(const cv::Mat& frame, std::optional<double> age);
   void device_status(diagnostic_updater::DiagnosticStatusWrapper& status);
 
   std::string device_, fourcc_, encoding_, frame_id_;
@@ -55,7 +61,7 @@ class CameraDriverNodelet : public nodelet::Nodelet {
   std::unique_ptr<diagnostic_updater::FrequencyStatus> frame_rate_;
   std::atomic<bool> running_{false};
   std::atomic<bool> opened_{false};
-  std::atomic<int> frames_{0}, failures_{0};
+  std::atomic<int> frames_{0}, failures_{0}, driver_stamps_{0};
   std::string error_;
   std::thread thread_;
 };
@@ -179,12 +185,25 @@ void CameraDriverNodelet::capture_loop() {
       capture_.release();   // reopened on the next turn (a file starts again)
       continue;
     }
-    if (publish(frame) && is_file_) file_rate.sleep();
+    // A file's position is not a clock: its frames are stamped when read.
+    std::optional<double> age;
+    if (!is_file_) {
+      const double buffer_ms = capture_.get(cv::CAP_PROP_POS_MSEC);
+      const double monotonic_now_s = std::chrono::duration<double>(
+          std::chrono::steady_clock::now().time_since_epoch()).count();
+      age = frame_age_s(monotonic_now_s, buffer_ms);
+      if (!age) {
+        NODELET_WARN_THROTTLE(60.0, "CameraDriver: %s gives no usable capture time (buffer "
+                              "%.3f ms, monotonic clock %.3f s): frames are stamped when read",
+                              device_.c_str(), buffer_ms, monotonic_now_s);
+      }
+    }
+    if (publish(frame, age) && is_file_) file_rate.sleep();
     updater_->update();
   }
 }
 
-bool CameraDriverNodelet::publish(const cv::Mat& frame) {
+bool CameraDriverNodelet::publish(const cv::Mat& frame, std::optional<double> age) {
   if (frame.cols != width_ || frame.rows != height_) {
     ++failures_;
     error_ = "frames are " + std::to_string(frame.cols) + "x" + std::to_string(frame.rows) +
@@ -193,7 +212,9 @@ bool CameraDriverNodelet::publish(const cv::Mat& frame) {
     return false;
   }
   sensor_msgs::ImagePtr image = boost::make_shared<sensor_msgs::Image>();
-  image->header.stamp = ros::Time::now();
+  const ros::Time now = ros::Time::now();
+  image->header.stamp = age && now.toSec() > *age ? now - ros::Duration(*age) : now;
+  if (age) ++driver_stamps_;
   image->header.frame_id = frame_id_;
   image->height = height_;
   image->width = width_;
@@ -220,6 +241,8 @@ void CameraDriverNodelet::device_status(diagnostic_updater::DiagnosticStatusWrap
   status.add("device", device_);
   status.add("frames", frames_.load());
   status.add("failures", failures_.load());
+  status.add("stamped at capture (driver's buffer time)", driver_stamps_.load());
+  status.add("stamped when read", frames_.load() - driver_stamps_.load());
   status.add("calibrated", info_manager_->isCalibrated());
 }
 
