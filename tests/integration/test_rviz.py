@@ -1,14 +1,18 @@
 """The shipped rviz view: sim.launch rviz:=true at 1x on a virtual screen (Xvfb); rviz loads
 config/caves.rviz, subscribes to the world markers and the cameras, and keeps running.
 
-rviz 1.14 on Mesa's software renderer (llvmpipe) now and then crashes while it starts, right
-after it forces its OpenGL version and before it reads a topic: glibc's heap checks abort it
-("corrupted size vs. prev_size", "free(): invalid next size"; exit code -6), or it segfaults
-(-11). Seen in 3 of the 10 fresh-clone runs of make test whose logs were read (2026-12-16/17),
-never in 22 runs of this test alone (10 beside a loaded make test) nor in 75 starts of rviz
-alone (idle, loaded, each on a fresh Xvfb). Such a crash, and only it, gets one fresh start, and
-its backtrace (from the core file) is kept in the test's logs and shown as a warning; any death
-once rviz is up, a second crash, or another node's death fails."""
+rviz 1.14 on Mesa's software renderer (llvmpipe) now and then crashes while it starts: glibc's
+heap checks abort it ("corrupted size vs. prev_size", "free(): invalid next size"; exit code -6),
+or it segfaults (-11). Seen in 4 of the 11 fresh-clone runs of make test whose logs were read
+(2026-12-16/17), never in 22 runs of this test alone (10 beside a loaded make test) nor in 75
+starts of rviz alone (idle, loaded, each on a fresh Xvfb). The one backtrace so far (2026-12-17):
+free() aborting inside Mesa (swrast_dri.so) under rviz::ImageDisplay::update, after rviz had
+subscribed to the view's topics and before the physics sent its first frame, so with no image
+to show: ros2/rviz#1800 mends such a crash (an image panel rendered while its size is 0), ROS 1's
+rviz has no such guard. Such a crash while rviz starts (until it reads every topic of the view
+and the physics has begun its frames), and only it, gets one fresh start, and its backtrace
+(from the core file) is kept in the test's logs and shown as a warning; any death once the
+world moves, a second crash, or another node's death fails."""
 import contextlib
 import re
 import resource
@@ -25,6 +29,8 @@ from conftest import ROOT
 WANTED = {"/sim/markers", "/sim/auv/ground_truth", "/bluerov/camera/image_raw",
           "/mallard/camera/image_raw", "/bluerov/tag_detector/debug_image"}
 DIED = re.compile(r"\[([\w/.-]+)\] process has died \[pid \d+, exit code (-?\d+)")
+# the physics node's line as it begins its frames (caves_sim.ros.physics_node, PhysicsNode._run)
+FRAMES_BEGIN = re.compile(r"physics: .+ cameras, \d+ frames")
 CRASHES = {"-6": "SIGABRT", "-11": "SIGSEGV"}
 RVIZ = Path("/usr/lib/rviz/rviz")   # the binary behind /usr/bin/rviz (Debian's ros-rviz)
 
@@ -97,9 +103,14 @@ def keep_backtrace(logs: Path, signal: str) -> None:
                   % (signal, logs / "rviz-backtrace.txt", "\n".join(frames)))
 
 
+def frames_begun(logs: Path) -> bool:
+    return FRAMES_BEGIN.search((logs / "launch.log").read_text()) is not None
+
+
 def shown(master, logs: Path) -> Optional[str]:
-    """None once rviz reads every topic of the view and has kept running for ten seconds;
-    'start-up crash' if rviz crashed before that and nothing else died. Fails otherwise."""
+    """None once rviz reads every topic of the view, the physics has begun its frames and rviz
+    has kept running for ten seconds after; 'start-up crash' if rviz crashed before the frames
+    began and nothing else died. Fails otherwise."""
     deadline = time.monotonic() + 90
     while True:
         died = deaths(logs)
@@ -111,7 +122,9 @@ def shown(master, logs: Path) -> Optional[str]:
         _, subscribers, _ = master.getSystemState()
         read = {topic for topic, nodes in subscribers if "/rviz" in nodes}
         physics_up = any("/physics" in nodes for _, nodes in subscribers)
-        if WANTED <= read and physics_up:    # rviz can be up before the physics has registered
+        # rviz can be up before the physics has registered, and the physics waits for the
+        # robots' stacks before its first frame
+        if WANTED <= read and physics_up and frames_begun(logs):
             break
         assert time.monotonic() < deadline, "rviz reads only %s (log %s)" % (sorted(read), logs)
         time.sleep(0.2)
