@@ -3,16 +3,17 @@ config/caves.rviz, subscribes to the world markers and the cameras, and keeps ru
 
 rviz 1.14 on Mesa's software renderer (llvmpipe) now and then crashes while it starts: glibc's
 heap checks abort it ("corrupted size vs. prev_size", "free(): invalid next size"; exit code -6),
-or it segfaults (-11). Seen in 4 of the 11 fresh-clone runs of make test whose logs were read
-(2026-12-16/17), never in 22 runs of this test alone (10 beside a loaded make test) nor in 75
-starts of rviz alone (idle, loaded, each on a fresh Xvfb). The one backtrace so far (2026-12-17):
-free() aborting inside Mesa (swrast_dri.so) under rviz::ImageDisplay::update, after rviz had
-subscribed to the view's topics and before the physics sent its first frame, so with no image
-to show: ros2/rviz#1800 mends such a crash (an image panel rendered while its size is 0), ROS 1's
-rviz has no such guard. Such a crash while rviz starts (until it reads every topic of the view
-and the physics has begun its frames), and only it, gets one fresh start, and its backtrace
-(from the core file) is kept in the test's logs and shown as a warning; any death once the
-world moves, a second crash, or another node's death fails."""
+or it segfaults (-11). Seen in 4 of the 12 fresh-clone runs of make test whose logs were read
+(2026-12-16/17) and once in a start right after a killed one; never in 35 runs of this test alone
+(10 beside a loaded make test, 6 beside three busy processes) nor in 75 starts of rviz alone
+(idle, loaded, each on a fresh Xvfb). The two backtraces so far (2026-12-17): free() aborting
+inside Mesa (swrast_dri.so), one under rviz::ImageDisplay::update (the other's stack was cut
+short), both before the physics sent its first frame, so with no image to show; ros2/rviz#1800
+mends such a crash (an image panel rendered while its size is 0), ROS 1's rviz has no such
+guard. Such a crash while rviz starts (until it reads every topic of the view and the physics
+has begun its frames), and only it, gets one fresh start, and its backtrace (from the core file)
+is kept in the test's logs and shown as a warning; any death once the world moves, a second
+crash, or another node's death fails."""
 import contextlib
 import re
 import resource

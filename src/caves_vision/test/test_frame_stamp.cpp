@@ -28,7 +28,7 @@ TEST(FrameAge, AnotherClockIsNotBelieved) {
   EXPECT_TRUE(frame_age_s(5000.0, (5000.0 - kMaxFrameAgeS + 0.01) * 1e3).has_value());
 }
 
-TEST(FrameAge, RoundingToTheMicrosecondIsNotTheFuture) {
+TEST(FrameAge, AStampAMillisecondAheadIsNotTheFuture) {
   const auto age = frame_age_s(5000.0, 5000.0005e3);
   ASSERT_TRUE(age.has_value());
   EXPECT_EQ(*age, 0.0);

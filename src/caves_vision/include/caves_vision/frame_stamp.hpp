@@ -21,7 +21,8 @@ constexpr double kMaxFrameAgeS = 1.0;
 // The age in seconds of a frame whose buffer the driver stamped at `buffer_ms` on the monotonic
 // clock, which reads `monotonic_now_s` now; none if the stamp cannot be that clock's (0: no
 // stamp yet; in the future; older than kMaxFrameAgeS: another clock, e.g. a driver on the wall
-// clock or a video file's position). Beyond a small negative tolerance for rounding to 1 us.
+// clock or a video file's position). A stamp up to 1 ms ahead counts as age 0 (the clock is
+// read after the buffer was stamped, each rounded).
 inline std::optional<double> frame_age_s(double monotonic_now_s, double buffer_ms) {
   if (!std::isfinite(buffer_ms) || !std::isfinite(monotonic_now_s) || !(buffer_ms > 0.0)) {
     return std::nullopt;
