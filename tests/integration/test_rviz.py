@@ -91,8 +91,9 @@ def keep_backtrace(logs: Path, signal: str) -> None:
     if not cores:
         warnings.warn("rviz crashed while starting (%s); no core file in %s" % (signal, logs))
         return
-    # the crashed thread's stack first (a core's current thread), then every thread's top
-    trace = subprocess.run(["gdb", "-batch", "-ex", "bt 20", "-ex", "thread apply all bt 12",
+    # the crashed thread's stack first (a core's current thread; 60 frames: Mesa's own fill 20
+    # before the caller in rviz), then every thread's top
+    trace = subprocess.run(["gdb", "-batch", "-ex", "bt 60", "-ex", "thread apply all bt 12",
                             str(RVIZ), str(cores[0])],
                            capture_output=True, text=True, timeout=120).stdout
     for core in cores:
