@@ -117,5 +117,8 @@
     <node ns="$(arg asv_namespace)" pkg="caves_bridge" type="engage" name="engage" output="screen"/>
   </group>
 
-  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(dirname)/../config/caves.rviz"/>
+  <!-- rviz on Mesa's software renderer now and then crashes while it starts (docs/simulation.md):
+       it comes back by itself; the run does not wait for it -->
+  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(dirname)/../config/caves.rviz"
+        respawn="true" respawn_delay="2"/>
 </launch>
