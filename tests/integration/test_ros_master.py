@@ -6,7 +6,7 @@ import time
 
 import pytest
 
-from caves_experiments.runner import RunError, ros_master
+from caves_experiments.runner import RunError, descendants, node_pid, ros_master
 
 
 def test_a_roscore_that_exits_after_its_master_came_up_is_refused(tmp_path):
@@ -26,6 +26,13 @@ def test_a_roscore_that_exits_after_its_master_came_up_is_refused(tmp_path):
 def test_a_whole_roscore_is_awaited_until_its_rosout_is_up(tmp_path):
     with ros_master(tmp_path) as (_, master):
         assert master.lookupNode("/rosout")
+
+
+def test_a_node_gives_its_own_pid_and_an_unknown_one_is_refused(tmp_path):
+    with ros_master(tmp_path) as (_, master):
+        assert node_pid(master, "/rosout") in descendants(os.getpid())
+        with pytest.raises(RunError, match="cannot ask /no_such_node for its pid"):
+            node_pid(master, "/no_such_node")
 
 
 

@@ -24,14 +24,12 @@ import signal
 import subprocess
 import time
 import warnings
-import xmlrpc.client
 from pathlib import Path
-from typing import Iterator, Optional, Tuple
+from typing import Iterator, List, Optional, Tuple
 
 import pytest
-import rosgraph
 
-from caves_experiments.runner import _stop, ros_master
+from caves_experiments.runner import RunError, _stop, node_pid, ros_master
 
 from conftest import ROOT
 
@@ -129,25 +127,19 @@ def frames_begun(logs: Path) -> bool:
     return FRAMES_BEGIN.search((logs / "launch.log").read_text()) is not None
 
 
-class _Timeout(xmlrpc.client.Transport):
-    def make_connection(self, host):
-        connection = super().make_connection(host)
-        connection.timeout = 5.0
-        return connection
+def rviz_pids(logs: Path) -> List[int]:
+    """Every rviz roslaunch started, in order (a respawn starts another)."""
+    return [int(pid) for pid in STARTED.findall((logs / "launch.log").read_text())]
 
 
 def registered_rviz_is_live(master, logs: Path) -> bool:
     """The node the master lists as /rviz answers with the pid of the rviz roslaunch started last
     (after a crash the master keeps the dead one's registrations until the new one registers)."""
-    started = STARTED.findall((logs / "launch.log").read_text())
-    if not started:
-        return False
+    started = rviz_pids(logs)
     try:
-        uri = master.lookupNode("/rviz")
-        _, _, pid = xmlrpc.client.ServerProxy(uri, transport=_Timeout()).getPid("/caves_test")
-    except (rosgraph.MasterError, OSError, xmlrpc.client.Error):
+        return bool(started) and node_pid(master, "/rviz") == started[-1]
+    except RunError:
         return False
-    return pid == int(started[-1])
 
 
 def up(master, logs: Path) -> bool:
@@ -201,13 +193,13 @@ def test_an_rviz_that_crashes_while_starting_comes_back(tmp_path):
     killed with SIGSEGV as it starts (the kernel dumps its core as for a real fault)."""
     with rviz_sim(tmp_path) as (master, logs):
         deadline = time.monotonic() + 60
-        while not STARTED.findall((logs / "launch.log").read_text()):
+        while not rviz_pids(logs):
             assert time.monotonic() < deadline, "rviz did not start (log %s)" % logs
             time.sleep(0.1)
-        os.kill(int(STARTED.findall((logs / "launch.log").read_text())[0]), signal.SIGSEGV)
+        os.kill(rviz_pids(logs)[0], signal.SIGSEGV)
         with pytest.warns(UserWarning, match=r"rviz crashed while starting \(SIGSEGV\)"):
             crashes = shown(master, logs)
         assert crashes >= 1
         assert "Program terminated with signal SIGSEGV" in (
             logs / "rviz-backtrace-1.txt").read_text()
-        assert len(STARTED.findall((logs / "launch.log").read_text())) == crashes + 1
+        assert len(rviz_pids(logs)) == crashes + 1

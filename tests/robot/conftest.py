@@ -20,6 +20,7 @@ for package in ("caves_common", "caves_control", "caves_sim", "caves_bridge", "c
     sys.path.insert(0, str(ROOT / "src" / package / "src"))
 
 from caves_experiments.runner import _stop, free_port, ros_master  # noqa: E402
+from caves_experiments.runner import node_pid as runner_node_pid  # noqa: E402
 
 
 def await_true(condition: Callable[[], object], timeout_s: float, what: str):
@@ -53,14 +54,9 @@ def write_tag_video(path: Path, tag_id: int, centre: Tuple[float, float], side: 
 
 
 def node_pid(name: str) -> int:
-    """The pid of a running node, asked of the node itself through the master."""
-    from xmlrpc.client import ServerProxy
-
+    """The pid of a running node on the session's master, asked of the node itself."""
     import rosgraph
-    uri = rosgraph.Master("/robot_tests").lookupNode(name)
-    code, _, pid = ServerProxy(uri).getPid("/robot_tests")
-    assert code == 1, "cannot ask %s for its pid" % name
-    return pid
+    return runner_node_pid(rosgraph.Master("/robot_tests"), name)
 
 
 def free_udp_port() -> int:

@@ -23,7 +23,7 @@ import time
 import xmlrpc.client
 from contextlib import contextmanager
 from pathlib import Path
-from typing import IO, Dict, Iterator, Optional, Sequence, Set, Tuple
+from typing import IO, Any, Dict, Iterator, Optional, Sequence, Set, Tuple
 from xml.parsers.expat import ExpatError
 
 import numpy as np
@@ -174,6 +174,20 @@ def descendants(pid: int) -> Dict[int, str]:
                 found[child] = started[child]
                 todo.append(child)
     return found
+
+
+def node_pid(master: rosgraph.Master, name: str) -> int:
+    """The pid of a registered node, asked of the node itself (its slave API's getPid); RunError
+    if the master does not know it or the node does not answer (a dead node's registration)."""
+    try:
+        answer: Any = xmlrpc.client.ServerProxy(master.lookupNode(name)).getPid(master.caller_id)
+        code, _, pid = answer
+    except (rosgraph.MasterError, OSError, xmlrpc.client.Error, http.client.HTTPException,
+            ExpatError) as e:
+        raise RunError("cannot ask %s for its pid: %s" % (name, e))
+    if code != 1:
+        raise RunError("%s did not give its pid" % name)
+    return int(pid)
 
 
 def _stop(process: Optional[subprocess.Popen], grace_s: float = 10.0) -> None:
