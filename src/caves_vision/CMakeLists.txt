@@ -27,7 +27,8 @@ catkin_package(
 include_directories(include ${catkin_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
 
 # The core: libapriltag without ROS.
-add_library(${PROJECT_NAME}_core src/code_check.cpp src/contrast.cpp src/tag_detector_core.cpp)
+add_library(${PROJECT_NAME}_core src/code_check.cpp src/contrast.cpp src/edge_fit.cpp
+  src/tag_detector_core.cpp)
 target_link_libraries(${PROJECT_NAME}_core apriltag::apriltag ${OpenCV_LIBS})
 
 # The core for ctypes (caves_vision.detector): the simulator's render path and caves detect.
@@ -66,5 +67,7 @@ if(CATKIN_ENABLE_TESTING)
     CAVES_DEFAULT_TEST_DATA_DIR="${CAVES_TEST_DATA_DIR}")
   target_link_libraries(gtest_tag_detector_core ${PROJECT_NAME}_core apriltag::apriltag
     ${OpenCV_LIBS})
+  catkin_add_gtest(gtest_edge_fit test/test_edge_fit.cpp)
+  target_link_libraries(gtest_edge_fit ${PROJECT_NAME}_core apriltag::apriltag ${OpenCV_LIBS})
   catkin_add_gtest(gtest_frame_stamp test/test_frame_stamp.cpp)
 endif()

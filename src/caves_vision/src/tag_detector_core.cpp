@@ -6,9 +6,15 @@
 #include <cstdlib>
 #include <sstream>
 #include <stdexcept>
+#include <vector>
+
+#include <opencv2/imgproc.hpp>
+
+#include "caves_vision/edge_fit.hpp"
 
 extern "C" {
 #include <apriltag/apriltag.h>
+#include <apriltag/common/matd.h>
 #include <apriltag/apriltag_pose.h>
 #include <apriltag/tag16h5.h>
 #include <apriltag/tag25h9.h>
@@ -61,9 +67,12 @@ constexpr double kCellsAcross = 8.0;
 constexpr double kContrastWindowScale = 1.6;
 
 // The code check's least contrast, in sigmas of the cells' scatter about their planes
-// (code_check.hpp): a data cell then lies 2 sigmas from its threshold, a bit is wrong with
-// probability 2.3 % and 36 bits have at most one error 80 % of the time.
-constexpr double kCodeMinSigmas = 4.0;
+// (code_check.hpp). Where the tag is not, the two planes' difference scatters by about
+// sigma sqrt(1 / n_white + 1 / n_black) ~ sigma / 3.6 (tag36h11's 64 cells of the black square),
+// so 2 sigmas are 7 of that scatter, above the most seen on tag-free murky frames (6.2,
+// docs/vision.md); the code (at most max_hamming bits wrong) decides the rest. 4 sigmas (a data
+// cell 2 sigmas from its threshold) refused tags whose code read without a bit wrong.
+constexpr double kCodeMinSigmas = 2.0;
 
 // Below this many decimated pixels a search runs single-threaded (thread start-up costs more).
 constexpr double kThreadedMinPixels = 40000.0;
@@ -73,6 +82,30 @@ double distance(const Point& p, const Point& q) { return std::hypot(p.x - q.x, p
 // Frees a matrix returned by libapriltag: one calloc block (Debian 12's 3.3 does not export
 // matd_destroy).
 void free_matrix(matd_t* m) { std::free(m); }
+
+// A detection of the low-contrast stage with its black square fitted again on the linear
+// (smoothed, unstretched) region it was found in (edge_fit.hpp): its corners, centre and
+// homography, so that the pose follows the fitted corners.
+void refit_on_linear(apriltag_detection_t* det, const cv::Mat& linear) {
+  std::array<double, 8> corners;
+  for (int k = 0; k < 4; ++k) {
+    corners[2 * k] = det->p[k][0] - kPixelOrigin;
+    corners[2 * k + 1] = det->p[k][1] - kPixelOrigin;
+  }
+  if (!fit_edges(linear, corners)) return;
+  // p[0..3] are the tag's (-1, 1), (1, 1), (1, -1), (-1, -1) through H (libapriltag's
+  // apriltag.c, the detection's corners)
+  std::vector<cv::Point2f> tag{{-1.f, 1.f}, {1.f, 1.f}, {1.f, -1.f}, {-1.f, -1.f}}, image;
+  for (int k = 0; k < 4; ++k) {
+    det->p[k][0] = corners[2 * k] + kPixelOrigin;
+    det->p[k][1] = corners[2 * k + 1] + kPixelOrigin;
+    image.emplace_back(static_cast<float>(det->p[k][0]), static_cast<float>(det->p[k][1]));
+  }
+  const cv::Matx33d h(cv::getPerspectiveTransform(tag, image));
+  for (int i = 0; i < 9; ++i) MATD_EL(det->H, i / 3, i % 3) = h(i / 3, i % 3);
+  det->c[0] = h(0, 2) / h(2, 2);
+  det->c[1] = h(1, 2) / h(2, 2);
+}
 
 }  // namespace
 
@@ -282,7 +315,7 @@ bool TagDetectorCore::duplicate(const Detection& candidate) const {
 }
 
 int TagDetectorCore::search(const uint8_t* data, int w, int h, int stride, int x0, int y0,
-                            double decimate) {
+                            double decimate, const cv::Mat* linear) {
   if (w / decimate < kMinDecimatedSidePx || h / decimate < kMinDecimatedSidePx) return 0;
   const size_t before = detections_.size();
   image_u8_t view = {w, h, stride, const_cast<uint8_t*>(data)};
@@ -296,6 +329,7 @@ int TagDetectorCore::search(const uint8_t* data, int w, int h, int stride, int x
     apriltag_detection_t* det;
     zarray_get(found, i, &det);
     if (!accepted(det->id, det->decision_margin, det->hamming)) continue;
+    if (linear) refit_on_linear(det, *linear);
     Detection d;
     d.id = det->id;
     d.decision_margin = det->decision_margin;
@@ -341,7 +375,7 @@ int TagDetectorCore::search_normalised(const GrayView& image, int x0, int y0, in
   const cv::Mat region(h, w, CV_8U, const_cast<uint8_t*>(data), static_cast<size_t>(image.stride));
   normaliser_.run(region, noise_sigma(data, w, h, image.stride), stage, normalised_);
   stats_.low_contrast_searches++;
-  return search(normalised_.data(), w, h, w, x0, y0, decimate);
+  return search(normalised_.data(), w, h, w, x0, y0, decimate, &normaliser_.smoothed());
 }
 
 bool TagDetectorCore::add_to_mean(const GrayView& image) {
@@ -385,7 +419,7 @@ int TagDetectorCore::search_mean(int x0, int y0, int w, int h, double decimate,
   normaliser_.run(average_, noise / std::sqrt(static_cast<double>(n)), stage, normalised_);
   stats_.low_contrast_searches++;
   stats_.averaged_frames = n;
-  return search(normalised_.data(), w, h, w, x0, y0, decimate);
+  return search(normalised_.data(), w, h, w, x0, y0, decimate, &normaliser_.smoothed());
 }
 
 int TagDetectorCore::search_window(const GrayView& image, const Window& w) {

@@ -46,10 +46,10 @@ def tracked(robots, code: bool, seed: int, whitelist: str = "0"
     return detector, rng
 
 
-def errors(robots, code: bool, contrast: float, noise: float, motion=(0.0, 0.0)
-           ) -> Iterator[List[float]]:
+def errors(robots, code: bool, contrast: float, noise: float, motion=(0.0, 0.0),
+           seeds: Sequence[int] = SEEDS) -> Iterator[List[float]]:
     """Per seed: the corner error (px) of each frame in which the tag was found."""
-    for seed in SEEDS:
+    for seed in seeds:
         detector, rng = tracked(robots, code, seed)
         found = []
         for k in range(FRAMES):
@@ -67,12 +67,18 @@ def kept(runs: Sequence[List[float]]) -> int:
 
 def test_a_tag_below_the_noise_is_kept_by_its_code(robots):
     """2.5 grey levels of contrast under noise of 3: the cells, averaged, still hold the code
-    (a still tag: the mean of frames, which would find it too, is left out of both)."""
+    (a still tag: the mean of frames, which would find it too, is left out of both). At this
+    contrast a frame's 36 bits have more than one error about half the time and the track ends
+    there, so how long it lasts varies widely from seed to seed: 20 seeds (measured: 0.69 of
+    the frames kept, the same over 30 seeds; without the code 0.06; before the stage's edges
+    were fitted on the linear image, edge_fit.hpp, 0.54 over 30 seeds, and 0.85 over the 5
+    seeds this test used then)."""
     single = dict(robots, low_contrast_frames="1")
-    ours = list(errors(single, True, 2.5, 3.0))
-    without = list(errors(single, False, 2.5, 3.0))
-    assert kept(ours) >= 0.8 * len(SEEDS) * FRAMES, [len(r) for r in ours]
-    assert kept(ours) >= kept(without) + 0.4 * len(SEEDS) * FRAMES
+    seeds = range(20)
+    ours = list(errors(single, True, 2.5, 3.0, seeds=seeds))
+    without = list(errors(single, False, 2.5, 3.0, seeds=seeds))
+    assert kept(ours) >= 0.6 * len(seeds) * FRAMES, [len(r) for r in ours]
+    assert kept(ours) >= kept(without) + 0.4 * len(seeds) * FRAMES
     assert max(np.median(r) for r in ours if r) <= 0.4 * CELL_PX
 
 

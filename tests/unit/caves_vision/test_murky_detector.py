@@ -41,10 +41,11 @@ def recall(shots, params, render, transmission, frames=FRAMES):
     return found / total
 
 
-# (transmission, recall floor, lead over stock libapriltag); measured: 0.93/0.84, 0.78/0.55,
-# 0.58/0.05, 0.32/0.01 (ours/stock)
-@pytest.mark.parametrize("transmission,floor,lead", [(0.2, 0.75, 0.0), (0.1, 0.65, 0.1),
-                                                     (0.05, 0.5, 0.3), (0.03, 0.22, 0.15)])
+# (transmission, recall floor, lead over stock libapriltag); measured: 0.95/0.83, 0.82/0.55,
+# 0.68/0.05, 0.41/0.01 (ours/stock; 0.78, 0.58 and 0.32 at 10, 5 and 3 % before the stage's
+# edges were fitted on the linear image, which the 3 % floor would refuse)
+@pytest.mark.parametrize("transmission,floor,lead", [(0.2, 0.8, 0.0), (0.1, 0.72, 0.1),
+                                                     (0.05, 0.56, 0.3), (0.03, 0.34, 0.15)])
 def test_the_tag_is_kept_in_murky_water_where_libapriltag_loses_it(shots, robots, sim_config,
                                                                      transmission, floor, lead):
     render = sim_config.cameras.render

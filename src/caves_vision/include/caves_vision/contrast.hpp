@@ -34,6 +34,8 @@ class ContrastNormaliser {
   // `region`: CV_8U or CV_32F; `noise`: its noise sigma before the smoothing (noise_sigma()).
   void run(const cv::Mat& region, double noise, const ContrastStage& stage,
            std::vector<uint8_t>& out);
+  // The last region run, smoothed and not yet stretched (CV_32F): linear in the grey.
+  const cv::Mat& smoothed() const { return smooth_; }
 
  private:
   static constexpr int kLutSize = 1024;

@@ -141,8 +141,11 @@ class TagDetectorCore {
  private:
   struct Impl;
   // Searches w x h pixels at data (stride bytes per row) and adds what it accepts, shifted by
-  // (x0, y0) into the frame; returns how many it added.
-  int search(const uint8_t* data, int w, int h, int stride, int x0, int y0, double decimate);
+  // (x0, y0) into the frame; returns how many it added. `linear`: the region before the
+  // low-contrast stage's curve (CV_32F, w x h), on which a found tag's edges are fitted again
+  // (edge_fit.hpp); none for the plain search, whose image is linear.
+  int search(const uint8_t* data, int w, int h, int stride, int x0, int y0, double decimate,
+             const cv::Mat* linear = nullptr);
   // The region again through the low-contrast stage.
   int search_normalised(const GrayView& image, int x0, int y0, int w, int h, double decimate,
                         const ContrastStage& stage);

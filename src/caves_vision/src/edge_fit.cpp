@@ -1,0 +1,133 @@
+// The black square's edges fitted on the linear image (edge_fit.hpp).
+#include "caves_vision/edge_fit.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+namespace caves_vision {
+namespace {
+
+constexpr double kCellsAcross = 8.0;  // tag36h11's black square, in bit cells
+constexpr double kReachCells = 0.5;   // the centroid is taken within this of the found edge
+constexpr double kStepPx = 0.25;      // along the normal
+constexpr double kBaselinePx = 1.0;   // the gradient: grey at +1 px minus grey at -1 px
+constexpr int kMinPoints = 8;         // per edge
+constexpr int kRounds = 3;            // fits, each centred on the last (see fit_edges)
+constexpr double kSettledPx = 0.05;   // no further round once no corner moves more than this
+
+// Bilinear grey at (x, y) in pixel-centre coordinates; false outside the image.
+bool grey(const cv::Mat& im, double x, double y, double& out) {
+  if (!(x >= 0.0 && y >= 0.0 && x <= im.cols - 1.0 && y <= im.rows - 1.0)) return false;
+  const int x0 = std::min(static_cast<int>(x), im.cols - 2);
+  const int y0 = std::min(static_cast<int>(y), im.rows - 2);
+  const double fx = x - x0, fy = y - y0;
+  const float* r0 = im.ptr<float>(y0) + x0;
+  const float* r1 = im.ptr<float>(y0 + 1) + x0;
+  out = (1.0 - fy) * ((1.0 - fx) * r0[0] + fx * r0[1]) + fy * ((1.0 - fx) * r1[0] + fx * r1[1]);
+  return true;
+}
+
+struct Line {
+  double px, py, dx, dy;  // a point and a unit direction
+};
+
+// One round: each edge's points within `reach` of the quad's edge, and the lines' crossings.
+bool fit_once(const cv::Mat& linear, double reach, std::array<double, 8>& corners) {
+  double cx = 0.0, cy = 0.0;
+  for (int k = 0; k < 4; ++k) cx += corners[2 * k] / 4.0, cy += corners[2 * k + 1] / 4.0;
+  const int baseline = static_cast<int>(std::lround(kBaselinePx / kStepPx));
+  const size_t steps = static_cast<size_t>(std::floor(2.0 * reach / kStepPx)) + 1;
+  std::vector<double> profile(steps + 2 * baseline);
+  std::vector<char> valid(profile.size());
+  std::array<Line, 4> lines;
+  for (int k = 0; k < 4; ++k) {
+    const int n = (k + 1) % 4;
+    const double ax = corners[2 * k], ay = corners[2 * k + 1];
+    const double ex = corners[2 * n] - ax, ey = corners[2 * n + 1] - ay;
+    const double length = std::hypot(ex, ey);
+    if (!(length > 0.0)) return false;
+    double nx = ey / length, ny = -ex / length;  // the outward normal
+    if (nx * (ax + ex / 2.0 - cx) + ny * (ay + ey / 2.0 - cy) < 0.0) nx = -nx, ny = -ny;
+    const int samples = std::max(16, static_cast<int>(length / 4.0));
+    // points on the edge, then the least-squares line through them (their scatter's main axis)
+    double sx = 0.0, sy = 0.0, sxx = 0.0, sxy = 0.0, syy = 0.0;
+    int points = 0;
+    for (int s = 0; s < samples; ++s) {
+      const double f = (s + 1.0) / (samples + 1.0);
+      const double x0 = ax + f * ex, y0 = ay + f * ey;
+      // the grey along the normal from -reach - baseline to reach + baseline, once; the gradient
+      // at step i is profile[i + 2 baseline] - profile[i]
+      for (int j = 0; j < static_cast<int>(profile.size()); ++j) {
+        const double u = -reach - kBaselinePx + j * kStepPx;
+        valid[j] = grey(linear, x0 + u * nx, y0 + u * ny, profile[j]);
+      }
+      double weight = 0.0, moment = 0.0;
+      for (int i = 0; i + 2 * baseline < static_cast<int>(profile.size()); ++i) {
+        if (!valid[i] || !valid[i + 2 * baseline]) continue;
+        const double g = profile[i + 2 * baseline] - profile[i];
+        if (g <= 0.0) continue;
+        weight += g * g;
+        moment += g * g * (-reach + i * kStepPx);
+      }
+      if (!(weight > 0.0)) continue;
+      const double t = moment / weight;
+      const double x = x0 + t * nx, y = y0 + t * ny;
+      sx += x, sy += y, sxx += x * x, sxy += x * y, syy += y * y;
+      ++points;
+    }
+    if (points < kMinPoints) return false;
+    const double mx = sx / points, my = sy / points;
+    const double vxx = sxx / points - mx * mx, vxy = sxy / points - mx * my,
+                 vyy = syy / points - my * my;
+    const double angle = 0.5 * std::atan2(2.0 * vxy, vxx - vyy);
+    lines[k] = {mx, my, std::cos(angle), std::sin(angle)};
+  }
+  // corner k lies on edges k - 1 and k
+  std::array<double, 8> fitted;
+  for (int k = 0; k < 4; ++k) {
+    const Line& p = lines[(k + 3) % 4];
+    const Line& q = lines[k];
+    const double det = p.dx * -q.dy - -q.dx * p.dy;
+    if (std::abs(det) < 1e-6) return false;
+    const double bx = q.px - p.px, by = q.py - p.py;
+    const double u = (bx * -q.dy - -q.dx * by) / det;
+    fitted[2 * k] = p.px + u * p.dx;
+    fitted[2 * k + 1] = p.py + u * p.dy;
+  }
+  corners = fitted;
+  return true;
+}
+
+}  // namespace
+
+bool fit_edges(const cv::Mat& linear, std::array<double, 8>& corners) {
+  if (linear.type() != CV_32F || linear.cols < 2 || linear.rows < 2) return false;
+  double side = 0.0;
+  for (int k = 0; k < 4; ++k) {
+    const int n = (k + 1) % 4;
+    side += std::hypot(corners[2 * n] - corners[2 * k], corners[2 * n + 1] - corners[2 * k + 1]);
+  }
+  const double cell = side / 4.0 / kCellsAcross;
+  // The centroid is the edge's only in a reach centred on it (a reach off centre cuts one tail
+  // of the gradient's profile and pulls the centroid towards its own middle): each round is
+  // centred on the last one's edges.
+  std::array<double, 8> fitted = corners;
+  for (int round = 0; round < kRounds; ++round) {
+    const std::array<double, 8> last = fitted;
+    if (!fit_once(linear, kReachCells * cell, fitted)) return false;
+    double moved = 0.0, from_start = 0.0;
+    for (int k = 0; k < 4; ++k) {
+      moved = std::max(moved, std::hypot(fitted[2 * k] - last[2 * k],
+                                         fitted[2 * k + 1] - last[2 * k + 1]));
+      from_start = std::max(from_start, std::hypot(fitted[2 * k] - corners[2 * k],
+                                                   fitted[2 * k + 1] - corners[2 * k + 1]));
+    }
+    if (!(from_start <= cell)) return false;
+    if (moved <= kSettledPx) break;
+  }
+  corners = fitted;
+  return true;
+}
+
+}  // namespace caves_vision
