@@ -6,25 +6,13 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "caves_vision/bilinear.hpp"
+
 namespace caves_vision {
 namespace {
 
 constexpr int kSamples = 4;          // per cell and axis: the middles of its quarters
 constexpr double kNoiseFloor = 0.25; // grey levels: below, the 8-bit input is the limit
-
-// Bilinear grey at (x, y), pixel-centre coordinates; false outside the image (the detector
-// searches images of at least kMinImageSidePx a side).
-bool sample(const uint8_t* data, int width, int height, int stride, double x, double y,
-            double& out) {
-  if (!(x >= 0.0 && y >= 0.0 && x <= width - 1.0 && y <= height - 1.0)) return false;
-  const int x0 = std::min(static_cast<int>(x), width - 2);
-  const int y0 = std::min(static_cast<int>(y), height - 2);
-  const double fx = x - x0, fy = y - y0;
-  const uint8_t* r0 = data + static_cast<size_t>(y0) * stride + x0;
-  const uint8_t* r1 = r0 + stride;
-  out = (1.0 - fy) * ((1.0 - fx) * r0[0] + fx * r0[1]) + fy * ((1.0 - fx) * r1[0] + fx * r1[1]);
-  return true;
-}
 
 // Least-squares plane v = p0 + p1 x + p2 y through (x, y, v) triples.
 std::array<double, 3> plane(const std::vector<std::array<double, 3>>& points) {
@@ -70,9 +58,9 @@ CodeMatch CodeCheck::at(const uint8_t* data, int width, int height, int stride,
           const double u = i + (si + 0.5) / kSamples, v = j + (sj + 0.5) / kSamples;
           const double w = h(2, 0) * u + h(2, 1) * v + h(2, 2);
           double grey = 0.0;
-          if (!(w > 0.0) || !sample(data, width, height, stride,
-                                    (h(0, 0) * u + h(0, 1) * v + h(0, 2)) / w,
-                                    (h(1, 0) * u + h(1, 1) * v + h(1, 2)) / w, grey)) {
+          if (!(w > 0.0) || !bilinear(data, width, height, static_cast<size_t>(stride),
+                                      (h(0, 0) * u + h(0, 1) * v + h(0, 2)) / w,
+                                      (h(1, 0) * u + h(1, 1) * v + h(1, 2)) / w, grey)) {
             return match;  // part of the tag is outside the image
           }
           sum += grey;

@@ -5,28 +5,17 @@
 #include <cmath>
 #include <vector>
 
+#include "caves_vision/bilinear.hpp"
+
 namespace caves_vision {
 namespace {
 
-constexpr double kCellsAcross = 8.0;  // tag36h11's black square, in bit cells
 constexpr double kReachCells = 0.5;   // the centroid is taken within this of the found edge
 constexpr double kStepPx = 0.25;      // along the normal
 constexpr double kBaselinePx = 1.0;   // the gradient: grey at +1 px minus grey at -1 px
 constexpr int kMinPoints = 8;         // per edge
 constexpr int kRounds = 3;            // fits, each centred on the last (see fit_edges)
 constexpr double kSettledPx = 0.05;   // no further round once no corner moves more than this
-
-// Bilinear grey at (x, y) in pixel-centre coordinates; false outside the image.
-bool grey(const cv::Mat& im, double x, double y, double& out) {
-  if (!(x >= 0.0 && y >= 0.0 && x <= im.cols - 1.0 && y <= im.rows - 1.0)) return false;
-  const int x0 = std::min(static_cast<int>(x), im.cols - 2);
-  const int y0 = std::min(static_cast<int>(y), im.rows - 2);
-  const double fx = x - x0, fy = y - y0;
-  const float* r0 = im.ptr<float>(y0) + x0;
-  const float* r1 = im.ptr<float>(y0 + 1) + x0;
-  out = (1.0 - fy) * ((1.0 - fx) * r0[0] + fx * r0[1]) + fy * ((1.0 - fx) * r1[0] + fx * r1[1]);
-  return true;
-}
 
 struct Line {
   double px, py, dx, dy;  // a point and a unit direction
@@ -60,7 +49,8 @@ bool fit_once(const cv::Mat& linear, double reach, std::array<double, 8>& corner
       // at step i is profile[i + 2 baseline] - profile[i]
       for (int j = 0; j < static_cast<int>(profile.size()); ++j) {
         const double u = -reach - kBaselinePx + j * kStepPx;
-        valid[j] = grey(linear, x0 + u * nx, y0 + u * ny, profile[j]);
+        valid[j] = bilinear(linear.ptr<float>(), linear.cols, linear.rows, linear.step1(),
+                            x0 + u * nx, y0 + u * ny, profile[j]);
       }
       double weight = 0.0, moment = 0.0;
       for (int i = 0; i + 2 * baseline < static_cast<int>(profile.size()); ++i) {
@@ -101,14 +91,16 @@ bool fit_once(const cv::Mat& linear, double reach, std::array<double, 8>& corner
 
 }  // namespace
 
-bool fit_edges(const cv::Mat& linear, std::array<double, 8>& corners) {
-  if (linear.type() != CV_32F || linear.cols < 2 || linear.rows < 2) return false;
+bool fit_edges(const cv::Mat& linear, int cells_across, std::array<double, 8>& corners) {
+  if (linear.type() != CV_32F || linear.cols < 2 || linear.rows < 2 || cells_across < 1) {
+    return false;
+  }
   double side = 0.0;
   for (int k = 0; k < 4; ++k) {
     const int n = (k + 1) % 4;
     side += std::hypot(corners[2 * n] - corners[2 * k], corners[2 * n + 1] - corners[2 * k + 1]);
   }
-  const double cell = side / 4.0 / kCellsAcross;
+  const double cell = side / 4.0 / cells_across;
   // The centroid is the edge's only in a reach centred on it (a reach off centre cuts one tail
   // of the gradient's profile and pulls the centroid towards its own middle): each round is
   // centred on the last one's edges.

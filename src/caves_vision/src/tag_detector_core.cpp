@@ -86,13 +86,13 @@ void free_matrix(matd_t* m) { std::free(m); }
 // A detection of the low-contrast stage with its black square fitted again on the linear
 // (smoothed, unstretched) region it was found in (edge_fit.hpp): its corners, centre and
 // homography, so that the pose follows the fitted corners.
-void refit_on_linear(apriltag_detection_t* det, const cv::Mat& linear) {
+void refit_on_linear(apriltag_detection_t* det, const cv::Mat& linear, int cells_across) {
   std::array<double, 8> corners;
   for (int k = 0; k < 4; ++k) {
     corners[2 * k] = det->p[k][0] - kPixelOrigin;
     corners[2 * k + 1] = det->p[k][1] - kPixelOrigin;
   }
-  if (!fit_edges(linear, corners)) return;
+  if (!fit_edges(linear, cells_across, corners)) return;
   // p[0..3] are the tag's (-1, 1), (1, 1), (1, -1), (-1, -1) through H (libapriltag's
   // apriltag.c, the detection's corners)
   std::vector<cv::Point2f> tag{{-1.f, 1.f}, {1.f, 1.f}, {1.f, -1.f}, {-1.f, -1.f}}, image;
@@ -240,6 +240,9 @@ struct TagDetectorCore::Impl {
   const FamilyEntry* entry = nullptr;
   apriltag_family_t* family = nullptr;
   apriltag_detector_t* detector = nullptr;
+  // cells across the black square where a white margin a cell wide frames it (tag36h11, 25h9,
+  // 16h5), which edge_fit.hpp needs; 0 for the families with data bits outside the border
+  int framed_cells = 0;
   ~Impl() {
     if (detector) apriltag_detector_destroy(detector);
     if (family) entry->destroy(family);
@@ -252,6 +255,10 @@ TagDetectorCore::TagDetectorCore(const DetectorParams& params)
   if (!error.empty()) throw std::invalid_argument(error);
   impl_->entry = find_family(params.family);
   impl_->family = impl_->entry->create();
+  const apriltag_family_t* family = impl_->family;
+  if (!family->reversed_border && family->total_width == family->width_at_border + 2) {
+    impl_->framed_cells = family->width_at_border;
+  }
   impl_->detector = apriltag_detector_create();
   apriltag_detector_add_family_bits(impl_->detector, impl_->family, params.max_hamming);
   apriltag_detector_t* td = impl_->detector;
@@ -329,7 +336,7 @@ int TagDetectorCore::search(const uint8_t* data, int w, int h, int stride, int x
     apriltag_detection_t* det;
     zarray_get(found, i, &det);
     if (!accepted(det->id, det->decision_margin, det->hamming)) continue;
-    if (linear) refit_on_linear(det, *linear);
+    if (linear && impl_->framed_cells > 0) refit_on_linear(det, *linear, impl_->framed_cells);
     Detection d;
     d.id = det->id;
     d.decision_margin = det->decision_margin;

@@ -18,6 +18,8 @@ using caves_vision::fit_edges;
 
 namespace {
 
+constexpr int kCells = 8;  // tag36h11's black square
+
 std::array<double, 8> flat(const Quad& q) {
   std::array<double, 8> out;
   for (int k = 0; k < 4; ++k) out[2 * k] = q[k].x, out[2 * k + 1] = q[k].y;
@@ -63,7 +65,7 @@ TEST(EdgeFit, BlurredEdgesAreFoundFromCornersPulledInwards) {
     for (const double sigma : {1.0, 3.0}) {
       std::array<double, 8> corners = pulled_in(quad, 0.03, 0.4, -0.3);
       ASSERT_GT(worst(corners, quad), 1.2);
-      ASSERT_TRUE(fit_edges(blurred(quad, sigma), corners)) << "blur " << sigma;
+      ASSERT_TRUE(fit_edges(blurred(quad, sigma), kCells, corners)) << "blur " << sigma;
       EXPECT_LT(worst(corners, quad), 0.25) << "blur " << sigma;
     }
   }
@@ -73,11 +75,11 @@ TEST(EdgeFit, NoEdgeOrATagOffTheImageIsRefusedLeavingTheCorners) {
   const Quad quad = caves_test::square(320.0, 240.0, 80.0);
   cv::Mat grey(480, 640, CV_32F, cv::Scalar(120.0f));
   std::array<double, 8> corners = flat(quad);
-  EXPECT_FALSE(fit_edges(grey, corners));
+  EXPECT_FALSE(fit_edges(grey, kCells, corners));
   EXPECT_EQ(corners, flat(quad));
   const Quad off = caves_test::square(660.0, 240.0, 80.0);  // its right half beyond the image
   corners = flat(off);
-  EXPECT_FALSE(fit_edges(blurred(quad, 1.0), corners));
+  EXPECT_FALSE(fit_edges(blurred(quad, 1.0), kCells, corners));
   EXPECT_EQ(corners, flat(off));
 }
 

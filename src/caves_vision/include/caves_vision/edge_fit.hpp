@@ -24,9 +24,10 @@
 namespace caves_vision {
 
 // corners: the black square's a, b, c, d (either winding) as x y pairs in `linear`'s
-// pixel-centre coordinates; linear: CV_32F. Returns false, leaving the corners as they were, if
-// an edge has too few points, the lines do not cross, or a corner would move by more than a bit
-// cell (8 cells across the square).
-bool fit_edges(const cv::Mat& linear, std::array<double, 8>& corners);
+// pixel-centre coordinates; linear: CV_32F; cells_across: bit cells across the black square
+// (8 for tag36h11), which a white margin a cell wide must frame. Returns false, leaving the
+// corners as they were, if an edge has too few points, the lines do not cross, or a corner would
+// move by more than a bit cell.
+bool fit_edges(const cv::Mat& linear, int cells_across, std::array<double, 8>& corners);
 
 }  // namespace caves_vision
