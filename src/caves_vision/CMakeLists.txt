@@ -27,8 +27,8 @@ catkin_package(
 include_directories(include ${catkin_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
 
 # The core: libapriltag without ROS.
-add_library(${PROJECT_NAME}_core src/code_check.cpp src/contrast.cpp src/edge_fit.cpp
-  src/tag_detector_core.cpp)
+add_library(${PROJECT_NAME}_core src/code_check.cpp src/contrast.cpp src/dark_squares.cpp
+  src/edge_fit.cpp src/tag_detector_core.cpp)
 target_link_libraries(${PROJECT_NAME}_core apriltag::apriltag ${OpenCV_LIBS})
 
 # The core for ctypes (caves_vision.detector): the simulator's render path and caves detect.
@@ -69,5 +69,8 @@ if(CATKIN_ENABLE_TESTING)
     ${OpenCV_LIBS})
   catkin_add_gtest(gtest_edge_fit test/test_edge_fit.cpp)
   target_link_libraries(gtest_edge_fit ${PROJECT_NAME}_core apriltag::apriltag ${OpenCV_LIBS})
+  catkin_add_gtest(gtest_code_acquisition test/test_code_acquisition.cpp)
+  target_link_libraries(gtest_code_acquisition ${PROJECT_NAME}_core apriltag::apriltag
+    ${OpenCV_LIBS})
   catkin_add_gtest(gtest_frame_stamp test/test_frame_stamp.cpp)
 endif()

@@ -37,10 +37,8 @@ double at_plane(const std::array<double, 3>& p, double x, double y) {
 CodeCheck::CodeCheck(std::vector<uint8_t> bitmap, int total, int border)
     : bitmap_(std::move(bitmap)), total_(total), border_(border) {}
 
-CodeMatch CodeCheck::at(const uint8_t* data, int width, int height, int stride,
-                        const std::array<double, 8>& corners, int max_hamming,
-                        double min_sigmas) const {
-  CodeMatch match;
+bool CodeCheck::sample(const uint8_t* data, int width, int height, int stride,
+                       const std::array<double, 8>& corners, std::vector<double>& means) const {
   const float lo = static_cast<float>(border_), hi = static_cast<float>(total_ - border_);
   std::vector<cv::Point2f> image;
   for (int k = 0; k < 4; ++k) {
@@ -49,7 +47,7 @@ CodeMatch CodeCheck::at(const uint8_t* data, int width, int height, int stride,
   // cell coordinates (cell i spans [i, i + 1)) -> pixel-centre coordinates
   const cv::Matx33d h(cv::getPerspectiveTransform(
       std::vector<cv::Point2f>{{lo, lo}, {hi, lo}, {hi, hi}, {lo, hi}}, image));
-  std::vector<double> means(static_cast<size_t>(total_) * total_);
+  means.assign(static_cast<size_t>(total_) * total_, 0.0);
   for (int j = 0; j < total_; ++j) {
     for (int i = 0; i < total_; ++i) {
       double sum = 0.0;
@@ -61,7 +59,7 @@ CodeMatch CodeCheck::at(const uint8_t* data, int width, int height, int stride,
           if (!(w > 0.0) || !bilinear(data, width, height, static_cast<size_t>(stride),
                                       (h(0, 0) * u + h(0, 1) * v + h(0, 2)) / w,
                                       (h(1, 0) * u + h(1, 1) * v + h(1, 2)) / w, grey)) {
-            return match;  // part of the tag is outside the image
+            return false;  // part of the tag is outside the image
           }
           sum += grey;
         }
@@ -69,6 +67,12 @@ CodeMatch CodeCheck::at(const uint8_t* data, int width, int height, int stride,
       means[static_cast<size_t>(j) * total_ + i] = sum / (kSamples * kSamples);
     }
   }
+  return true;
+}
+
+CodeMatch CodeCheck::judge(const std::vector<double>& means, const std::array<double, 8>& corners,
+                           int max_hamming, double min_sigmas) const {
+  CodeMatch match;
   // black: the black border and the cells the code says are black; white: the cells it says
   // are white (not the white margin: a bright surround's halo lightens it); a plane each
   std::vector<std::array<double, 3>> white, black;
@@ -119,6 +123,61 @@ CodeMatch CodeCheck::at(const uint8_t* data, int width, int height, int stride,
   match.found = errors <= max_hamming && match.margin > 0.0;
   match.corners = corners;
   return match;
+}
+
+CodeMatch CodeCheck::at(const uint8_t* data, int width, int height, int stride,
+                        const std::array<double, 8>& corners, int max_hamming,
+                        double min_sigmas) const {
+  std::vector<double> means;
+  if (!sample(data, width, height, stride, corners, means)) return CodeMatch{};
+  return judge(means, corners, max_hamming, min_sigmas);
+}
+
+CodeMatch CodeCheck::orient(const uint8_t* data, int width, int height, int stride,
+                            const std::array<double, 8>& corners, int max_hamming,
+                            double min_sigmas) const {
+  std::vector<double> means, turned(static_cast<size_t>(total_) * total_);
+  if (!sample(data, width, height, stride, corners, means)) return CodeMatch{};
+  // Corner k of an order is corner o(k) of the given one: o(k) = r + k or r - k (mod 4). The
+  // order's cell (i, j) is then the given order's cell A(i, j), A the symmetry of the bitmap's
+  // square taking its corner k to its corner o(k); the samples of a cell are symmetric within
+  // it, so its mean is the same.
+  const double lo = border_, hi = total_ - border_;
+  const std::array<cv::Point2f, 4> square{cv::Point2f(lo, lo), cv::Point2f(hi, lo),
+                                          cv::Point2f(hi, hi), cv::Point2f(lo, hi)};
+  CodeMatch best;
+  bool any = false;
+  for (int mirrored = 0; mirrored < 2; ++mirrored) {
+    for (int r = 0; r < 4; ++r) {
+      std::array<int, 4> o;
+      for (int k = 0; k < 4; ++k) o[k] = mirrored ? (r - k + 4) % 4 : (r + k) % 4;
+      const cv::Point2f from[3] = {square[0], square[1], square[3]};
+      const cv::Point2f to[3] = {square[o[0]], square[o[1]], square[o[3]]};
+      const cv::Matx23d a(cv::getAffineTransform(from, to));
+      for (int j = 0; j < total_; ++j) {
+        for (int i = 0; i < total_; ++i) {
+          const double x = a(0, 0) * (i + 0.5) + a(0, 1) * (j + 0.5) + a(0, 2);
+          const double y = a(1, 0) * (i + 0.5) + a(1, 1) * (j + 0.5) + a(1, 2);
+          turned[static_cast<size_t>(j) * total_ + i] =
+              means[static_cast<size_t>(std::floor(y)) * total_ +
+                    static_cast<size_t>(std::floor(x))];
+        }
+      }
+      std::array<double, 8> ordered;
+      for (int k = 0; k < 4; ++k) {
+        ordered[2 * k] = corners[2 * o[k]];
+        ordered[2 * k + 1] = corners[2 * o[k] + 1];
+      }
+      const CodeMatch m = judge(turned, ordered, max_hamming, min_sigmas);
+      if (m.sigmas >= min_sigmas && m.margin > 0.0 &&
+          (!any || m.hamming < best.hamming ||
+           (m.hamming == best.hamming && m.margin > best.margin))) {
+        best = m;
+        any = true;
+      }
+    }
+  }
+  return best;
 }
 
 CodeMatch CodeCheck::find(const uint8_t* data, int width, int height, int stride,

@@ -10,6 +10,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "caves_vision/dark_squares.hpp"
 #include "caves_vision/edge_fit.hpp"
 
 extern "C" {
@@ -73,6 +74,14 @@ constexpr double kContrastWindowScale = 1.6;
 // docs/vision.md); the code (at most max_hamming bits wrong) decides the rest. 4 sigmas (a data
 // cell 2 sigmas from its threshold) refused tags whose code read without a bit wrong.
 constexpr double kCodeMinSigmas = 2.0;
+
+// Acquisition by the code (dark_squares.hpp): a candidate is read in its best order at its own
+// corners first and kept if at most this many of the 36 bits are wrong (a square half a cell off
+// still reads most of them; content that is not the tag gets about half of them wrong); then
+// its edges are fitted and the code, shifted as a tracked tag's, must read with no bit wrong.
+// Content that is not the tag passes with about 0.55^36 ~ 5e-10 per place and order
+// (code_check.hpp), times the 25 places, 8 orders and ~100 candidates of a frame: ~1e-5 a frame.
+constexpr int kAcquireLooseHamming = 8;
 
 // Below this many decimated pixels a search runs single-threaded (thread start-up costs more).
 constexpr double kThreadedMinPixels = 40000.0;
@@ -224,6 +233,7 @@ std::string set_param(DetectorParams& p, const std::string& key, const std::stri
   if (key == "low_contrast_noise_sigmas") return real(p.low_contrast_noise_sigmas);
   if (key == "low_contrast_frames") return whole(p.low_contrast_frames);
   if (key == "code_tracking") return boolean(p.code_tracking);
+  if (key == "code_acquisition") return boolean(p.code_acquisition);
   return key + ": unknown detector parameter";
 }
 
@@ -505,6 +515,65 @@ bool TagDetectorCore::match_code(const GrayView& image, const Window& w) {
   return true;
 }
 
+void TagDetectorCore::acquire_by_code(const GrayView& image) {
+  const int cells = impl_->framed_cells;
+  if (cells <= 0) return;  // the edge fit needs the black square framed by a white margin
+  const cv::Mat frame(image.height, image.width, CV_8U, const_cast<uint8_t*>(image.data),
+                      static_cast<size_t>(image.stride));
+  frame.convertTo(acquire_grey_, CV_32F);
+  const double smoothing = params_.low_contrast_smoothing_px;
+  if (smoothing > 0.0) {
+    cv::GaussianBlur(acquire_grey_, acquire_smoothed_, cv::Size(), smoothing);
+  } else {
+    acquire_grey_.copyTo(acquire_smoothed_);
+  }
+  const double noise = noise_sigma(image.data, image.width, image.height, image.stride);
+  const std::vector<std::array<double, 8>> squares =
+      dark_squares(acquire_smoothed_, smoothing, noise);
+  for (const int id : params_.id_whitelist) {
+    if (std::any_of(detections_.begin(), detections_.end(),
+                    [id](const Detection& d) { return d.id == id; })) {
+      continue;
+    }
+    const CodeCheck& check = code_check(id);
+    auto read = [&](std::array<double, 8> corners) {
+      if (!fit_edges(acquire_smoothed_, cells, corners)) return CodeMatch{};
+      return check.find(image.data, image.width, image.height, image.stride, corners, 0,
+                        kCodeMinSigmas);
+    };
+    // the best reading of each place (a square found at several smoothings and boxes)
+    std::vector<Detection> found;
+    for (const auto& square : squares) {
+      const CodeMatch oriented = check.orient(image.data, image.width, image.height, image.stride,
+                                              square, kAcquireLooseHamming, 0.0);
+      if (!oriented.found) continue;
+      CodeMatch m = read(oriented.corners);
+      if (!m.found) continue;
+      const CodeMatch again = read(m.corners);  // the edges fitted from the code's place
+      if (again.found) m = again;
+      Detection d;
+      d.id = id;
+      for (int k = 0; k < 4; ++k) d.corners[k] = {m.corners[2 * k], m.corners[2 * k + 1]};
+      d.decision_margin = static_cast<float>(m.margin);
+      d.hamming = m.hamming;
+      fill_geometry(d);
+      auto same = std::find_if(found.begin(), found.end(), [&](const Detection& o) {
+        return distance(o.centre, d.centre) < o.side_px / 2.0;
+      });
+      if (same == found.end()) {
+        found.push_back(d);
+      } else if (d.decision_margin > same->decision_margin) {
+        *same = d;
+      }
+    }
+    for (const Detection& d : found) {
+      detections_.push_back(d);
+      passes_.push_back(Pass::kCode);
+      stats_.code_acquired++;
+    }
+  }
+}
+
 ContrastStage TagDetectorCore::window_stage(const Window& w) const {
   // Smooth over a quarter of a bit cell (the bits stay readable); black and white within two
   // cells (a cell and its neighbours).
@@ -608,6 +677,9 @@ const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
       search_normalised(image, 0, 0, image.width, image.height, params_.decimate, stage);
       if (detections_.empty() && params_.low_contrast_frames > 1 && add_to_mean(image)) {
         search_mean(0, 0, image.width, image.height, params_.decimate, stage);
+      }
+      if (params_.code_acquisition && !params_.id_whitelist.empty() && !every_wanted_id_found()) {
+        acquire_by_code(image);
       }
     }
   }

@@ -109,6 +109,7 @@ DetectorParams read_params(ros::NodeHandle& pnh) {
                                       p.low_contrast_noise_sigmas);
   p.low_contrast_frames = param(pnh, "low_contrast_frames", p.low_contrast_frames);
   p.code_tracking = param(pnh, "code_tracking", p.code_tracking);
+  p.code_acquisition = param(pnh, "code_acquisition", p.code_acquisition);
   return p;
 }
 

@@ -77,6 +77,13 @@ inline void add_noise(cv::Mat& image, double sigma, int seed) {
   wide.convertTo(image, CV_8UC1);
 }
 
+// The quad's corners as x y pairs (the code check's and the edge fit's form).
+inline std::array<double, 8> flat(const Quad& q) {
+  std::array<double, 8> out;
+  for (int k = 0; k < 4; ++k) out[2 * k] = q[k].x, out[2 * k + 1] = q[k].y;
+  return out;
+}
+
 inline caves_vision::GrayView view(const cv::Mat& m) {
   return {m.data, m.cols, m.rows, static_cast<int>(m.step)};
 }

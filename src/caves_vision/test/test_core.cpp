@@ -182,6 +182,7 @@ TEST(LowContrast, TheMeanOfFramesFindsWhatNoFrameHolds) {
     DetectorParams p = untracked();
     p.id_whitelist = {5};
     p.roi_tracking = tracking;
+    p.code_acquisition = false;  // which reads this tag's code in a single frame (its own test)
     TagDetectorCore core(p);
     int first = -1, averaged = 0, kept = 0, windowed = 0;
     constexpr int kFrames = 32, kAfter = 8;

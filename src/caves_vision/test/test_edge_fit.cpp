@@ -12,6 +12,7 @@
 #include "render.hpp"
 
 using caves_test::Quad;
+using caves_test::flat;
 using caves_vision::DetectorParams;
 using caves_vision::TagDetectorCore;
 using caves_vision::fit_edges;
@@ -19,12 +20,6 @@ using caves_vision::fit_edges;
 namespace {
 
 constexpr int kCells = 8;  // tag36h11's black square
-
-std::array<double, 8> flat(const Quad& q) {
-  std::array<double, 8> out;
-  for (int k = 0; k < 4; ++k) out[2 * k] = q[k].x, out[2 * k + 1] = q[k].y;
-  return out;
-}
 
 double worst(const std::array<double, 8>& a, const Quad& q) {
   double e = 0.0;

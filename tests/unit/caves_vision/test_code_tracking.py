@@ -67,13 +67,14 @@ def kept(runs: Sequence[List[float]]) -> int:
 
 def test_a_tag_below_the_noise_is_kept_by_its_code(robots):
     """2.5 grey levels of contrast under noise of 3: the cells, averaged, still hold the code
-    (a still tag: the mean of frames, which would find it too, is left out of both). At this
+    (a still tag: the mean of frames and acquisition by the code, which would find it too, are
+    left out of both; with acquisition 0.99 of the frames are kept, 0.93 by it alone). At this
     contrast a frame's 36 bits have more than one error about half the time and the track ends
     there, so how long it lasts varies widely from seed to seed: 20 seeds (measured: 0.69 of
     the frames kept, the same over 30 seeds; without the code 0.06; before the stage's edges
     were fitted on the linear image, edge_fit.hpp, 0.54 over 30 seeds, and 0.85 over the 5
     seeds this test used then)."""
-    single = dict(robots, low_contrast_frames="1")
+    single = dict(robots, low_contrast_frames="1", code_acquisition="false")
     seeds = range(20)
     ours = list(errors(single, True, 2.5, 3.0, seeds=seeds))
     without = list(errors(single, False, 2.5, 3.0, seeds=seeds))

@@ -41,11 +41,11 @@ def recall(shots, params, render, transmission, frames=FRAMES):
     return found / total
 
 
-# (transmission, recall floor, lead over stock libapriltag); measured: 0.95/0.83, 0.82/0.55,
-# 0.68/0.05, 0.41/0.01 (ours/stock; 0.78, 0.58 and 0.32 at 10, 5 and 3 % before the stage's
-# edges were fitted on the linear image, which the 3 % floor would refuse)
-@pytest.mark.parametrize("transmission,floor,lead", [(0.2, 0.8, 0.0), (0.1, 0.72, 0.1),
-                                                     (0.05, 0.56, 0.3), (0.03, 0.34, 0.15)])
+# (transmission, recall floor, lead over stock libapriltag); measured: 0.92/0.55, 0.75/0.05,
+# 0.46/0.01 at 10, 5 and 3 % (ours/stock; 0.82, 0.68 and 0.41 before acquisition by the code,
+# which the 10 and 5 % floors would refuse)
+@pytest.mark.parametrize("transmission,floor,lead", [(0.2, 0.85, 0.0), (0.1, 0.85, 0.2),
+                                                     (0.05, 0.66, 0.4), (0.03, 0.40, 0.2)])
 def test_the_tag_is_kept_in_murky_water_where_libapriltag_loses_it(shots, robots, sim_config,
                                                                      transmission, floor, lead):
     render = sim_config.cameras.render
@@ -88,11 +88,13 @@ def test_clear_photographs_are_found_as_before(shots, robots):
     assert np.mean(ours) >= 0.9 and all(o or not p for o, p in zip(ours, plain))
 
 
+@pytest.mark.parametrize("whitelist", ["", "0"])
 @pytest.mark.parametrize("transmission", [0.3, 0.1, 0.05, 0.03, 0.01])
-def test_no_tag_is_invented_in_tag_free_murky_frames(robots, sim_config, transmission):
+def test_no_tag_is_invented_in_tag_free_murky_frames(robots, sim_config, transmission, whitelist):
     """Clutter, a checkerboard and a textured floor: the low-contrast stage stretches their
-    noise and texture, and no id may come out of it (any id: the whitelist is emptied)."""
-    detector = Detector(dict(robots, id_whitelist=""))
+    noise and texture, and no id may come out of it (any id with the whitelist emptied; the
+    robots' one id, looked for by its code on every dark square, with it)."""
+    detector = Detector(dict(robots, id_whitelist=whitelist))
     for seed in range(3):
         for image in photographs.tag_free(seed, sim_config.cameras.render, transmission):
             assert detector.detect(image) == []

@@ -3,16 +3,19 @@
 //
 // libapriltag decides each bit from a single sample and needs a quad first; in murky water the
 // tag's edges fade into the noise before its cells do. Where the tag was, each cell's grey is the
-// mean of 3x3 samples over its middle half, so the noise of a cell falls by 3 while its contrast
-// stays. The outer rings of the bitmap (the white margin and the black border, the same for every
-// id) give the local white and black, each a plane across the tag (the veil and the light vary
-// over it), and the scatter of those rings' cells about their planes is the noise of a cell mean,
-// measured where it matters (texture and compression included). A match needs
+// mean of 4x4 samples over it, so the noise of a cell falls by 4 while its contrast stays. The
+// black border and the cells the id's code says are black give a plane of black across the tag,
+// the cells it says are white a plane of white (the veil and the light vary over it; the white
+// margin is left out, a bright surround's halo lightens it), and the scatter of the cells about
+// their planes is the noise of a cell mean, measured where it matters (texture, blur and
+// compression included). A match needs
 //   contrast (white - black at the centre) >= min_sigmas x that noise, and
 //   the data cells thresholded half way between the planes differing from the id's code in at most
 //   max_hamming bits.
-// Random content meets the second test with probability (1 + 36) / 2^36 ~ 5e-10 for tag36h11 and
-// one bit corrected; the shifts tried (2 x 9) multiply that by 18.
+// Content that is not the tag passes the code with about (1 + 36) 0.55^35 ~ 3e-8 for tag36h11
+// and one bit corrected (the planes follow the code's own labels, so a noise cell lands on its
+// label's side a little over half the time), 0.55^36 ~ 5e-10 with none; docs/vision.md counts the
+// places and orders tried.
 #pragma once
 
 #include <array>
@@ -43,9 +46,22 @@ class CodeCheck {
   CodeMatch find(const uint8_t* data, int width, int height, int stride,
                  const std::array<double, 8>& corners, int max_hamming, double min_sigmas) const;
 
+  // The tag at exactly `corners` in whichever of their 8 orders (4 starting corners, 2
+  // windings) reads the code with the fewest bit errors (then the largest margin), sampled once;
+  // corners of the match in that order. Not found when no order has the contrast or a margin.
+  CodeMatch orient(const uint8_t* data, int width, int height, int stride,
+                   const std::array<double, 8>& corners, int max_hamming,
+                   double min_sigmas) const;
+
  private:
   CodeMatch at(const uint8_t* data, int width, int height, int stride,
                const std::array<double, 8>& corners, int max_hamming, double min_sigmas) const;
+  // The mean of each cell's kSamples^2 samples, row-major over the bitmap; false if part of the
+  // tag is outside the image.
+  bool sample(const uint8_t* data, int width, int height, int stride,
+              const std::array<double, 8>& corners, std::vector<double>& means) const;
+  CodeMatch judge(const std::vector<double>& means, const std::array<double, 8>& corners,
+                  int max_hamming, double min_sigmas) const;
 
   std::vector<uint8_t> bitmap_;
   int total_, border_;

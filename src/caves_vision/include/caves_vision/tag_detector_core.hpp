@@ -58,6 +58,9 @@ struct DetectorParams {
   // A tracked tag no window pass found is looked for at its predicted place by its own code
   // (code_check.hpp).
   bool code_tracking = true;
+  // A full frame in which the low-contrast stage found no whitelisted id: each missing id is
+  // looked for by its code on the dark squares of the frame (dark_squares.hpp), no bit wrong.
+  bool code_acquisition = true;
 };
 
 // Returns an empty string if the parameters are valid, else what is wrong, naming the parameter.
@@ -109,6 +112,7 @@ struct FrameStats {
   int low_contrast_searches = 0;  // regions searched again, normalised (the low-contrast stage)
   int averaged_frames = 0;        // frames in the mean searched (0: none)
   int code_matches = 0;           // tracked tags found by their code (code_check.hpp)
+  int code_acquired = 0;          // tags found by their code on a dark square (dark_squares.hpp)
 };
 
 // The smallest image side that can hold a tag36h11 with its white margin (10 cells of at least
@@ -173,6 +177,8 @@ class TagDetectorCore {
   // The window's tag by its code at the predicted corners; whether it was found.
   bool match_code(const GrayView& image, const Window& window);
   const CodeCheck& code_check(int id);
+  // Each whitelisted id not yet found, looked for by its code on the frame's dark squares.
+  void acquire_by_code(const GrayView& image);
   std::vector<std::pair<int, CodeCheck>> code_checks_;  // by id, made on first use
   Pass pass_ = Pass::kPlain;             // of the search under way
   std::vector<Pass> passes_, track_passes_;  // of detections_ and tracks_
@@ -188,6 +194,7 @@ class TagDetectorCore {
   std::vector<Window> windows_;
   FrameStats stats_;
   ContrastNormaliser normaliser_;
+  cv::Mat acquire_grey_, acquire_smoothed_;  // the frame as CV_32F, and smoothed
   std::vector<uint8_t> normalised_;
   Camera camera_;
   bool has_camera_ = false;

@@ -1,0 +1,189 @@
+// gtest on acquisition by the code: the code check's orders (code_check.hpp), the dark squares
+// (dark_squares.hpp) and the detector finding a faint tag no libapriltag pass finds.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <vector>
+
+#include <opencv2/imgproc.hpp>
+
+extern "C" {
+#include <apriltag/apriltag.h>
+#include <apriltag/tag36h11.h>
+}
+
+#include "caves_vision/code_check.hpp"
+#include "caves_vision/contrast.hpp"
+#include "caves_vision/dark_squares.hpp"
+#include "caves_vision/tag_detector_core.hpp"
+#include "render.hpp"
+
+using caves_test::Quad;
+using caves_test::flat;
+using caves_vision::CodeCheck;
+using caves_vision::DetectorParams;
+using caves_vision::TagDetectorCore;
+
+namespace {
+
+// The largest corner distance, over the 4 starting corners of `a`.
+double distance_any_start(const std::array<double, 8>& a, const Quad& q) {
+  double best = 1e300;
+  for (int r = 0; r < 4; ++r) {
+    double worst = 0.0;
+    for (int k = 0; k < 4; ++k) {
+      const int j = (k + r) % 4;
+      worst = std::max(worst, std::hypot(a[2 * j] - q[k].x, a[2 * j + 1] - q[k].y));
+    }
+    best = std::min(best, worst);
+  }
+  return best;
+}
+
+CodeCheck check_of(int id) {
+  apriltag_family_t* family = tag36h11_create();
+  image_u8_t* drawn = apriltag_to_image(family, id);
+  std::vector<uint8_t> bitmap(static_cast<size_t>(drawn->width) * drawn->height);
+  for (int y = 0; y < drawn->height; ++y)
+    for (int x = 0; x < drawn->width; ++x)
+      bitmap[static_cast<size_t>(y) * drawn->width + x] = drawn->buf[y * drawn->stride + x];
+  const int total = drawn->width, border = (total - family->width_at_border) / 2;
+  std::free(drawn->buf);
+  std::free(drawn);
+  tag36h11_destroy(family);
+  return CodeCheck(std::move(bitmap), total, border);
+}
+
+// Tag `id` of black-square side `side` at `quad`, its contrast squeezed to `levels` grey levels
+// around 128, blurred by `blur` px (the water's halo, the lens) and under noise of `noise`.
+cv::Mat faint(int id, const Quad& quad, double levels, double blur, double noise, int seed) {
+  cv::Mat image = caves_test::blank(255);
+  caves_test::draw_tag(image, id, quad);
+  image.convertTo(image, CV_8UC1, levels / 255.0, 128.0 - levels / 2.0);
+  if (blur > 0.0) cv::GaussianBlur(image, image, cv::Size(), blur);
+  caves_test::add_noise(image, noise, seed);
+  return image;
+}
+
+DetectorParams whitelisted(int id, bool acquisition) {
+  DetectorParams p;
+  p.id_whitelist = {id};
+  p.roi_tracking = false;
+  p.low_contrast_frames = 1;  // frame by frame: the mean of frames would find some of them too
+  p.code_acquisition = acquisition;
+  return p;
+}
+
+}  // namespace
+
+// Whatever order the corners come in (4 starting corners, 2 windings), the code reads in the
+// tag's own order only: a, b, c, d as drawn.
+TEST(Orient, EveryOrderOfTheCornersGivesTheTagsOwnOrder) {
+  const Quad quad = caves_test::square(320.0, 240.0, 96.0, 0.4);
+  cv::Mat image = caves_test::blank(200);
+  caves_test::draw_tag(image, 7, quad);
+  const CodeCheck check = check_of(7);
+  const std::array<double, 8> corners = flat(quad);
+  for (int mirrored = 0; mirrored < 2; ++mirrored) {
+    for (int r = 0; r < 4; ++r) {
+      std::array<double, 8> given;
+      for (int k = 0; k < 4; ++k) {
+        const int j = mirrored ? (r - k + 4) % 4 : (r + k) % 4;
+        given[2 * k] = corners[2 * j], given[2 * k + 1] = corners[2 * j + 1];
+      }
+      const auto m = check.orient(image.data, image.cols, image.rows,
+                                  static_cast<int>(image.step), given, 0, 2.0);
+      ASSERT_TRUE(m.found) << "order " << r << (mirrored ? " mirrored" : "");
+      EXPECT_EQ(m.hamming, 0);
+      for (int k = 0; k < 8; ++k) EXPECT_NEAR(m.corners[k], corners[k], 1e-9) << "order " << r;
+    }
+  }
+  // another id's code is not there in any order
+  const auto other = check_of(8).orient(image.data, image.cols, image.rows,
+                                        static_cast<int>(image.step), corners, 1, 2.0);
+  EXPECT_FALSE(other.found);
+}
+
+// A tag of 8 grey levels under noise of 3, blurred: its black square is one of the candidates,
+// within 3 px (before any edge fit), at either smoothing; a flat noisy frame gives none.
+TEST(DarkSquares, AFaintTagsBlackSquareIsACandidate) {
+  const Quad quad = caves_test::square(300.0, 250.0, 70.0, 0.25);
+  for (int seed = 0; seed < 5; ++seed) {
+    const cv::Mat image = faint(0, quad, 8.0, 2.0, 3.0, seed);
+    cv::Mat grey, smoothed;
+    image.convertTo(grey, CV_32F);
+    cv::GaussianBlur(grey, smoothed, cv::Size(), 1.5);
+    const double noise = caves_vision::noise_sigma(image.data, image.cols, image.rows,
+                                                   static_cast<int>(image.step));
+    const auto squares = caves_vision::dark_squares(smoothed, 1.5, noise);
+    double nearest = 1e300;
+    for (const auto& s : squares) nearest = std::min(nearest, distance_any_start(s, quad));
+    EXPECT_LT(nearest, 3.0) << "seed " << seed << ": " << squares.size() << " candidates";
+  }
+  cv::Mat flat_frame = caves_test::blank(128);
+  caves_test::add_noise(flat_frame, 3.0, 1);
+  cv::Mat grey, smoothed;
+  flat_frame.convertTo(grey, CV_32F);
+  cv::GaussianBlur(grey, smoothed, cv::Size(), 1.5);
+  EXPECT_TRUE(caves_vision::dark_squares(smoothed, 1.5, 3.0).empty());
+}
+
+// A tag of 5 grey levels, blurred by 2 px, under noise of 3, frame by frame: libapriltag's passes
+// (plain and the low-contrast stage) find it in at most half the frames, with acquisition by the
+// code it is found in all but one at most, within 2 px; never another id, nor on tag-free frames.
+TEST(CodeAcquisition, FindsTheWhitelistedTagWhereNoQuadIs) {
+  const Quad quad = caves_test::square(300.0, 250.0, 70.0, 0.25);
+  constexpr int kSeeds = 12;
+  int stage_only = 0, acquired = 0, near = 0, wrong = 0;
+  for (int seed = 0; seed < kSeeds; ++seed) {
+    const cv::Mat image = faint(0, quad, 5.0, 2.0, 3.0, seed);
+    TagDetectorCore without(whitelisted(0, false)), with(whitelisted(0, true)),
+        other(whitelisted(1, true));
+    DetectorParams all = whitelisted(0, true);
+    all.id_whitelist.clear();
+    TagDetectorCore unlisted(all);
+    stage_only += !without.detect(caves_test::view(image)).empty();
+    const auto& found = with.detect(caves_test::view(image));
+    if (!found.empty()) {
+      ++acquired;
+      Quad corners;
+      for (int k = 0; k < 4; ++k) corners[k] = found[0].corners[k];
+      near += distance_any_start(flat(corners), quad) < 2.0;
+    }
+    wrong += !other.detect(caves_test::view(image)).empty();
+    const auto& any_id = unlisted.detect(caves_test::view(image));
+    wrong += static_cast<int>(std::count_if(any_id.begin(), any_id.end(),
+                                            [](const caves_vision::Detection& d) {
+                                              return d.id != 0;
+                                            }));
+  }
+  EXPECT_LE(stage_only, kSeeds / 2) << "libapriltag's passes found it in " << stage_only;
+  EXPECT_GE(acquired, kSeeds - 1) << "found in " << acquired << " of " << kSeeds;
+  EXPECT_EQ(near, acquired) << "acquired more than 2 px off";
+  EXPECT_EQ(wrong, 0);
+  // tag-free frames: noise, texture, a checkerboard and black squares, all at low contrast
+  for (int seed = 0; seed < 6; ++seed) {
+    cv::Mat clutter(480, 640, CV_8UC1);
+    cv::RNG rng(seed);
+    rng.fill(clutter, cv::RNG::UNIFORM, 0, 256);
+    cv::GaussianBlur(clutter, clutter, cv::Size(), 1.0 + seed);
+    for (int k = 0; k < 12; ++k) {
+      const int x = rng.uniform(0, 560), y = rng.uniform(0, 400), s = rng.uniform(20, 90);
+      cv::rectangle(clutter, {x, y}, {x + s, y + s}, cv::Scalar(rng.uniform(0, 256)), cv::FILLED);
+    }
+    for (int y = 0; y < 480; ++y)
+      for (int x = 0; x < 200; ++x)
+        clutter.at<uint8_t>(y, x) = ((x / 30 + y / 30) % 2) ? 220 : 30;
+    clutter.convertTo(clutter, CV_8UC1, 0.08, 118.0);
+    caves_test::add_noise(clutter, 3.0, seed);
+    TagDetectorCore core(whitelisted(0, true));
+    EXPECT_TRUE(core.detect(caves_test::view(clutter)).empty()) << "tag-free frame " << seed;
+  }
+}
+
+int main(int argc, char** argv) {
+  ::testing::InitGoogleTest(&argc, argv);
+  return RUN_ALL_TESTS();
+}
