@@ -66,10 +66,10 @@ def load_params(path: str) -> Dict[str, str]:
 
 def stock(params: Mapping[str, str]) -> Dict[str, str]:
     """``params`` at libapriltag's own settings: its contrast floor (min white-black 5), no
-    decision-margin floor, neither the low-contrast stage nor tracking by the code (the
-    window tracking stays, as the robots')."""
+    decision-margin floor, neither the low-contrast stage nor tracking or acquisition by the code
+    (the window tracking stays, as the robots')."""
     return dict(params, min_white_black_diff="5", min_decision_margin="0", low_contrast="false",
-                code_tracking="false")
+                code_tracking="false", code_acquisition="false")
 
 
 class Detector:
