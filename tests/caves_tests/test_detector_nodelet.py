@@ -197,6 +197,32 @@ class DetectorNodeletTest(unittest.TestCase):
             self.assertLess(rospy.get_time(), deadline, "no low-contrast frames in diagnostics")
             rospy.rostime.wallsleep(0.05)
 
+    def test_4bb_a_tag_without_a_quad_is_acquired_by_its_code(self) -> None:
+        """Tag 1 at 5 grey levels of contrast, blurred by 2 px, under noise of 3 (the gtest's
+        case), in one of four places in turn, so that neither the window nor the mean of frames
+        holds it: libapriltag's passes find it in 33 of 40 such frames, with acquisition by the
+        code 40 (measured through caves_vision.detector). Frames until the diagnostics count one
+        acquired by its code."""
+        rng = np.random.default_rng(5)
+        places = []
+        for k in range(4):
+            drawn = np.full((H, W), 255, np.uint8)
+            draw_tag(drawn, TAG, square(200.0 + 240.0 * (k % 2), 150.0 + 180.0 * (k // 2), 70.0,
+                                        0.25))
+            places.append(cv2.GaussianBlur(128.0 + (drawn.astype(float) - 128.0) * 5.0 / 255.0,
+                                           (0, 0), 2.0))
+        n = len(self.diagnostics.snapshot())
+        deadline = rospy.get_time() + 20.0
+        k = 0
+        while not any(kv.key == "frames with a tag acquired by its code" and int(kv.value) > 0
+                      for d in self.diagnostics.snapshot()[n:] for st in d.status
+                      for kv in st.values):
+            noisy = np.clip(places[k % 4] + rng.normal(0.0, 3.0, (H, W)) + 0.5, 0, 255)
+            self.pub.publish(image_msg(noisy.astype(np.uint8), rospy.Time.now()))
+            self.assertLess(rospy.get_time(), deadline, "no frame acquired by its code")
+            k += 1
+            rospy.rostime.wallsleep(0.05)
+
     def test_4c_slow_frames_leave_no_backlog(self) -> None:
         """Frames that come while one is searched wait one deep. Nine tag-free low-contrast
         frames of four times the robots' pixels (each searched whole through the low-contrast
