@@ -24,6 +24,6 @@ low_contrast_noise_sigmas: 4.0   # contrast under this many noise sigmas is not 
 low_contrast_frames: 8           # frames in the (box) mean while searching (1: none)
 code_tracking: true              # a tracked tag no window pass found: looked for by its code
 code_acquisition: true           # a whitelisted id no full-frame pass found: looked for by its
-                                 # code on the frame's dark squares
+                                 # code on the dark squares of the frame and the mean of frames
 diagnostics_min_rate_hz: 20.0   # input and detection rate expected by diagnostics
 diagnostics_max_rate_hz: 60.0

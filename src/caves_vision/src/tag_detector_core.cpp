@@ -515,7 +515,7 @@ bool TagDetectorCore::match_code(const GrayView& image, const Window& w) {
   return true;
 }
 
-void TagDetectorCore::acquire_by_code(const GrayView& image) {
+void TagDetectorCore::acquire_by_code(const GrayView& image, Pass pass) {
   const int cells = impl_->framed_cells;
   if (cells <= 0) return;  // the edge fit needs the black square framed by a white margin
   const cv::Mat frame(image.height, image.width, CV_8U, const_cast<uint8_t*>(image.data),
@@ -568,7 +568,7 @@ void TagDetectorCore::acquire_by_code(const GrayView& image) {
     }
     for (const Detection& d : found) {
       detections_.push_back(d);
-      passes_.push_back(Pass::kCode);
+      passes_.push_back(pass);
       stats_.code_acquired++;
     }
   }
@@ -675,11 +675,18 @@ const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
       stage.noise_sigmas = params_.low_contrast_noise_sigmas;
       pass_ = Pass::kContrast;
       search_normalised(image, 0, 0, image.width, image.height, params_.decimate, stage);
-      if (detections_.empty() && params_.low_contrast_frames > 1 && add_to_mean(image)) {
-        search_mean(0, 0, image.width, image.height, params_.decimate, stage);
-      }
+      const bool mean = detections_.empty() && params_.low_contrast_frames > 1 &&
+                        add_to_mean(image);
+      if (mean) search_mean(0, 0, image.width, image.height, params_.decimate, stage);
       if (params_.code_acquisition && !params_.id_whitelist.empty() && !every_wanted_id_found()) {
-        acquire_by_code(image);
+        acquire_by_code(image, Pass::kCode);
+        if (mean && !every_wanted_id_found()) {
+          // the mean searched above (average_, the whole frame), in 8 bits: its rounding adds
+          // noise of 0.29 grey levels, against ~3.4 / sqrt(frames) of the mean's own
+          average_.convertTo(mean_grey_, CV_8U);
+          acquire_by_code({mean_grey_.data, mean_grey_.cols, mean_grey_.rows,
+                           static_cast<int>(mean_grey_.step)}, Pass::kMean);
+        }
       }
     }
   }

@@ -41,11 +41,11 @@ def recall(shots, params, render, transmission, frames=FRAMES):
     return found / total
 
 
-# (transmission, recall floor, lead over stock libapriltag); measured: 0.92/0.55, 0.75/0.05,
-# 0.46/0.01 at 10, 5 and 3 % (ours/stock; 0.82, 0.68 and 0.41 before acquisition by the code,
-# which the 10 and 5 % floors would refuse)
+# (transmission, recall floor, lead over stock libapriltag); measured: 0.92/0.55, 0.82/0.05,
+# 0.48/0.01 at 10, 5 and 3 % (ours/stock; 0.82, 0.68 and 0.41 before acquisition by the code,
+# 0.92, 0.75, 0.46 with it in single frames only: the floors at 10 and 5 % would refuse those)
 @pytest.mark.parametrize("transmission,floor,lead", [(0.2, 0.85, 0.0), (0.1, 0.85, 0.2),
-                                                     (0.05, 0.66, 0.4), (0.03, 0.40, 0.2)])
+                                                     (0.05, 0.76, 0.5), (0.03, 0.40, 0.2)])
 def test_the_tag_is_kept_in_murky_water_where_libapriltag_loses_it(shots, robots, sim_config,
                                                                      transmission, floor, lead):
     render = sim_config.cameras.render
@@ -98,6 +98,19 @@ def test_no_tag_is_invented_in_tag_free_murky_frames(robots, sim_config, transmi
     for seed in range(3):
         for image in photographs.tag_free(seed, sim_config.cameras.render, transmission):
             assert detector.detect(image) == []
+
+
+@pytest.mark.parametrize("transmission", [0.1, 0.05, 0.03])
+def test_no_tag_is_acquired_in_still_tag_free_murky_videos(robots, sim_config, transmission):
+    """The same scenes held still for 10 frames, as a searching robot sees them: the mean of
+    frames lowers their noise, and acquisition by the code reads the robots' one id on every dark
+    square of each frame and of the mean; none may come out."""
+    for seed in range(2):
+        for k, scene in enumerate(photographs.tag_free_scenes(np.random.default_rng(seed))):
+            detector = Detector(dict(robots, id_whitelist="0"))
+            for image in photographs.still_video(scene, transmission, sim_config.cameras.render,
+                                                 10 * seed + k, 10):
+                assert detector.detect(image) == []
 
 
 def test_caves_detect_config_runs_the_robots_detector(tmp_path, shots, sim_config):

@@ -124,19 +124,13 @@ def murky(shot: Shot, transmission: float, params: RenderParams, seed: int) -> n
 
 def murky_video(shot: Shot, transmission: float, params: RenderParams, seed: int,
                 frames: int) -> Iterator[np.ndarray]:
-    """The shot filmed through still water: the medium's patches fixed, the sensor's noise and
-    the compression new in every frame."""
-    rng = np.random.default_rng(seed)
-    water = water_for(transmission)
-    c = patch_field(water, rng, HEIGHT, WIDTH)
-    for _ in range(frames):
-        yield degrade(shot.image, RANGE_M, water, VEIL_GREY, params, FX, rng, c)
+    """The shot filmed through still water (still_video)."""
+    return still_video(shot.image, transmission, params, seed, frames)
 
 
-def tag_free(seed: int, params: RenderParams, transmission: float) -> Iterator[np.ndarray]:
-    """Murky frames without a tag: clutter (random rectangles and lines), a checkerboard and a
-    textured floor, each through the water."""
-    rng = np.random.default_rng(seed)
+def tag_free_scenes(rng: np.random.Generator) -> List[np.ndarray]:
+    """Scenes without a tag, in air, drawn from ``rng``: clutter (random rectangles and lines), a
+    checkerboard and a textured floor."""
     clutter = np.full((HEIGHT, WIDTH), 120, np.uint8)
     for _ in range(60):
         x, y = rng.integers(0, WIDTH), rng.integers(0, HEIGHT)
@@ -150,9 +144,27 @@ def tag_free(seed: int, params: RenderParams, transmission: float) -> Iterator[n
     board = np.where(((xx // 40) + (yy // 40)) % 2 == 0, 30, 220).astype(np.uint8)
     floor = np.clip(100 + cv2.GaussianBlur(rng.normal(0, 60, (HEIGHT, WIDTH)), (0, 0), 2.0),
                     0, 255).astype(np.uint8)
+    return [clutter, board, floor]
+
+
+def tag_free(seed: int, params: RenderParams, transmission: float) -> Iterator[np.ndarray]:
+    """Murky frames without a tag: each of tag_free_scenes through the water, once."""
+    rng = np.random.default_rng(seed)
+    scenes = tag_free_scenes(rng)
     water = water_for(transmission)
-    for scene in (clutter, board, floor):
+    for scene in scenes:
         yield degrade(scene, RANGE_M, water, VEIL_GREY, params, FX, rng)
+
+
+def still_video(scene: np.ndarray, transmission: float, params: RenderParams, seed: int,
+                frames: int) -> Iterator[np.ndarray]:
+    """``scene`` (mono8, in air) filmed through still water: the medium's patches fixed, the
+    sensor's noise and the compression new in every frame."""
+    rng = np.random.default_rng(seed)
+    water = water_for(transmission)
+    c = patch_field(water, rng, scene.shape[0], scene.shape[1])
+    for _ in range(frames):
+        yield degrade(scene, RANGE_M, water, VEIL_GREY, params, FX, rng, c)
 
 
 def found(reference: np.ndarray, detections: Sequence[Tuple[int, Sequence[Tuple[float, float]]]],

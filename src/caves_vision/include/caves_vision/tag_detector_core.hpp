@@ -59,7 +59,8 @@ struct DetectorParams {
   // (code_check.hpp).
   bool code_tracking = true;
   // A full frame in which the low-contrast stage found no whitelisted id: each missing id is
-  // looked for by its code on the dark squares of the frame (dark_squares.hpp), no bit wrong.
+  // looked for by its code on the dark squares (dark_squares.hpp) of the frame, then of the mean
+  // of frames, no bit wrong.
   bool code_acquisition = true;
 };
 
@@ -177,8 +178,9 @@ class TagDetectorCore {
   // The window's tag by its code at the predicted corners; whether it was found.
   bool match_code(const GrayView& image, const Window& window);
   const CodeCheck& code_check(int id);
-  // Each whitelisted id not yet found, looked for by its code on the frame's dark squares.
-  void acquire_by_code(const GrayView& image);
+  // Each whitelisted id not yet found, looked for by its code on the dark squares of `image`
+  // (the frame, or the mean of frames), reported as found by `pass`.
+  void acquire_by_code(const GrayView& image, Pass pass);
   std::vector<std::pair<int, CodeCheck>> code_checks_;  // by id, made on first use
   Pass pass_ = Pass::kPlain;             // of the search under way
   std::vector<Pass> passes_, track_passes_;  // of detections_ and tracks_
@@ -194,7 +196,8 @@ class TagDetectorCore {
   std::vector<Window> windows_;
   FrameStats stats_;
   ContrastNormaliser normaliser_;
-  cv::Mat acquire_grey_, acquire_smoothed_;  // the frame as CV_32F, and smoothed
+  cv::Mat acquire_grey_, acquire_smoothed_;  // the image acquired from as CV_32F, and smoothed
+  cv::Mat mean_grey_;                        // the mean of frames in 8 bits
   std::vector<uint8_t> normalised_;
   Camera camera_;
   bool has_camera_ = false;
