@@ -450,9 +450,12 @@ TEST(Hostile, ImagesTooSmallForATagAreNotSearched) {
 TEST(Hostile, RandomSizesStridesAndBytesNeverCrash) {
   std::mt19937 rng(12345);
   std::uniform_int_distribution<int> small(0, 4), side(0, 700), pad(0, 9), byte(0, 255);
-  for (bool tracking : {false, true}) {
+  // with a whitelist, every frame without the tag goes through acquisition by the code too
+  for (const auto& [tracking, whitelist] : std::vector<std::pair<bool, std::vector<int>>>{
+           {false, {}}, {true, {}}, {true, {0}}}) {
     DetectorParams p;
     p.roi_tracking = tracking;
+    p.id_whitelist = whitelist;
     TagDetectorCore core(p);
     for (int i = 0; i < 300; ++i) {
       const int w = i % 3 == 0 ? small(rng) : side(rng), h = i % 3 == 1 ? small(rng) : side(rng) / 2;
