@@ -92,6 +92,17 @@ double distance(const Point& p, const Point& q) { return std::hypot(p.x - q.x, p
 // matd_destroy).
 void free_matrix(matd_t* m) { std::free(m); }
 
+// A tag found by its code (code_check.hpp): its corners, margin and bit errors; no pose.
+Detection from_code(int id, const CodeMatch& m) {
+  Detection d;
+  d.id = id;
+  for (int k = 0; k < 4; ++k) d.corners[k] = {m.corners[2 * k], m.corners[2 * k + 1]};
+  d.decision_margin = static_cast<float>(m.margin);
+  d.hamming = m.hamming;
+  fill_geometry(d);
+  return d;
+}
+
 // A detection of the low-contrast stage with its black square fitted again on the linear
 // (smoothed, unstretched) region it was found in (edge_fit.hpp): its corners, centre and
 // homography, so that the pose follows the fitted corners.
@@ -502,12 +513,7 @@ bool TagDetectorCore::match_code(const GrayView& image, const Window& w) {
   const CodeMatch m = code_check(w.id).find(image.data, image.width, image.height, image.stride,
                                             predicted, params_.max_hamming, kCodeMinSigmas);
   if (!m.found) return false;
-  Detection d;
-  d.id = w.id;
-  for (int k = 0; k < 4; ++k) d.corners[k] = {m.corners[2 * k], m.corners[2 * k + 1]};
-  d.decision_margin = static_cast<float>(m.margin);
-  d.hamming = m.hamming;
-  fill_geometry(d);
+  const Detection d = from_code(w.id, m);
   if (duplicate(d)) return false;
   detections_.push_back(d);
   passes_.push_back(Pass::kCode);
@@ -551,12 +557,7 @@ void TagDetectorCore::acquire_by_code(const GrayView& image, Pass pass) {
       if (!m.found) continue;
       const CodeMatch again = read(m.corners);  // the edges fitted from the code's place
       if (again.found) m = again;
-      Detection d;
-      d.id = id;
-      for (int k = 0; k < 4; ++k) d.corners[k] = {m.corners[2 * k], m.corners[2 * k + 1]};
-      d.decision_margin = static_cast<float>(m.margin);
-      d.hamming = m.hamming;
-      fill_geometry(d);
+      const Detection d = from_code(id, m);
       auto same = std::find_if(found.begin(), found.end(), [&](const Detection& o) {
         return distance(o.centre, d.centre) < o.side_px / 2.0;
       });
