@@ -14,28 +14,57 @@ namespace {
 constexpr int kSamples = 4;          // per cell and axis: the middles of its quarters
 constexpr double kNoiseFloor = 0.25; // grey levels: below, the 8-bit input is the limit
 
-// Least-squares plane v = p0 + p1 x + p2 y through (x, y, v) triples.
-std::array<double, 3> plane(const std::vector<std::array<double, 3>>& points) {
-  cv::Matx33d a = cv::Matx33d::zeros();
-  cv::Vec3d b(0.0, 0.0, 0.0);
-  for (const auto& p : points) {
-    const cv::Vec3d row(1.0, p[0], p[1]);
-    a += row * row.t();
-    b += row * p[2];
-  }
-  cv::Vec3d x;
-  if (!cv::solve(a, b, x, cv::DECOMP_CHOLESKY)) return {0.0, 0.0, 0.0};
-  return {x[0], x[1], x[2]};
-}
+// The base's polynomial terms in (u, v), degree 0..3 in order: 1; u, v; u^2, uv, v^2; u^3 ...
+constexpr int kTermsOfDegree[] = {1, 3, 6, 10};
+constexpr int kContrastTerms = 3;  // the contrast: a plane
 
-double at_plane(const std::array<double, 3>& p, double x, double y) {
-  return p[0] + p[1] * x + p[2] * y;
+// Terms of degree <= `degree` at (u, v), written to `row`.
+void polynomial(double u, double v, int degree, double* row) {
+  int n = 0;
+  for (int d = 0; d <= degree; ++d) {
+    for (int k = 0; k <= d; ++k) row[n++] = std::pow(u, d - k) * std::pow(v, k);
+  }
 }
 
 }  // namespace
 
 CodeCheck::CodeCheck(std::vector<uint8_t> bitmap, int total, int border)
-    : bitmap_(std::move(bitmap)), total_(total), border_(border) {}
+    : bitmap_(std::move(bitmap)), total_(total), border_(border) {
+  // The model of the black square's cells (code_check.hpp): grey = base(u, v) + white (k0 + k1 u
+  // + k2 v), (u, v) the cell centre's offset from the tag's centre in half black squares. The
+  // base's degree: the highest, up to 3, with at least 4 cells per parameter (tag36h11's 64
+  // cells: degree 3, 13 parameters).
+  const int side = total_ - 2 * border_;
+  cells_ = side > 0 ? side * side : 0;
+  degree_ = 3;
+  while (degree_ > 0 && 4 * (kTermsOfDegree[degree_] + kContrastTerms) > cells_) --degree_;
+  parameters_ = kTermsOfDegree[degree_] + kContrastTerms;
+  if (cells_ < 4 * parameters_) return;
+  design_ = cv::Mat(cells_, parameters_, CV_64F);
+  for (int j = 0; j < side; ++j) {
+    for (int i = 0; i < side; ++i) {
+      const int c = j * side + i;
+      const double white =
+          bitmap_[static_cast<size_t>(j + border_) * total_ + i + border_] != 0 ? 1.0 : 0.0;
+      double* row = design_.ptr<double>(c);
+      const double u = (i + 0.5) / (side / 2.0) - 1.0, v = (j + 0.5) / (side / 2.0) - 1.0;
+      polynomial(u, v, degree_, row);
+      const int b = kTermsOfDegree[degree_];
+      row[b] = white;
+      row[b + 1] = white * u;
+      row[b + 2] = white * v;
+    }
+  }
+  // least squares: parameters = solve_ means; an id whose labels the model cannot separate (no
+  // white cell, say) has none, and is never found
+  cv::Mat normal = design_.t() * design_;
+  cv::Mat inverse;
+  if (cv::invert(normal, inverse, cv::DECOMP_CHOLESKY) == 0.0) {
+    design_.release();
+    return;
+  }
+  solve_ = inverse * design_.t();
+}
 
 bool CodeCheck::sample(const uint8_t* data, int width, int height, int stride,
                        const std::array<double, 8>& corners, std::vector<double>& means) const {
@@ -73,53 +102,49 @@ bool CodeCheck::sample(const uint8_t* data, int width, int height, int stride,
 CodeMatch CodeCheck::judge(const std::vector<double>& means, const std::array<double, 8>& corners,
                            int max_hamming, double min_sigmas) const {
   CodeMatch match;
-  // black: the black border and the cells the code says are black; white: the cells it says
-  // are white (not the white margin: a bright surround's halo lightens it); a plane each
-  std::vector<std::array<double, 3>> white, black;
-  for (int j = border_; j < total_ - border_; ++j) {
-    for (int i = border_; i < total_ - border_; ++i) {
-      const size_t k = static_cast<size_t>(j) * total_ + i;
-      const std::array<double, 3> cell{i + 0.5, j + 0.5, means[k]};
-      if (bitmap_[k]) {
-        white.push_back(cell);
-      } else {
-        black.push_back(cell);
-      }
+  if (design_.empty()) return match;
+  const int side = total_ - 2 * border_, base_terms = kTermsOfDegree[degree_];
+  // the black square's cell means, in design_'s order, and the model fitted to them
+  cv::Mat y(cells_, 1, CV_64F);
+  for (int j = 0; j < side; ++j) {
+    for (int i = 0; i < side; ++i) {
+      y.at<double>(j * side + i) = means[static_cast<size_t>(j + border_) * total_ + i + border_];
     }
   }
-  if (white.size() < 3 || black.size() < 3) return match;
-  const auto pw = plane(white), pb = plane(black);
-  std::vector<double> residuals(white.size() + black.size());
-  auto residual = [](const std::array<double, 3>& plane_fit) {
-    return [&plane_fit](const std::array<double, 3>& p) {
-      return std::abs(p[2] - at_plane(plane_fit, p[0], p[1]));
-    };
-  };
-  std::transform(white.begin(), white.end(), residuals.begin(), residual(pw));
-  std::transform(black.begin(), black.end(), residuals.begin() + white.size(), residual(pb));
-  std::nth_element(residuals.begin(), residuals.begin() + residuals.size() / 2, residuals.end());
-  const double sigma = std::max(kNoiseFloor, residuals[residuals.size() / 2] / 0.6745);
-  const double centre = total_ / 2.0;
-  const double contrast = at_plane(pw, centre, centre) - at_plane(pb, centre, centre);
+  const cv::Mat p = solve_ * y;
+  const cv::Mat fitted = design_ * p;
+  std::vector<double> residuals(static_cast<size_t>(cells_));
+  for (int c = 0; c < cells_; ++c) residuals[c] = std::abs(y.at<double>(c) - fitted.at<double>(c));
+  std::nth_element(residuals.begin(), residuals.begin() + cells_ / 2, residuals.end());
+  // the median absolute residual of a normal scatter is 0.6745 sigma; the fit's parameters take
+  // parameters_ of the cells' degrees of freedom
+  const double sigma = std::max(kNoiseFloor, residuals[cells_ / 2] / 0.6745 *
+                                                 std::sqrt(static_cast<double>(cells_) /
+                                                           (cells_ - parameters_)));
+  const double contrast = p.at<double>(base_terms);  // white - black at the centre
   match.noise = sigma;
   match.sigmas = contrast / sigma;
   if (match.sigmas < min_sigmas) return match;
-  // the data cells, thresholded half way between the planes
-  int errors = 0, cells = 0;
+  // the data cells (inside the black border), cut half way between black and white
+  int errors = 0, data = 0;
   double margin = 0.0;
-  for (int j = border_ + 1; j < total_ - border_ - 1; ++j) {
-    for (int i = border_ + 1; i < total_ - border_ - 1; ++i) {
-      const double x = i + 0.5, y = j + 0.5;
-      const double threshold = (at_plane(pw, x, y) + at_plane(pb, x, y)) / 2.0;
-      const double d = means[static_cast<size_t>(j) * total_ + i] - threshold;
-      const bool expected = bitmap_[static_cast<size_t>(j) * total_ + i] != 0;
+  for (int j = 1; j < side - 1; ++j) {
+    for (int i = 1; i < side - 1; ++i) {
+      const double* row = design_.ptr<double>(j * side + i);
+      double base = 0.0;
+      for (int k = 0; k < base_terms; ++k) base += row[k] * p.at<double>(k);
+      const double u = (i + 0.5) / (side / 2.0) - 1.0, v = (j + 0.5) / (side / 2.0) - 1.0;
+      const double half = (contrast + u * p.at<double>(base_terms + 1) +
+                           v * p.at<double>(base_terms + 2)) / 2.0;
+      const double d = y.at<double>(j * side + i) - (base + half);
+      const bool expected = bitmap_[static_cast<size_t>(j + border_) * total_ + i + border_] != 0;
       errors += (d > 0.0) != expected;
       margin += expected ? d : -d;
-      ++cells;
+      ++data;
     }
   }
   match.hamming = errors;
-  match.margin = cells > 0 ? margin / cells : 0.0;
+  match.margin = data > 0 ? margin / data : 0.0;
   match.found = errors <= max_hamming && match.margin > 0.0;
   match.corners = corners;
   return match;

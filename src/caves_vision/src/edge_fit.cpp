@@ -16,34 +16,54 @@ constexpr double kBaselinePx = 1.0;   // the gradient: grey at +1 px minus grey 
 constexpr int kMinPoints = 8;         // per edge
 constexpr int kRounds = 3;            // fits, each centred on the last (see fit_edges)
 constexpr double kSettledPx = 0.05;   // no further round once no corner moves more than this
+constexpr double kMaxClearFraction = 0.3;  // of an edge left out at each corner, at most
 
 struct Line {
   double px, py, dx, dy;  // a point and a unit direction
 };
 
-// One round: each edge's points within `reach` of the quad's edge, and the lines' crossings.
-bool fit_once(const cv::Mat& linear, double reach, std::array<double, 8>& corners) {
+// One round: each edge's points within kReachCells of a cell across it (the black square's
+// extent along the edge's normal, from its middle to the opposite edge's, over cells_across: a
+// foreshortened tag's cells are shorter across its long edges), and the lines' crossings.
+bool fit_once(const cv::Mat& linear, int cells_across, std::array<double, 8>& corners) {
   double cx = 0.0, cy = 0.0;
   for (int k = 0; k < 4; ++k) cx += corners[2 * k] / 4.0, cy += corners[2 * k + 1] / 4.0;
   const int baseline = static_cast<int>(std::lround(kBaselinePx / kStepPx));
-  const size_t steps = static_cast<size_t>(std::floor(2.0 * reach / kStepPx)) + 1;
-  std::vector<double> profile(steps + 2 * baseline);
-  std::vector<char> valid(profile.size());
+  std::vector<double> profile;
+  std::vector<char> valid;
   std::array<Line, 4> lines;
   for (int k = 0; k < 4; ++k) {
-    const int n = (k + 1) % 4;
+    const int n = (k + 1) % 4, o = (k + 2) % 4, on = (k + 3) % 4;
     const double ax = corners[2 * k], ay = corners[2 * k + 1];
     const double ex = corners[2 * n] - ax, ey = corners[2 * n + 1] - ay;
     const double length = std::hypot(ex, ey);
     if (!(length > 0.0)) return false;
     double nx = ey / length, ny = -ex / length;  // the outward normal
     if (nx * (ax + ex / 2.0 - cx) + ny * (ay + ey / 2.0 - cy) < 0.0) nx = -nx, ny = -ny;
-    const int samples = std::max(16, static_cast<int>(length / 4.0));
+    const double across = nx * (ax + ex / 2.0 - (corners[2 * o] + corners[2 * on]) / 2.0) +
+                          ny * (ay + ey / 2.0 - (corners[2 * o + 1] + corners[2 * on + 1]) / 2.0);
+    if (!(across > 0.0)) return false;
+    const double reach = kReachCells * across / cells_across;
+    profile.resize(static_cast<size_t>(std::floor(2.0 * reach / kStepPx)) + 1 + 2 * baseline);
+    valid.resize(profile.size());
+    // Near a corner the other edge comes within a profile's half-length (reach + baseline) of
+    // the point: at a distance t from the corner along this edge it is t sin(angle) away, and
+    // the blur spreads its gradient that far in any direction. Points there are left out (an
+    // acute corner of 30 degrees: two half-lengths; a right angle: one).
+    auto clear_of = [&](int corner, int other) {
+      const double ox = corners[2 * other] - corners[2 * corner],
+                   oy = corners[2 * other + 1] - corners[2 * corner + 1];
+      const double sine = std::abs(ex * oy - ey * ox) / (length * std::hypot(ox, oy));
+      return sine > 0.0 ? std::min(kMaxClearFraction, (reach + kBaselinePx) / sine / length)
+                        : kMaxClearFraction;
+    };
+    const double f0 = clear_of(k, on), f1 = 1.0 - clear_of(n, o);
+    const int samples = std::max(16, static_cast<int>((f1 - f0) * length / 2.0));
     // points on the edge, then the least-squares line through them (their scatter's main axis)
     double sx = 0.0, sy = 0.0, sxx = 0.0, sxy = 0.0, syy = 0.0;
     int points = 0;
     for (int s = 0; s < samples; ++s) {
-      const double f = (s + 1.0) / (samples + 1.0);
+      const double f = f0 + (f1 - f0) * (s + 0.5) / samples;
       const double x0 = ax + f * ex, y0 = ay + f * ey;
       // the grey along the normal from -reach - baseline to reach + baseline, once; the gradient
       // at step i is profile[i + 2 baseline] - profile[i]
@@ -107,7 +127,7 @@ bool fit_edges(const cv::Mat& linear, int cells_across, std::array<double, 8>& c
   std::array<double, 8> fitted = corners;
   for (int round = 0; round < kRounds; ++round) {
     const std::array<double, 8> last = fitted;
-    if (!fit_once(linear, kReachCells * cell, fitted)) return false;
+    if (!fit_once(linear, cells_across, fitted)) return false;
     double moved = 0.0, from_start = 0.0;
     for (int k = 0; k < 4; ++k) {
       moved = std::max(moved, std::hypot(fitted[2 * k] - last[2 * k],

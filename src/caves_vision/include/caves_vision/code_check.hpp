@@ -22,6 +22,8 @@
 #include <cstdint>
 #include <vector>
 
+#include <opencv2/core.hpp>
+
 namespace caves_vision {
 
 struct CodeMatch {
@@ -65,6 +67,9 @@ class CodeCheck {
 
   std::vector<uint8_t> bitmap_;
   int total_, border_;
+  int cells_ = 0, degree_ = 0, parameters_ = 0;  // of the black square's model
+  cv::Mat design_;  // cells_ x parameters_: the model's terms per cell (row-major cells)
+  cv::Mat solve_;   // parameters_ x cells_: least squares, (X^T X)^-1 X^T; empty: no model
 };
 
 }  // namespace caves_vision
