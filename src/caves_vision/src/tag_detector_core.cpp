@@ -510,9 +510,29 @@ bool TagDetectorCore::match_code(const GrayView& image, const Window& w) {
     predicted[2 * k] = track.corners[k].x + motion.x;
     predicted[2 * k + 1] = track.corners[k].y + motion.y;
   }
-  const CodeMatch m = code_check(w.id).find(image.data, image.width, image.height, image.stride,
-                                            predicted, params_.max_hamming, kCodeMinSigmas);
+  const CodeCheck& check = code_check(w.id);
+  CodeMatch m = check.find(image.data, image.width, image.height, image.stride, predicted,
+                           params_.max_hamming, kCodeMinSigmas);
   if (!m.found) return false;
+  // The code's shifts settle on the best margin within a quarter cell; the edges, fitted on the
+  // window smoothed as its stage smooths it (edge_fit.hpp), on the tag itself: their corners are
+  // reported if the code reads there too. So a still tag's corners do not walk with the noise.
+  const int cells = impl_->framed_cells;
+  if (cells > 0) {
+    const cv::Rect box(w.nx0, w.ny0, w.nx1 - w.nx0, w.ny1 - w.ny0);
+    const cv::Mat frame(image.height, image.width, CV_8U, const_cast<uint8_t*>(image.data),
+                        static_cast<size_t>(image.stride));
+    frame(box).convertTo(track_grey_, CV_32F);
+    cv::GaussianBlur(track_grey_, track_smoothed_, cv::Size(), window_stage(w).smoothing_px);
+    std::array<double, 8> corners = m.corners;
+    for (int k = 0; k < 4; ++k) corners[2 * k] -= box.x, corners[2 * k + 1] -= box.y;
+    if (fit_edges(track_smoothed_, cells, corners)) {
+      for (int k = 0; k < 4; ++k) corners[2 * k] += box.x, corners[2 * k + 1] += box.y;
+      const CodeMatch fitted = check.at(image.data, image.width, image.height, image.stride,
+                                        corners, params_.max_hamming, kCodeMinSigmas);
+      if (fitted.found) m = fitted;
+    }
+  }
   const Detection d = from_code(w.id, m);
   if (duplicate(d)) return false;
   detections_.push_back(d);
@@ -555,8 +575,13 @@ void TagDetectorCore::acquire_by_code(const GrayView& image, Pass pass) {
       if (!oriented.found) continue;
       CodeMatch m = read(oriented.corners);
       if (!m.found) continue;
-      const CodeMatch again = read(m.corners);  // the edges fitted from the code's place
-      if (again.found) m = again;
+      // the edges fitted from the code's place, and reported if the code reads there
+      std::array<double, 8> corners = m.corners;
+      if (fit_edges(acquire_smoothed_, cells, corners)) {
+        const CodeMatch again = check.at(image.data, image.width, image.height, image.stride,
+                                         corners, 0, kCodeMinSigmas);
+        if (again.found) m = again;
+      }
       const Detection d = from_code(id, m);
       auto same = std::find_if(found.begin(), found.end(), [&](const Detection& o) {
         return distance(o.centre, d.centre) < o.side_px / 2.0;

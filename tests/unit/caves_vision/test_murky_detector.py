@@ -41,12 +41,12 @@ def recall(shots, params, render, transmission, frames=FRAMES):
     return found / total
 
 
-# (transmission, recall floor, lead over stock libapriltag); measured: 0.94/0.83, 0.95/0.55,
-# 0.87/0.05, 0.64/0.01 at 20, 10, 5 and 3 % (ours/stock; 0.92, 0.82 and 0.48 at 10, 5 and 3 %
+# (transmission, recall floor, lead over stock libapriltag); measured: 0.94/0.83, 0.96/0.55,
+# 0.90/0.05, 0.67/0.01 at 20, 10, 5 and 3 % (ours/stock; 0.92, 0.82 and 0.48 at 10, 5 and 3 %
 # with the code check's two planes and the edge fit's mean cell: the floors at 5 and 3 % refuse
-# those)
+# those; 0.95, 0.87, 0.64 with the code's shifted place reported, not the edges')
 @pytest.mark.parametrize("transmission,floor,lead", [(0.2, 0.85, 0.0), (0.1, 0.92, 0.2),
-                                                     (0.05, 0.83, 0.5), (0.03, 0.58, 0.2)])
+                                                     (0.05, 0.86, 0.5), (0.03, 0.62, 0.2)])
 def test_the_tag_is_kept_in_murky_water_where_libapriltag_loses_it(shots, robots, sim_config,
                                                                      transmission, floor, lead):
     render = sim_config.cameras.render

@@ -55,9 +55,11 @@ class CodeCheck {
                    const std::array<double, 8>& corners, int max_hamming,
                    double min_sigmas) const;
 
- private:
+  // The tag at exactly `corners`, in their order (no shift).
   CodeMatch at(const uint8_t* data, int width, int height, int stride,
                const std::array<double, 8>& corners, int max_hamming, double min_sigmas) const;
+
+ private:
   // The mean of each cell's kSamples^2 samples, row-major over the bitmap; false if part of the
   // tag is outside the image.
   bool sample(const uint8_t* data, int width, int height, int stride,

@@ -197,6 +197,7 @@ class TagDetectorCore {
   FrameStats stats_;
   ContrastNormaliser normaliser_;
   cv::Mat acquire_grey_, acquire_smoothed_;  // the image acquired from as CV_32F, and smoothed
+  cv::Mat track_grey_, track_smoothed_;      // a window matched by its code, likewise
   cv::Mat mean_grey_;                        // the mean of frames in 8 bits
   std::vector<uint8_t> normalised_;
   Camera camera_;
