@@ -41,18 +41,20 @@ CodeCheck::CodeCheck(std::vector<uint8_t> bitmap, int total, int border)
   parameters_ = kTermsOfDegree[degree_] + kContrastTerms;
   if (cells_ < 4 * parameters_) return;
   design_ = cv::Mat(cells_, parameters_, CV_64F);
+  cut_ = cv::Mat(cells_, parameters_, CV_64F);
+  const int b = kTermsOfDegree[degree_];
   for (int j = 0; j < side; ++j) {
     for (int i = 0; i < side; ++i) {
       const int c = j * side + i;
       const double white =
           bitmap_[static_cast<size_t>(j + border_) * total_ + i + border_] != 0 ? 1.0 : 0.0;
       double* row = design_.ptr<double>(c);
+      double* cut = cut_.ptr<double>(c);
       const double u = (i + 0.5) / (side / 2.0) - 1.0, v = (j + 0.5) / (side / 2.0) - 1.0;
       polynomial(u, v, degree_, row);
-      const int b = kTermsOfDegree[degree_];
-      row[b] = white;
-      row[b + 1] = white * u;
-      row[b + 2] = white * v;
+      std::copy(row, row + b, cut);
+      row[b] = white, row[b + 1] = white * u, row[b + 2] = white * v;
+      cut[b] = 0.5, cut[b + 1] = 0.5 * u, cut[b + 2] = 0.5 * v;  // half way to white
     }
   }
   // least squares: parameters = solve_ means; an id whose labels the model cannot separate (no
@@ -103,7 +105,7 @@ CodeMatch CodeCheck::judge(const std::vector<double>& means, const std::array<do
                            int max_hamming, double min_sigmas) const {
   CodeMatch match;
   if (design_.empty()) return match;
-  const int side = total_ - 2 * border_, base_terms = kTermsOfDegree[degree_];
+  const int side = total_ - 2 * border_;
   // the black square's cell means, in design_'s order, and the model fitted to them
   cv::Mat y(cells_, 1, CV_64F);
   for (int j = 0; j < side; ++j) {
@@ -121,22 +123,17 @@ CodeMatch CodeCheck::judge(const std::vector<double>& means, const std::array<do
   const double sigma = std::max(kNoiseFloor, residuals[cells_ / 2] / 0.6745 *
                                                  std::sqrt(static_cast<double>(cells_) /
                                                            (cells_ - parameters_)));
-  const double contrast = p.at<double>(base_terms);  // white - black at the centre
+  const double contrast = p.at<double>(kTermsOfDegree[degree_]);  // white - black at the centre
   match.noise = sigma;
   match.sigmas = contrast / sigma;
   if (match.sigmas < min_sigmas) return match;
   // the data cells (inside the black border), cut half way between black and white
+  const cv::Mat cuts = cut_ * p;
   int errors = 0, data = 0;
   double margin = 0.0;
   for (int j = 1; j < side - 1; ++j) {
     for (int i = 1; i < side - 1; ++i) {
-      const double* row = design_.ptr<double>(j * side + i);
-      double base = 0.0;
-      for (int k = 0; k < base_terms; ++k) base += row[k] * p.at<double>(k);
-      const double u = (i + 0.5) / (side / 2.0) - 1.0, v = (j + 0.5) / (side / 2.0) - 1.0;
-      const double half = (contrast + u * p.at<double>(base_terms + 1) +
-                           v * p.at<double>(base_terms + 2)) / 2.0;
-      const double d = y.at<double>(j * side + i) - (base + half);
+      const double d = y.at<double>(j * side + i) - cuts.at<double>(j * side + i);
       const bool expected = bitmap_[static_cast<size_t>(j + border_) * total_ + i + border_] != 0;
       errors += (d > 0.0) != expected;
       margin += expected ? d : -d;

@@ -103,6 +103,21 @@ Detection from_code(int id, const CodeMatch& m) {
   return d;
 }
 
+// The black square's edges fitted from a code match's place on `smoothed` (the image's region
+// at (x0, y0), smoothed; edge_fit.hpp), and the match at those corners if the code reads at
+// exactly them (no shift), else the match as it was: the code's shifts settle on the best margin
+// within a quarter cell, the edges on the tag itself, so a still tag's corners do not walk.
+CodeMatch at_fitted_edges(const CodeCheck& check, const GrayView& image, const cv::Mat& smoothed,
+                          int x0, int y0, int cells_across, const CodeMatch& m, int max_hamming) {
+  std::array<double, 8> corners = m.corners;
+  for (int k = 0; k < 4; ++k) corners[2 * k] -= x0, corners[2 * k + 1] -= y0;
+  if (!fit_edges(smoothed, cells_across, corners)) return m;
+  for (int k = 0; k < 4; ++k) corners[2 * k] += x0, corners[2 * k + 1] += y0;
+  const CodeMatch fitted = check.at(image.data, image.width, image.height, image.stride, corners,
+                                    max_hamming, kCodeMinSigmas);
+  return fitted.found ? fitted : m;
+}
+
 // A detection of the low-contrast stage with its black square fitted again on the linear
 // (smoothed, unstretched) region it was found in (edge_fit.hpp): its corners, centre and
 // homography, so that the pose follows the fitted corners.
@@ -514,24 +529,15 @@ bool TagDetectorCore::match_code(const GrayView& image, const Window& w) {
   CodeMatch m = check.find(image.data, image.width, image.height, image.stride, predicted,
                            params_.max_hamming, kCodeMinSigmas);
   if (!m.found) return false;
-  // The code's shifts settle on the best margin within a quarter cell; the edges, fitted on the
-  // window smoothed as its stage smooths it (edge_fit.hpp), on the tag itself: their corners are
-  // reported if the code reads there too. So a still tag's corners do not walk with the noise.
-  const int cells = impl_->framed_cells;
-  if (cells > 0) {
+  // the edges on the window smoothed as its stage smooths it
+  if (impl_->framed_cells > 0) {
     const cv::Rect box(w.nx0, w.ny0, w.nx1 - w.nx0, w.ny1 - w.ny0);
     const cv::Mat frame(image.height, image.width, CV_8U, const_cast<uint8_t*>(image.data),
                         static_cast<size_t>(image.stride));
     frame(box).convertTo(track_grey_, CV_32F);
     cv::GaussianBlur(track_grey_, track_smoothed_, cv::Size(), window_stage(w).smoothing_px);
-    std::array<double, 8> corners = m.corners;
-    for (int k = 0; k < 4; ++k) corners[2 * k] -= box.x, corners[2 * k + 1] -= box.y;
-    if (fit_edges(track_smoothed_, cells, corners)) {
-      for (int k = 0; k < 4; ++k) corners[2 * k] += box.x, corners[2 * k + 1] += box.y;
-      const CodeMatch fitted = check.at(image.data, image.width, image.height, image.stride,
-                                        corners, params_.max_hamming, kCodeMinSigmas);
-      if (fitted.found) m = fitted;
-    }
+    m = at_fitted_edges(check, image, track_smoothed_, box.x, box.y, impl_->framed_cells, m,
+                        params_.max_hamming);
   }
   const Detection d = from_code(w.id, m);
   if (duplicate(d)) return false;
@@ -573,16 +579,10 @@ void TagDetectorCore::acquire_by_code(const GrayView& image, Pass pass) {
       const CodeMatch oriented = check.orient(image.data, image.width, image.height, image.stride,
                                               square, kAcquireLooseHamming, 0.0);
       if (!oriented.found) continue;
-      CodeMatch m = read(oriented.corners);
+      const CodeMatch m = read(oriented.corners);
       if (!m.found) continue;
-      // the edges fitted from the code's place, and reported if the code reads there
-      std::array<double, 8> corners = m.corners;
-      if (fit_edges(acquire_smoothed_, cells, corners)) {
-        const CodeMatch again = check.at(image.data, image.width, image.height, image.stride,
-                                         corners, 0, kCodeMinSigmas);
-        if (again.found) m = again;
-      }
-      const Detection d = from_code(id, m);
+      const Detection d =
+          from_code(id, at_fitted_edges(check, image, acquire_smoothed_, 0, 0, cells, m, 0));
       auto same = std::find_if(found.begin(), found.end(), [&](const Detection& o) {
         return distance(o.centre, d.centre) < o.side_px / 2.0;
       });

@@ -71,6 +71,7 @@ class CodeCheck {
   int total_, border_;
   int cells_ = 0, degree_ = 0, parameters_ = 0;  // of the black square's model
   cv::Mat design_;  // cells_ x parameters_: the model's terms per cell (row-major cells)
+  cv::Mat cut_;     // likewise, half way between the cell's black and white
   cv::Mat solve_;   // parameters_ x cells_: least squares, (X^T X)^-1 X^T; empty: no model
 };
 
