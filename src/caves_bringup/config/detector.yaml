@@ -10,7 +10,7 @@ refine_edges: true        # snap the quad edges to the full-resolution gradient
 decode_sharpening: 0.25   # sharpening of the decoded bits (blurry images)
 min_decision_margin: 15.0 # weaker detections are dropped (false positives sit well below)
 max_hamming: 1            # bits corrected, 0..3 (memory grows fast beyond 2)
-threads: 1                # libapriltag worker threads
+threads: 1                # libapriltag worker threads, and OpenCV's (process-wide)
 roi_tracking: true        # search windows around the last frame's tags first
 estimate_pose: false      # tag pose from camera_info and config/vet.yaml's tag_size_m (the launch
                           # sets ~tag_size_m from it): the ground truth of real runs

@@ -29,6 +29,12 @@ bool fit_once(const cv::Mat& linear, int cells_across, std::array<double, 8>& co
   double cx = 0.0, cy = 0.0;
   for (int k = 0; k < 4; ++k) cx += corners[2 * k] / 4.0, cy += corners[2 * k + 1] / 4.0;
   const int baseline = static_cast<int>(std::lround(kBaselinePx / kStepPx));
+  const float* grey = linear.ptr<float>();
+  const int cols = linear.cols, rows = linear.rows;
+  const size_t stride = linear.step1();
+  auto within = [&](double x, double y) {
+    return x >= 0.0 && y >= 0.0 && x <= cols - 1.0 && y <= rows - 1.0;
+  };
   std::vector<double> profile;
   std::vector<char> valid;
   std::array<Line, 4> lines;
@@ -67,10 +73,18 @@ bool fit_once(const cv::Mat& linear, int cells_across, std::array<double, 8>& co
       const double x0 = ax + f * ex, y0 = ay + f * ey;
       // the grey along the normal from -reach - baseline to reach + baseline, once; the gradient
       // at step i is profile[i + 2 baseline] - profile[i]
-      for (int j = 0; j < static_cast<int>(profile.size()); ++j) {
+      // a profile with both ends inside the image is inside all along (rounding is monotone)
+      const int last = static_cast<int>(profile.size()) - 1;
+      const double u0 = -reach - kBaselinePx, u1 = u0 + last * kStepPx;
+      const bool inside = within(x0 + u0 * nx, y0 + u0 * ny) && within(x0 + u1 * nx, y0 + u1 * ny);
+      for (int j = 0; j <= last; ++j) {
         const double u = -reach - kBaselinePx + j * kStepPx;
-        valid[j] = bilinear(linear.ptr<float>(), linear.cols, linear.rows, linear.step1(),
-                            x0 + u * nx, y0 + u * ny, profile[j]);
+        if (inside) {
+          profile[j] = bilinear_inside(grey, cols, rows, stride, x0 + u * nx, y0 + u * ny);
+          valid[j] = 1;
+        } else {
+          valid[j] = bilinear(grey, cols, rows, stride, x0 + u * nx, y0 + u * ny, profile[j]);
+        }
       }
       double weight = 0.0, moment = 0.0;
       for (int i = 0; i + 2 * baseline < static_cast<int>(profile.size()); ++i) {

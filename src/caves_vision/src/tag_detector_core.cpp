@@ -304,6 +304,9 @@ TagDetectorCore::TagDetectorCore(const DetectorParams& params)
   td->refine_edges = params.refine_edges;
   td->decode_sharpening = params.decode_sharpening;
   td->nthreads = params.threads;
+  // OpenCV's pool (the low-contrast stage's filters) gets the same threads: on a tracked window
+  // its workers cost more CPU than they share out (docs/vision.md). Process-wide, as OpenCV's.
+  cv::setNumThreads(params.threads);
   detections_.reserve(16);
   tracks_.reserve(16);
   motion_.reserve(16);

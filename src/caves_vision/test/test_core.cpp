@@ -242,6 +242,17 @@ TEST(Whitelist, OtherIdsAreIgnored) {
   EXPECT_TRUE(none.detect(caves_test::view(image)).empty());
 }
 
+// The low-contrast stage's OpenCV filters run on as many threads as libapriltag's workers
+// (one: the calling thread, no pool spinning beside it).
+TEST(Params, OpenCVsThreadsFollowThreads) {
+  for (const int threads : {3, 1}) {
+    DetectorParams p;
+    p.threads = threads;
+    TagDetectorCore core(p);
+    EXPECT_EQ(cv::getNumThreads(), threads);
+  }
+}
+
 TEST(Params, InvalidParametersAreRefusedNamingTheParameter) {
   const std::vector<std::pair<std::function<void(DetectorParams&)>, std::string>> cases = {
       {[](DetectorParams& p) { p.family = "tag99h1"; }, "family"},

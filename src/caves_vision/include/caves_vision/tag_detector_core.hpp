@@ -39,7 +39,7 @@ struct DetectorParams {
   double decode_sharpening = 0.25;    // >= 0
   double min_decision_margin = 15.0;  // detections below are dropped
   int max_hamming = 1;                // bits corrected, 0..3
-  int threads = 1;                    // libapriltag worker threads, >= 1
+  int threads = 1;                    // libapriltag worker threads and OpenCV's, >= 1
   bool roi_tracking = true;           // search around the last detections first
   double roi_scale = 2.5;             // window side = roi_scale x tag diagonal (+ motion)
   int roi_min_px = 48;                // smallest window side
