@@ -471,13 +471,15 @@ int TagDetectorCore::search_mean(int x0, int y0, int w, int h, double decimate,
 int TagDetectorCore::search_window(const GrayView& image, const Window& w) {
   // The pass that found the tag last frame first (the water and the light change slowly), then
   // the others in order: plain, the low-contrast stage, the same for a backlit tag (contrast.hpp).
-  // A tag found only in the mean of frames is looked for there first, this frame added to it.
+  // A tag found only in the mean of frames is looked for there first, this frame added to it;
+  // any other, while a mean is under way (detect(), below), there last.
   const int ww = w.x1 - w.x0, wh = w.y1 - w.y0;
   const Pass first = w.pass == Pass::kCode ? Pass::kPlain : w.pass;
-  const Pass order[] = {first, Pass::kPlain, Pass::kContrast, Pass::kBacklit};
+  const Pass order[] = {first, Pass::kPlain, Pass::kContrast, Pass::kBacklit, Pass::kMean};
   bool tried[kPasses] = {};
   for (const Pass p : order) {
     if (tried[static_cast<int>(p)] || (p != Pass::kPlain && !params_.low_contrast)) continue;
+    if (p == Pass::kMean && p != first && average_frames_ == 0) continue;
     tried[static_cast<int>(p)] = true;
     pass_ = p;
     int added = 0;
@@ -734,11 +736,26 @@ const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
     }
     motion_.push_back(m);
   }
-  // A tag found in a frame of its own ends the mean; one found only in the mean keeps it (the
-  // next frame alone would not show it either), and is reported where the mean's frames saw it.
+  // A tag found only in the mean keeps it (the next frame alone would not show it either), and
+  // is reported where the mean's frames saw it. One found in a frame of its own keeps it too, and
+  // the frame enters it, while the tag holds still (within a quarter of a cell of the last
+  // frame: the mean's premise) for fewer than low_contrast_frames frames in a row: a tag just
+  // found is often found again only by the mean.
   if (std::any_of(passes_.begin(), passes_.end(), [](Pass p) { return p != Pass::kMean; })) {
-    average_frames_ = 0;
+    const bool moved = std::any_of(detections_.begin(), detections_.end(), [&](const Detection& d) {
+      return std::none_of(tracks_.begin(), tracks_.end(), [&](const Detection& t) {
+        return t.id == d.id && distance(t.centre, d.centre) <= d.side_px / kCellsAcross / 4.0;
+      });
+    });
+    if (average_frames_ > 0 && !moved && ++own_frames_ < params_.low_contrast_frames) {
+      add_to_mean(image);
+    } else {
+      average_frames_ = 0;
+    }
+  } else {
+    own_frames_ = 0;
   }
+  if (average_frames_ == 0) own_frames_ = 0;
   tracks_ = detections_;
   track_passes_ = passes_;
   return detections_;

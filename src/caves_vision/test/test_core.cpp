@@ -217,6 +217,49 @@ TEST(LowContrast, TheMeanOfFramesFindsWhatNoFrameHolds) {
   }
 }
 
+// A faint, blurred, still tag near the limit: found in the mean of frames, then in some frames on
+// its own (by its code), then in the mean again. A frame that shows the still tag on its own does
+// not end the mean: it enters it, and the next frame's mean holds the frames before it too
+// (ending it, the next frame would have a mean of one frame and no search of it).
+TEST(LowContrast, AFrameShowingTheStillTagAloneKeepsTheMean) {
+  const Quad still = caves_test::square(300.0, 250.0, 48, 0.2);
+  cv::Mat clean = caves_test::blank(255);
+  caves_test::draw_tag(clean, 5, still);
+  cv::GaussianBlur(clean, clean, cv::Size(0, 0), 2.5);
+  clean.convertTo(clean, CV_32F, 5.0 / 255.0, 128.0 - 5.0 / 2.0);   // 5 grey levels
+  std::mt19937 rng(11);
+  std::normal_distribution<float> noise(0.0f, 3.0f);
+  DetectorParams p = untracked();
+  p.id_whitelist = {5};
+  p.roi_tracking = true;
+  TagDetectorCore core(p);
+  // per frame: -1 not found, 0 found by its code, else the frames of the mean it was found in
+  int last = -1, run = 0, before_run = -1;  // run: frames in a row found by the code
+  int events = 0;
+  for (int frame = 0; frame < 60; ++frame) {
+    cv::Mat image(clean.size(), CV_8UC1);
+    for (int y = 0; y < image.rows; ++y)
+      for (int x = 0; x < image.cols; ++x)
+        image.at<uint8_t>(y, x) = cv::saturate_cast<uint8_t>(clean.at<float>(y, x) + noise(rng));
+    const bool found = find_id(core.detect(caves_test::view(image)), 5) != nullptr;
+    const caves_vision::FrameStats& s = core.stats();
+    const int now = !found ? -1 : s.code_matches > 0 ? 0 : s.averaged_frames;
+    if (now == 0) {
+      if (run++ == 0) before_run = last;
+    } else {
+      if (run > 0 && before_run >= 2 && now > 0) {   // in the mean, alone, in the mean again
+        ++events;
+        EXPECT_GE(now, std::min(p.low_contrast_frames, before_run + run + 1))
+            << "frame " << frame << ": the mean began again in the " << run
+            << " frames that showed the tag alone";
+      }
+      run = 0;
+    }
+    last = now;
+  }
+  EXPECT_GT(events, 0) << "no frame found in the mean straight after frames found alone";
+}
+
 TEST(NoTag, TexturedImageHasNoDetection) {
   cv::Mat image(480, 640, CV_8UC1);
   cv::RNG(7).fill(image, cv::RNG::UNIFORM, 0, 256);
