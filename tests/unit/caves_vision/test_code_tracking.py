@@ -83,6 +83,18 @@ def test_a_tag_below_the_noise_is_kept_by_its_code(robots):
     assert max(np.median(r) for r in ours if r) <= 0.4 * CELL_PX
 
 
+def test_a_still_tags_corners_stay_put(robots):
+    """3 grey levels under noise of 3, held still for 30 frames after a clear one: tracked by its
+    code, the corners reported are those of the edges fitted where the code reads, so they
+    scatter with the noise but do not walk with the code's shifts (measured: at most 2.7 px over
+    these seeds, against a quarter cell of 3.1 px; 1.0-1.4 px at 5 grey levels)."""
+    single = dict(robots, low_contrast_frames="1", code_acquisition="false")
+    seeds = range(10)
+    runs = list(errors(single, True, 3.0, 3.0, seeds=seeds))
+    assert kept(runs) >= 0.9 * len(seeds) * FRAMES, [len(r) for r in runs]
+    assert max(max(r) for r in runs if r) <= CELL_PX / 4.0, [max(r) for r in runs if r]
+
+
 def test_a_moving_tag_is_followed(robots):
     """0.5 px right and 0.3 px up per frame: the prediction moves with it, the shifts correct it."""
     ours = list(errors(robots, True, 3.0, 3.0, (0.5, -0.3)))
