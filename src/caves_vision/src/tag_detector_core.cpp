@@ -427,7 +427,8 @@ int TagDetectorCore::search_normalised(const GrayView& image, int x0, int y0, in
 bool TagDetectorCore::add_to_mean(const GrayView& image) {
   // The mean of the last frames in which nothing was found (the searching robot holds still
   // relative to the other, or the tag would have moved into view elsewhere), or in which the tag
-  // was found only in the mean: the noise falls as 1/sqrt(frames) while the tag stays. A box
+  // was found only in the mean or, still, since (detect()): the noise falls as 1/sqrt(frames)
+  // while the tag stays. A box
   // mean over a ring of the last low_contrast_frames frames, so that a tag gone from view is
   // gone from the mean within that many frames. Each frame enters once; whether it holds two.
   if (mean_has_frame_) return average_frames_ >= 2;
@@ -437,6 +438,7 @@ bool TagDetectorCore::add_to_mean(const GrayView& image) {
   const int capacity = params_.low_contrast_frames;
   if (mean_sum_.size() != frame.size()) average_frames_ = 0;
   if (average_frames_ == 0) {
+    own_frames_ = 0;
     mean_sum_ = cv::Mat::zeros(frame.size(), CV_32F);
     mean_ring_.resize(static_cast<size_t>(capacity));
     mean_noise_.assign(static_cast<size_t>(capacity), 0.0);
@@ -722,8 +724,10 @@ const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
     }
   }
   // Motion of each tag from the last frame to this one (its nearest track of the same id), for
-  // the next prediction. The vectors keep their capacity: no allocation once warmed up.
+  // the next prediction; a tag moved more than a quarter of a cell, or not tracked, has `moved`.
+  // The vectors keep their capacity: no allocation once warmed up.
   motion_.clear();
+  bool moved = false;
   for (const auto& d : detections_) {
     Point m{};
     double nearest = 1e300;
@@ -735,6 +739,7 @@ const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
       }
     }
     motion_.push_back(m);
+    moved |= nearest > d.side_px / kCellsAcross / 4.0;
   }
   // A tag found only in the mean keeps it (the next frame alone would not show it either), and
   // is reported where the mean's frames saw it. One found in a frame of its own keeps it too, and
@@ -742,11 +747,6 @@ const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
   // frame: the mean's premise) for fewer than low_contrast_frames frames in a row: a tag just
   // found is often found again only by the mean.
   if (std::any_of(passes_.begin(), passes_.end(), [](Pass p) { return p != Pass::kMean; })) {
-    const bool moved = std::any_of(detections_.begin(), detections_.end(), [&](const Detection& d) {
-      return std::none_of(tracks_.begin(), tracks_.end(), [&](const Detection& t) {
-        return t.id == d.id && distance(t.centre, d.centre) <= d.side_px / kCellsAcross / 4.0;
-      });
-    });
     if (average_frames_ > 0 && !moved && ++own_frames_ < params_.low_contrast_frames) {
       add_to_mean(image);
     } else {
@@ -755,7 +755,6 @@ const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
   } else {
     own_frames_ = 0;
   }
-  if (average_frames_ == 0) own_frames_ = 0;
   tracks_ = detections_;
   track_passes_ = passes_;
   return detections_;

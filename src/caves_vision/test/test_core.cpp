@@ -39,6 +39,17 @@ DetectorParams untracked(double decimate = 2.0) {
   return p;
 }
 
+// `clean` (CV_32F grey levels) filmed: normal sensor noise of `sigma` from `rng` added, row by
+// row, in 8 bits.
+cv::Mat filmed(const cv::Mat& clean, float sigma, std::mt19937& rng) {
+  std::normal_distribution<float> noise(0.0f, sigma);
+  cv::Mat image(clean.size(), CV_8UC1);
+  for (int y = 0; y < image.rows; ++y)
+    for (int x = 0; x < image.cols; ++x)
+      image.at<uint8_t>(y, x) = cv::saturate_cast<uint8_t>(clean.at<float>(y, x) + noise(rng));
+  return image;
+}
+
 const Detection* find_id(const std::vector<Detection>& ds, int id) {
   const auto d = std::find_if(ds.begin(), ds.end(), [id](const Detection& e) { return e.id == id; });
   return d == ds.end() ? nullptr : &*d;
@@ -178,7 +189,6 @@ TEST(LowContrast, TheMeanOfFramesFindsWhatNoFrameHolds) {
   empty.convertTo(empty, CV_32F, 2.0 / 255.0, 127.0);
   for (const bool tracking : {false, true}) {
     std::mt19937 rng(3);
-    std::normal_distribution<float> noise(0.0f, 3.0f);
     DetectorParams p = untracked();
     p.id_whitelist = {5};
     p.roi_tracking = tracking;
@@ -186,16 +196,9 @@ TEST(LowContrast, TheMeanOfFramesFindsWhatNoFrameHolds) {
     TagDetectorCore core(p);
     int first = -1, averaged = 0, kept = 0, windowed = 0;
     constexpr int kFrames = 32, kAfter = 8;
-    auto filmed = [&](bool tag) {
-      cv::Mat image(clean.size(), CV_8UC1);
-      for (int y = 0; y < image.rows; ++y)
-        for (int x = 0; x < image.cols; ++x)
-          image.at<uint8_t>(y, x) =
-              cv::saturate_cast<uint8_t>((tag ? clean : empty).at<float>(y, x) + noise(rng));
-      return image;
-    };
     for (int frame = 0; frame < kFrames && (first < 0 || frame <= first + kAfter); ++frame) {
-      const bool found = find_id(core.detect(caves_test::view(filmed(true))), 5) != nullptr;
+      const cv::Mat image = filmed(clean, 3.0f, rng);
+      const bool found = find_id(core.detect(caves_test::view(image)), 5) != nullptr;
       if (first >= 0) {
         kept += found;
         windowed += found && !core.stats().full_frame;
@@ -210,7 +213,8 @@ TEST(LowContrast, TheMeanOfFramesFindsWhatNoFrameHolds) {
                             << " frames, tracking " << tracking;
     EXPECT_EQ(windowed, tracking ? kAfter : 0) << "in its window of the mean";
     for (int frame = 0; frame < 2 * p.low_contrast_frames; ++frame) {
-      const bool found = find_id(core.detect(caves_test::view(filmed(false))), 5) != nullptr;
+      const cv::Mat image = filmed(empty, 3.0f, rng);
+      const bool found = find_id(core.detect(caves_test::view(image)), 5) != nullptr;
       EXPECT_FALSE(found && frame >= p.low_contrast_frames)
           << "reported " << frame + 1 << " frames after it was taken away";
     }
@@ -228,7 +232,6 @@ TEST(LowContrast, AFrameShowingTheStillTagAloneKeepsTheMean) {
   cv::GaussianBlur(clean, clean, cv::Size(0, 0), 2.5);
   clean.convertTo(clean, CV_32F, 5.0 / 255.0, 128.0 - 5.0 / 2.0);   // 5 grey levels
   std::mt19937 rng(11);
-  std::normal_distribution<float> noise(0.0f, 3.0f);
   DetectorParams p = untracked();
   p.id_whitelist = {5};
   p.roi_tracking = true;
@@ -237,10 +240,7 @@ TEST(LowContrast, AFrameShowingTheStillTagAloneKeepsTheMean) {
   int last = -1, run = 0, before_run = -1;  // run: frames in a row found by the code
   int events = 0;
   for (int frame = 0; frame < 60; ++frame) {
-    cv::Mat image(clean.size(), CV_8UC1);
-    for (int y = 0; y < image.rows; ++y)
-      for (int x = 0; x < image.cols; ++x)
-        image.at<uint8_t>(y, x) = cv::saturate_cast<uint8_t>(clean.at<float>(y, x) + noise(rng));
+    const cv::Mat image = filmed(clean, 3.0f, rng);
     const bool found = find_id(core.detect(caves_test::view(image)), 5) != nullptr;
     const caves_vision::FrameStats& s = core.stats();
     const int now = !found ? -1 : s.code_matches > 0 ? 0 : s.averaged_frames;

@@ -7,21 +7,8 @@
 namespace caves_vision {
 
 // The grey at (x, y) in pixel-centre coordinates of a width x height image of T (uint8_t or
-// float) with `stride` elements from one row to the next; false outside the image (or for an
-// image less than 2 pixels a side).
-template <typename T>
-double bilinear_inside(const T* data, int width, int height, size_t stride, double x, double y);
-
-template <typename T>
-bool bilinear(const T* data, int width, int height, size_t stride, double x, double y,
-              double& out) {
-  if (width < 2 || height < 2) return false;
-  if (!(x >= 0.0 && y >= 0.0 && x <= width - 1.0 && y <= height - 1.0)) return false;
-  out = bilinear_inside(data, width, height, stride, x, y);
-  return true;
-}
-
-// The same, unchecked: the image at least 2 pixels a side and (x, y) inside it.
+// float) with `stride` elements from one row to the next, unchecked: the image at least 2 pixels
+// a side and (x, y) inside it.
 template <typename T>
 double bilinear_inside(const T* data, int width, int height, size_t stride, double x, double y) {
   const int x0 = std::min(static_cast<int>(x), width - 2);
@@ -30,6 +17,16 @@ double bilinear_inside(const T* data, int width, int height, size_t stride, doub
   const T* r0 = data + static_cast<size_t>(y0) * stride + x0;
   const T* r1 = r0 + stride;
   return (1.0 - fy) * ((1.0 - fx) * r0[0] + fx * r0[1]) + fy * ((1.0 - fx) * r1[0] + fx * r1[1]);
+}
+
+// The same, checked: false outside the image (or for an image less than 2 pixels a side).
+template <typename T>
+bool bilinear(const T* data, int width, int height, size_t stride, double x, double y,
+              double& out) {
+  if (width < 2 || height < 2) return false;
+  if (!(x >= 0.0 && y >= 0.0 && x <= width - 1.0 && y <= height - 1.0)) return false;
+  out = bilinear_inside(data, width, height, stride, x, y);
+  return true;
 }
 
 }  // namespace caves_vision

@@ -141,7 +141,6 @@ class TagDetectorCore {
   void reset_tracking() {
     tracks_.clear();
     average_frames_ = 0;
-    own_frames_ = 0;
   }
 
  private:
@@ -194,7 +193,7 @@ class TagDetectorCore {
   cv::Mat mean_sum_, average_;       // their sum; a searched region of their mean (CV_32F)
   bool mean_has_frame_ = false;      // this frame is in the mean
   int average_frames_ = 0;           // frames added since the mean began (0: none)
-  int own_frames_ = 0;               // frames in a row since, with the tags found without it
+  int own_frames_ = 0;               // frames in a row in it with the tags found without it
   std::vector<Window> windows_;
   FrameStats stats_;
   ContrastNormaliser normaliser_;
