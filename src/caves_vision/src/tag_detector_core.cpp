@@ -88,6 +88,18 @@ constexpr double kThreadedMinPixels = 40000.0;
 
 double distance(const Point& p, const Point& q) { return std::hypot(p.x - q.x, p.y - q.y); }
 
+// The tag of `among` with d's id nearest to d, or null.
+const Detection* nearest_same_id(const std::vector<Detection>& among, const Detection& d) {
+  const Detection* nearest = nullptr;
+  for (const auto& t : among) {
+    if (t.id == d.id && (!nearest || distance(t.centre, d.centre) <
+                                         distance(nearest->centre, d.centre))) {
+      nearest = &t;
+    }
+  }
+  return nearest;
+}
+
 // Frees a matrix returned by libapriltag: one calloc block (Debian 12's 3.3 does not export
 // matd_destroy).
 void free_matrix(matd_t* m) { std::free(m); }
@@ -439,6 +451,7 @@ bool TagDetectorCore::add_to_mean(const GrayView& image) {
   if (mean_sum_.size() != frame.size()) average_frames_ = 0;
   if (average_frames_ == 0) {
     own_frames_ = 0;
+    mean_anchors_.clear();
     mean_sum_ = cv::Mat::zeros(frame.size(), CV_32F);
     mean_ring_.resize(static_cast<size_t>(capacity));
     mean_noise_.assign(static_cast<size_t>(capacity), 0.0);
@@ -724,28 +737,35 @@ const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
     }
   }
   // Motion of each tag from the last frame to this one (its nearest track of the same id), for
-  // the next prediction; a tag moved more than a quarter of a cell, or not tracked, has `moved`.
-  // The vectors keep their capacity: no allocation once warmed up.
+  // the next prediction. The vectors keep their capacity: no allocation once warmed up.
   motion_.clear();
-  bool moved = false;
   for (const auto& d : detections_) {
-    Point m{};
-    double nearest = 1e300;
-    for (const auto& t : tracks_) {
-      const double r = distance(t.centre, d.centre);
-      if (t.id == d.id && r < nearest) {
-        nearest = r;
-        m = {d.centre.x - t.centre.x, d.centre.y - t.centre.y};
+    const Detection* track = nearest_same_id(tracks_, d);
+    motion_.push_back(track ? Point{d.centre.x - track->centre.x, d.centre.y - track->centre.y}
+                            : Point{});
+  }
+  // While a mean is under way, each tag is held to where it was first found in it (its anchor):
+  // one more than half a cell from its anchor has `moved`, as the mean would smear its cells
+  // across their neighbours. Against the anchor, not the last frame: a slow drift adds up, while
+  // the test's noise stays that of two detections (a still tag's centre jitters by 0.34 of a
+  // cell between frames at 3 % transmission, p95 on the test photographs: a quarter of a cell
+  // from frame to frame took noise for motion). A tag without an anchor becomes one.
+  bool moved = false;
+  if (average_frames_ > 0) {
+    for (const auto& d : detections_) {
+      const Detection* anchor = nearest_same_id(mean_anchors_, d);
+      if (!anchor) {
+        mean_anchors_.push_back(d);
+      } else {
+        moved |= distance(anchor->centre, d.centre) > d.side_px / kCellsAcross / 2.0;
       }
     }
-    motion_.push_back(m);
-    moved |= nearest > d.side_px / kCellsAcross / 4.0;
   }
   // A tag found only in the mean keeps it (the next frame alone would not show it either), and
   // is reported where the mean's frames saw it. One found in a frame of its own keeps it too, and
-  // the frame enters it, while the tag holds still (within a quarter of a cell of the last
-  // frame: the mean's premise) for fewer than low_contrast_frames frames in a row: a tag just
-  // found is often found again only by the mean.
+  // the frame enters it, while the tags hold still (within half a cell of their anchors: the
+  // mean's premise) for fewer than low_contrast_frames frames in a row: a tag just found is
+  // often found again only by the mean.
   if (std::any_of(passes_.begin(), passes_.end(), [](Pass p) { return p != Pass::kMean; })) {
     if (average_frames_ > 0 && !moved && ++own_frames_ < params_.low_contrast_frames) {
       add_to_mean(image);

@@ -260,6 +260,46 @@ TEST(LowContrast, AFrameShowingTheStillTagAloneKeepsTheMean) {
   EXPECT_GT(events, 0) << "no frame found in the mean straight after frames found alone";
 }
 
+// The frames of a mean under way (stats().averaged_frames) after `empty` frames without a tag
+// (the mean begins), the clear tag at the given offsets along x (in cells of its black square)
+// and one more frame without it (the tag lost: the mean is searched).
+int mean_after(int empty, const std::vector<double>& offsets_cells) {
+  DetectorParams p = untracked();
+  p.id_whitelist = {5};
+  p.roi_tracking = true;
+  TagDetectorCore core(p);
+  std::mt19937 rng(3);
+  const cv::Mat none = caves_test::blank(128);
+  cv::Mat grey;
+  none.convertTo(grey, CV_32F);
+  for (int k = 0; k < empty; ++k) core.detect(caves_test::view(filmed(grey, 1.0f, rng)));
+  const double side = 64.0, cell = side / 8.0;
+  for (const double offset : offsets_cells) {
+    cv::Mat image = caves_test::blank(128);
+    caves_test::draw_tag(image, 5, caves_test::square(300.0 + offset * cell, 240.0, side));
+    image.convertTo(grey, CV_32F);
+    const cv::Mat seen = filmed(grey, 1.0f, rng);
+    EXPECT_NE(find_id(core.detect(caves_test::view(seen)), 5), nullptr) << "at " << offset;
+  }
+  none.convertTo(grey, CV_32F);
+  core.detect(caves_test::view(filmed(grey, 1.0f, rng)));
+  return core.stats().averaged_frames;
+}
+
+// A tag found on its own while a mean is under way keeps the mean as long as it stays within
+// half a cell of where it was first found in it: the centre's jitter at low contrast (a third
+// of a cell from frame to frame) is not motion, and a tag just found has no motion at all.
+TEST(LowContrast, TheMeanOutlastsAStillTagsJitter) {
+  EXPECT_EQ(mean_after(2, {0.0, 0.35, 0.0, 0.35}), 2 + 4 + 1);
+}
+
+// A slow drift ends it once the tag is more than half a cell from where it was first found in
+// the mean, though each frame moves it a fifth of a cell only: the mean would smear its cells.
+TEST(LowContrast, ASlowDriftEndsTheMean) {
+  EXPECT_EQ(mean_after(2, {0.0, 0.2, 0.4}), 2 + 3 + 1);
+  EXPECT_EQ(mean_after(2, {0.0, 0.2, 0.4, 0.6}), 0);   // a mean of the lost frame alone
+}
+
 TEST(NoTag, TexturedImageHasNoDetection) {
   cv::Mat image(480, 640, CV_8UC1);
   cv::RNG(7).fill(image, cv::RNG::UNIFORM, 0, 256);

@@ -194,6 +194,7 @@ class TagDetectorCore {
   bool mean_has_frame_ = false;      // this frame is in the mean
   int average_frames_ = 0;           // frames added since the mean began (0: none)
   int own_frames_ = 0;               // frames in a row in it with the tags found without it
+  std::vector<Detection> mean_anchors_;  // each tag where it was first found since it began
   std::vector<Window> windows_;
   FrameStats stats_;
   ContrastNormaliser normaliser_;
