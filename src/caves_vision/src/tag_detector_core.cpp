@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <numeric>
 #include <sstream>
 #include <stdexcept>
 #include <vector>
@@ -93,14 +94,12 @@ double distance(const Point& p, const Point& q) { return std::hypot(p.x - q.x, p
 
 // The tag of `among` with d's id nearest to d, or null.
 const Detection* nearest_same_id(const std::vector<Detection>& among, const Detection& d) {
-  const Detection* nearest = nullptr;
-  for (const auto& t : among) {
-    if (t.id == d.id && (!nearest || distance(t.centre, d.centre) <
-                                         distance(nearest->centre, d.centre))) {
-      nearest = &t;
-    }
-  }
-  return nearest;
+  auto nearer = [&d](const Detection* nearest, const Detection& t) {
+    return t.id == d.id && (!nearest || distance(t.centre, d.centre) <
+                                            distance(nearest->centre, d.centre)) ? &t : nearest;
+  };
+  return std::accumulate(among.begin(), among.end(), static_cast<const Detection*>(nullptr),
+                         nearer);
 }
 
 // Frees a matrix returned by libapriltag: one calloc block (Debian 12's 3.3 does not export
