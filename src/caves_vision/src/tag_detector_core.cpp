@@ -64,12 +64,9 @@ constexpr double kBacklitCompress = 15.0;
 // A tag36h11's black square is this many bit cells wide.
 constexpr double kCellsAcross = 8.0;
 
-// The low-contrast passes' window: at most this many tag diagonals (the tag, its white border of
-// a cell on each side, 10/8 of the black square, and some room) plus the motion.
+// The low-contrast passes' window: this many tag diagonals (the tag, its white border of a
+// cell on each side, 10/8 of the black square, and some room) plus the motion.
 constexpr double kContrastWindowScale = 1.6;
-// ... and no more than the predicted tag with its white border and this many cells around it
-// (the stage's local black and white reach two cells: window_stage).
-constexpr double kContrastContextCells = 2.0;
 
 // The code check's least contrast, in sigmas of the cells' scatter about their planes
 // (code_check.hpp). Where the tag is not, the two planes' difference scatters by about
@@ -435,7 +432,6 @@ int TagDetectorCore::search_normalised(const GrayView& image, int x0, int y0, in
   const cv::Mat region(h, w, CV_8U, const_cast<uint8_t*>(data), static_cast<size_t>(image.stride));
   normaliser_.run(region, noise_sigma(data, w, h, image.stride), stage, normalised_);
   stats_.low_contrast_searches++;
-  stats_.low_contrast_area_px += static_cast<double>(w) * h;
   return search(normalised_.data(), w, h, w, x0, y0, decimate, &normaliser_.smoothed());
 }
 
@@ -482,7 +478,6 @@ int TagDetectorCore::search_mean(int x0, int y0, int w, int h, double decimate,
   mean_sum_(cv::Rect(x0, y0, w, h)).convertTo(average_, CV_32F, 1.0 / n);
   normaliser_.run(average_, noise / std::sqrt(static_cast<double>(n)), stage, normalised_);
   stats_.low_contrast_searches++;
-  stats_.low_contrast_area_px += static_cast<double>(w) * h;
   stats_.averaged_frames = n;
   return search(normalised_.data(), w, h, w, x0, y0, decimate, &normaliser_.smoothed());
 }
@@ -681,26 +676,14 @@ const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
       // Decimation suited to the tag's size: keep it roi_target_side_px wide after decimation.
       w.decimate = std::clamp(std::floor(t.side_px / params_.roi_target_side_px), 1.0,
                               std::max(1.0, params_.decimate * 2.0));
-      // The low-contrast passes cost per pixel: their window holds the predicted tag with its
-      // white border and the stage's context around it, and the motion, not roi_scale
-      // diagonals: the bounding box of that outline (a tag square to the image needs 0.6 of the
-      // area of one turned by 45 degrees), within kContrastWindowScale diagonals.
-      const double speed = std::hypot(motion.x, motion.y);
-      const double near = std::max(params_.roi_min_px / 2.0,
-                                   kContrastWindowScale * t.diagonal_px / 2.0 + speed);
-      const double framed = (kCellsAcross + 2.0) / kCellsAcross;
-      const double around = kContrastContextCells * t.side_px / kCellsAcross + speed;
-      double reach_x = 0.0, reach_y = 0.0;
-      for (const Point& c : t.corners) {
-        reach_x = std::max(reach_x, std::abs(c.x - t.centre.x) * framed + around);
-        reach_y = std::max(reach_y, std::abs(c.y - t.centre.y) * framed + around);
-      }
-      reach_x = std::clamp(reach_x, params_.roi_min_px / 2.0, near);
-      reach_y = std::clamp(reach_y, params_.roi_min_px / 2.0, near);
-      w.nx0 = std::max(w.x0, static_cast<int>(std::floor(cx - reach_x)));
-      w.ny0 = std::max(w.y0, static_cast<int>(std::floor(cy - reach_y)));
-      w.nx1 = std::min(w.x1, static_cast<int>(std::ceil(cx + reach_x)) + 1);
-      w.ny1 = std::min(w.y1, static_cast<int>(std::ceil(cy + reach_y)) + 1);
+      // The low-contrast passes cost per pixel: their window holds the tag with its white border
+      // (half a diagonal and a quarter) and the motion, not roi_scale diagonals.
+      const double near = std::max(params_.roi_min_px / 2.0, kContrastWindowScale *
+                                   t.diagonal_px / 2.0 + std::hypot(motion.x, motion.y));
+      w.nx0 = std::max(w.x0, static_cast<int>(std::floor(cx - near)));
+      w.ny0 = std::max(w.y0, static_cast<int>(std::floor(cy - near)));
+      w.nx1 = std::min(w.x1, static_cast<int>(std::ceil(cx + near)) + 1);
+      w.ny1 = std::min(w.y1, static_cast<int>(std::ceil(cy + near)) + 1);
       if (w.x1 - w.x0 < 16 || w.y1 - w.y0 < 16) continue;
       window_cost += static_cast<double>(w.x1 - w.x0) * (w.y1 - w.y0) / (w.decimate * w.decimate);
       windows_.push_back(w);

@@ -389,42 +389,6 @@ TEST(Tracking, WindowFollowsAMovingTagAndFallsBackOnAMiss) {
   EXPECT_LT(max_corner_error(ds[0], q), 0.5);
 }
 
-// A faint tag (12 grey levels: the stage's) tracked while it turns from square to the image to 45
-// degrees and moves: found in its window every frame, the stage's region the bounding box of the
-// tag with its white border and two cells around it (plus the motion), so a turned tag's is
-// larger, and never more than 1.6 diagonals plus the motion across.
-TEST(Tracking, TheStagesWindowFitsTheTurnedTag) {
-  DetectorParams p;
-  p.id_whitelist = {2};
-  TagDetectorCore core(p);
-  const double side = 80.0, cell = side / 8.0;
-  double square_on = 0.0, turned = 0.0;
-  for (int i = 0; i <= 15; ++i) {
-    const double yaw = M_PI / 4.0 * i / 15.0;
-    const Quad q = caves_test::square(250.0 + 3.0 * i, 240.0 - 2.0 * i, side, yaw);
-    cv::Mat image = caves_test::blank(255);
-    caves_test::draw_tag(image, 2, q);
-    image.convertTo(image, CV_8UC1, 12.0 / 255.0, 128.0 - 6.0);
-    const auto& ds = core.detect(caves_test::view(image));
-    ASSERT_EQ(ds.size(), 1u) << "frame " << i;
-    EXPECT_LT(max_corner_error(ds[0], q), 1.0) << "frame " << i;
-    if (i == 0) continue;
-    const caves_vision::FrameStats& s = core.stats();
-    EXPECT_FALSE(s.full_frame) << "frame " << i;
-    ASSERT_EQ(s.low_contrast_searches, 1) << "frame " << i;
-    // the last frame's tag, moved by the last frame's motion (3.6 px) at most
-    const double extent = side * (std::abs(std::cos(yaw)) + std::abs(std::sin(yaw)));
-    const double box = extent * 10.0 / 8.0 + 2.0 * (2.0 * cell + 3.7) + 3.0;   // + rounding
-    const double diagonal = side * std::sqrt(2.0);
-    EXPECT_LE(s.low_contrast_area_px, box * box * 1.05) << "frame " << i;
-    EXPECT_LE(s.low_contrast_area_px, std::pow(1.6 * diagonal + 2.0 * 3.7 + 3.0, 2))
-        << "frame " << i;
-    if (i == 1) square_on = s.low_contrast_area_px;
-    turned = s.low_contrast_area_px;
-  }
-  EXPECT_LT(square_on, 0.7 * turned);
-}
-
 TEST(Pose, TranslationFromARenderedPinholeView) {
   // Tag of 0.15 m, 1 m in front of a camera with fx = fy = 533: 80 px wide, centred at (x, y).
   const double fx = 533.0, cx = 319.5, cy = 239.5, size = 0.15, z = 1.0, x = 0.1, y = -0.05;

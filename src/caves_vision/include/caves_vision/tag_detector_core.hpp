@@ -111,7 +111,6 @@ struct FrameStats {
   bool too_small = false;    // the image cannot hold a tag: not searched (no libapriltag call)
   bool pose_refused = false; // estimate_pose, but the camera is for another image size: no pose
   int low_contrast_searches = 0;  // regions searched again, normalised (the low-contrast stage)
-  double low_contrast_area_px = 0.0;  // the pixels of those regions
   int averaged_frames = 0;        // frames in the mean searched (0: none)
   int code_matches = 0;           // tracked tags found by their code (code_check.hpp)
   int code_acquired = 0;          // tags found by their code on a dark square (dark_squares.hpp)
