@@ -155,11 +155,10 @@ CodeMatch CodeCheck::at(const uint8_t* data, int width, int height, int stride,
   return judge(means, corners, max_hamming, min_sigmas);
 }
 
-CodeMatch CodeCheck::orient(const uint8_t* data, int width, int height, int stride,
-                            const std::array<double, 8>& corners, int max_hamming,
-                            double min_sigmas) const {
-  std::vector<double> means, turned(static_cast<size_t>(total_) * total_);
-  if (!sample(data, width, height, stride, corners, means)) return CodeMatch{};
+bool CodeCheck::orders(const uint8_t* data, int width, int height, int stride,
+                       const std::array<double, 8>& corners, Orders& out) const {
+  std::vector<double> means;
+  if (!sample(data, width, height, stride, corners, means)) return false;
   // Corner k of an order is corner o(k) of the given one: o(k) = r + k or r - k (mod 4). The
   // order's cell (i, j) is then the given order's cell A(i, j), A the symmetry of the bitmap's
   // square taking its corner k to its corner o(k); the samples of a cell are symmetric within
@@ -167,15 +166,16 @@ CodeMatch CodeCheck::orient(const uint8_t* data, int width, int height, int stri
   const double lo = border_, hi = total_ - border_;
   const std::array<cv::Point2f, 4> square{cv::Point2f(lo, lo), cv::Point2f(hi, lo),
                                           cv::Point2f(hi, hi), cv::Point2f(lo, hi)};
-  CodeMatch best;
-  bool any = false;
   for (int mirrored = 0; mirrored < 2; ++mirrored) {
     for (int r = 0; r < 4; ++r) {
+      const int n = 4 * mirrored + r;
       std::array<int, 4> o;
       for (int k = 0; k < 4; ++k) o[k] = mirrored ? (r - k + 4) % 4 : (r + k) % 4;
       const cv::Point2f from[3] = {square[0], square[1], square[3]};
       const cv::Point2f to[3] = {square[o[0]], square[o[1]], square[o[3]]};
       const cv::Matx23d a(cv::getAffineTransform(from, to));
+      std::vector<double>& turned = out.means[static_cast<size_t>(n)];
+      turned.resize(static_cast<size_t>(total_) * total_);
       for (int j = 0; j < total_; ++j) {
         for (int i = 0; i < total_; ++i) {
           const double x = a(0, 0) * (i + 0.5) + a(0, 1) * (j + 0.5) + a(0, 2);
@@ -185,21 +185,36 @@ CodeMatch CodeCheck::orient(const uint8_t* data, int width, int height, int stri
                     static_cast<size_t>(std::floor(x))];
         }
       }
-      std::array<double, 8> ordered;
       for (int k = 0; k < 4; ++k) {
-        ordered[2 * k] = corners[2 * o[k]];
-        ordered[2 * k + 1] = corners[2 * o[k] + 1];
-      }
-      const CodeMatch m = judge(turned, ordered, max_hamming, min_sigmas);
-      if (m.sigmas >= min_sigmas && m.margin > 0.0 &&
-          (!any || m.hamming < best.hamming ||
-           (m.hamming == best.hamming && m.margin > best.margin))) {
-        best = m;
-        any = true;
+        out.corners[static_cast<size_t>(n)][2 * k] = corners[2 * o[k]];
+        out.corners[static_cast<size_t>(n)][2 * k + 1] = corners[2 * o[k] + 1];
       }
     }
   }
+  return true;
+}
+
+CodeMatch CodeCheck::orient(const Orders& orders, int max_hamming, double min_sigmas) const {
+  CodeMatch best;
+  bool any = false;
+  for (size_t n = 0; n < orders.means.size(); ++n) {
+    const CodeMatch m = judge(orders.means[n], orders.corners[n], max_hamming, min_sigmas);
+    if (m.sigmas >= min_sigmas && m.margin > 0.0 &&
+        (!any || m.hamming < best.hamming ||
+         (m.hamming == best.hamming && m.margin > best.margin))) {
+      best = m;
+      any = true;
+    }
+  }
   return best;
+}
+
+CodeMatch CodeCheck::orient(const uint8_t* data, int width, int height, int stride,
+                            const std::array<double, 8>& corners, int max_hamming,
+                            double min_sigmas) const {
+  Orders o;
+  if (!orders(data, width, height, stride, corners, o)) return CodeMatch{};
+  return orient(o, max_hamming, min_sigmas);
 }
 
 CodeMatch CodeCheck::find(const uint8_t* data, int width, int height, int stride,

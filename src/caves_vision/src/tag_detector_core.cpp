@@ -581,6 +581,9 @@ void TagDetectorCore::acquire_by_code(const GrayView& image, Pass pass) {
   const double noise = noise_sigma(image.data, image.width, image.height, image.stride);
   const std::vector<std::array<double, 8>> squares =
       dark_squares(acquire_smoothed_, smoothing, noise);
+  // each square's cells in its 8 orders, sampled once for all the ids (0 not yet, 1, 2 outside)
+  std::vector<CodeCheck::Orders> orders(squares.size());
+  std::vector<char> sampled(squares.size(), 0);
   for (const int id : params_.id_whitelist) {
     if (std::any_of(detections_.begin(), detections_.end(),
                     [id](const Detection& d) { return d.id == id; })) {
@@ -594,9 +597,13 @@ void TagDetectorCore::acquire_by_code(const GrayView& image, Pass pass) {
     };
     // the best reading of each place (a square found at several smoothings and boxes)
     std::vector<Detection> found;
-    for (const auto& square : squares) {
-      const CodeMatch oriented = check.orient(image.data, image.width, image.height, image.stride,
-                                              square, kAcquireLooseHamming, 0.0);
+    for (size_t i = 0; i < squares.size(); ++i) {
+      if (sampled[i] == 0) {
+        sampled[i] = check.orders(image.data, image.width, image.height, image.stride, squares[i],
+                                  orders[i]) ? 1 : 2;
+      }
+      if (sampled[i] == 2) continue;
+      const CodeMatch oriented = check.orient(orders[i], kAcquireLooseHamming, 0.0);
       if (!oriented.found) continue;
       const CodeMatch m = read(oriented.corners);
       if (!m.found) continue;

@@ -190,6 +190,41 @@ TEST(CodeAcquisition, FindsTheWhitelistedTagWhereNoQuadIs) {
   }
 }
 
+// One place's cells, sampled once in their 8 orders, serve every id of the family: each id's
+// check judges them as its own orient() would, and acquisition among several whitelisted ids
+// finds the tag exactly where acquisition of its id alone does.
+TEST(CodeAcquisition, OnePlaceSampledOnceServesEveryWhitelistedId) {
+  const Quad quad = caves_test::square(300.0, 250.0, 70.0, 0.25);
+  const cv::Mat image = faint(0, quad, 5.0, 2.0, 3.0, 4);
+  CodeCheck::Orders orders;
+  ASSERT_TRUE(check_of(0).orders(image.data, image.cols, image.rows,
+                                 static_cast<int>(image.step), flat(quad), orders));
+  for (const int id : {0, 3, 8}) {
+    const CodeCheck check = check_of(id);
+    const auto direct = check.orient(image.data, image.cols, image.rows,
+                                     static_cast<int>(image.step), flat(quad), 2, 0.0);
+    const auto shared = check.orient(orders, 2, 0.0);
+    EXPECT_EQ(direct.found, id == 0) << "id " << id;
+    EXPECT_EQ(shared.found, direct.found) << "id " << id;
+    EXPECT_EQ(shared.hamming, direct.hamming) << "id " << id;
+    EXPECT_EQ(shared.margin, direct.margin) << "id " << id;
+    EXPECT_EQ(shared.corners, direct.corners) << "id " << id;
+  }
+  TagDetectorCore alone(whitelisted(0, true));
+  DetectorParams several = whitelisted(0, true);
+  several.id_whitelist = {3, 8, 0, 11};
+  TagDetectorCore among(several);
+  const auto& a = alone.detect(caves_test::view(image));
+  const auto& b = among.detect(caves_test::view(image));
+  ASSERT_EQ(a.size(), 1u);
+  ASSERT_EQ(b.size(), 1u);
+  EXPECT_EQ(b[0].id, 0);
+  for (int k = 0; k < 4; ++k) {
+    EXPECT_EQ(b[0].corners[k].x, a[0].corners[k].x);
+    EXPECT_EQ(b[0].corners[k].y, a[0].corners[k].y);
+  }
+}
+
 int main(int argc, char** argv) {
   ::testing::InitGoogleTest(&argc, argv);
   return RUN_ALL_TESTS();

@@ -48,9 +48,20 @@ class CodeCheck {
   CodeMatch find(const uint8_t* data, int width, int height, int stride,
                  const std::array<double, 8>& corners, int max_hamming, double min_sigmas) const;
 
-  // The tag at exactly `corners` in whichever of their 8 orders (4 starting corners, 2
-  // windings) reads the code with the fewest bit errors (then the largest margin), sampled once;
+  // The cell means at `corners` in each of their 8 orders (4 starting corners, 2 windings), and
+  // the corners in that order: what orient() judges, the same for every id of a family (its
+  // bitmaps' size and border), so sampled once for all the ids looked for at a place.
+  struct Orders {
+    std::array<std::vector<double>, 8> means;
+    std::array<std::array<double, 8>, 8> corners;
+  };
+  // False if part of the tag is outside the image.
+  bool orders(const uint8_t* data, int width, int height, int stride,
+              const std::array<double, 8>& corners, Orders& out) const;
+  // The order that reads this check's code with the fewest bit errors (then the largest margin);
   // corners of the match in that order. Not found when no order has the contrast or a margin.
+  CodeMatch orient(const Orders& orders, int max_hamming, double min_sigmas) const;
+  // orders() then orient(): the tag at exactly `corners`, in whichever order reads the code.
   CodeMatch orient(const uint8_t* data, int width, int height, int stride,
                    const std::array<double, 8>& corners, int max_hamming,
                    double min_sigmas) const;
