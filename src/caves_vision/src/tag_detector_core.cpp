@@ -581,9 +581,19 @@ void TagDetectorCore::acquire_by_code(const GrayView& image, Pass pass) {
   const double noise = noise_sigma(image.data, image.width, image.height, image.stride);
   const std::vector<std::array<double, 8>> squares =
       dark_squares(acquire_smoothed_, smoothing, noise);
-  // each square's cells in its 8 orders, sampled once for all the ids (0 not yet, 1, 2 outside)
-  std::vector<CodeCheck::Orders> orders(squares.size());
-  std::vector<char> sampled(squares.size(), 0);
+  // each square's cells in its 8 orders, sampled once for all the ids (their checks share the
+  // family's size and border); the squares partly outside the image left out
+  std::vector<CodeCheck::Orders> places;
+  if (!params_.id_whitelist.empty()) {
+    const CodeCheck& any_id = code_check(params_.id_whitelist.front());
+    for (const auto& square : squares) {
+      places.emplace_back();
+      if (!any_id.orders(image.data, image.width, image.height, image.stride, square,
+                         places.back())) {
+        places.pop_back();
+      }
+    }
+  }
   for (const int id : params_.id_whitelist) {
     if (std::any_of(detections_.begin(), detections_.end(),
                     [id](const Detection& d) { return d.id == id; })) {
@@ -597,13 +607,8 @@ void TagDetectorCore::acquire_by_code(const GrayView& image, Pass pass) {
     };
     // the best reading of each place (a square found at several smoothings and boxes)
     std::vector<Detection> found;
-    for (size_t i = 0; i < squares.size(); ++i) {
-      if (sampled[i] == 0) {
-        sampled[i] = check.orders(image.data, image.width, image.height, image.stride, squares[i],
-                                  orders[i]) ? 1 : 2;
-      }
-      if (sampled[i] == 2) continue;
-      const CodeMatch oriented = check.orient(orders[i], kAcquireLooseHamming, 0.0);
+    for (const auto& place : places) {
+      const CodeMatch oriented = check.orient(place, kAcquireLooseHamming, 0.0);
       if (!oriented.found) continue;
       const CodeMatch m = read(oriented.corners);
       if (!m.found) continue;
