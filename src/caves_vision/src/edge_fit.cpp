@@ -32,9 +32,6 @@ bool fit_once(const cv::Mat& linear, int cells_across, std::array<double, 8>& co
   const float* grey = linear.ptr<float>();
   const int cols = linear.cols, rows = linear.rows;
   const size_t stride = linear.step1();
-  auto within = [&](double x, double y) {
-    return x >= 0.0 && y >= 0.0 && x <= cols - 1.0 && y <= rows - 1.0;
-  };
   std::vector<double> profile;
   std::vector<char> valid;
   std::array<Line, 4> lines;
@@ -76,7 +73,8 @@ bool fit_once(const cv::Mat& linear, int cells_across, std::array<double, 8>& co
       // a profile with both ends inside the image is inside all along (rounding is monotone)
       const int last = static_cast<int>(profile.size()) - 1;
       const double u0 = -reach - kBaselinePx, u1 = u0 + last * kStepPx;
-      const bool inside = within(x0 + u0 * nx, y0 + u0 * ny) && within(x0 + u1 * nx, y0 + u1 * ny);
+      const bool inside = within(cols, rows, x0 + u0 * nx, y0 + u0 * ny) &&
+                          within(cols, rows, x0 + u1 * nx, y0 + u1 * ny);
       for (int j = 0; j <= last; ++j) {
         const double u = -reach - kBaselinePx + j * kStepPx;
         if (inside) {

@@ -19,12 +19,17 @@ double bilinear_inside(const T* data, int width, int height, size_t stride, doub
   return (1.0 - fy) * ((1.0 - fx) * r0[0] + fx * r0[1]) + fy * ((1.0 - fx) * r1[0] + fx * r1[1]);
 }
 
+// Whether (x, y), in pixel-centre coordinates, lies within a width x height image's pixel centres.
+inline bool within(int width, int height, double x, double y) {
+  return x >= 0.0 && y >= 0.0 && x <= width - 1.0 && y <= height - 1.0;
+}
+
 // The same, checked: false outside the image (or for an image less than 2 pixels a side).
 template <typename T>
 bool bilinear(const T* data, int width, int height, size_t stride, double x, double y,
               double& out) {
   if (width < 2 || height < 2) return false;
-  if (!(x >= 0.0 && y >= 0.0 && x <= width - 1.0 && y <= height - 1.0)) return false;
+  if (!within(width, height, x, y)) return false;
   out = bilinear_inside(data, width, height, stride, x, y);
   return true;
 }
