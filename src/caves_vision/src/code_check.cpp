@@ -106,34 +106,46 @@ CodeMatch CodeCheck::judge(const std::vector<double>& means, const std::array<do
   CodeMatch match;
   if (design_.empty()) return match;
   const int side = total_ - 2 * border_;
-  // the black square's cell means, in design_'s order, and the model fitted to them
-  cv::Mat y(cells_, 1, CV_64F);
+  // the black square's cell means, in design_'s order, and the model fitted to them (plain
+  // products into buffers kept by the thread: judge runs for every order of every candidate,
+  // and cv::Mat's expressions allocated three matrices each time)
+  thread_local std::vector<double> y, p, residuals;
+  y.resize(static_cast<size_t>(cells_));
+  p.assign(static_cast<size_t>(parameters_), 0.0);
+  residuals.resize(static_cast<size_t>(cells_));
   for (int j = 0; j < side; ++j) {
     for (int i = 0; i < side; ++i) {
-      y.at<double>(j * side + i) = means[static_cast<size_t>(j + border_) * total_ + i + border_];
+      y[j * side + i] = means[static_cast<size_t>(j + border_) * total_ + i + border_];
     }
   }
-  const cv::Mat p = solve_ * y;
-  const cv::Mat fitted = design_ * p;
-  std::vector<double> residuals(static_cast<size_t>(cells_));
-  for (int c = 0; c < cells_; ++c) residuals[c] = std::abs(y.at<double>(c) - fitted.at<double>(c));
+  for (int k = 0; k < parameters_; ++k) {
+    const double* row = solve_.ptr<double>(k);
+    for (int c = 0; c < cells_; ++c) p[k] += row[c] * y[c];
+  }
+  // a cell's value under the model's terms `row` (a row of design_ or cut_)
+  auto model = [&](const cv::Mat& terms, int c) {
+    const double* row = terms.ptr<double>(c);
+    double v = 0.0;
+    for (int k = 0; k < parameters_; ++k) v += row[k] * p[k];
+    return v;
+  };
+  for (int c = 0; c < cells_; ++c) residuals[c] = std::abs(y[c] - model(design_, c));
   std::nth_element(residuals.begin(), residuals.begin() + cells_ / 2, residuals.end());
   // the median absolute residual of a normal scatter is 0.6745 sigma; the fit's parameters take
   // parameters_ of the cells' degrees of freedom
   const double sigma = std::max(kNoiseFloor, residuals[cells_ / 2] / 0.6745 *
                                                  std::sqrt(static_cast<double>(cells_) /
                                                            (cells_ - parameters_)));
-  const double contrast = p.at<double>(kTermsOfDegree[degree_]);  // white - black at the centre
+  const double contrast = p[kTermsOfDegree[degree_]];  // white - black at the centre
   match.noise = sigma;
   match.sigmas = contrast / sigma;
   if (match.sigmas < min_sigmas) return match;
   // the data cells (inside the black border), cut half way between black and white
-  const cv::Mat cuts = cut_ * p;
   int errors = 0, data = 0;
   double margin = 0.0;
   for (int j = 1; j < side - 1; ++j) {
     for (int i = 1; i < side - 1; ++i) {
-      const double d = y.at<double>(j * side + i) - cuts.at<double>(j * side + i);
+      const double d = y[j * side + i] - model(cut_, j * side + i);
       const bool expected = bitmap_[static_cast<size_t>(j + border_) * total_ + i + border_] != 0;
       errors += (d > 0.0) != expected;
       margin += expected ? d : -d;

@@ -27,12 +27,13 @@ constexpr double kMaxAreaShare = 0.3;
 constexpr double kPolygonTolerance = 0.05;
 constexpr double kSamePx = 2.0;
 
-double corner_distance(const std::array<double, 8>& a, const std::array<double, 8>& b) {
-  double worst = 0.0;
+// Whether every corner of a lies within kSamePx of b's (squared: the corners are whole pixels).
+bool same_place(const std::array<double, 8>& a, const std::array<double, 8>& b) {
   for (int k = 0; k < 4; ++k) {
-    worst = std::max(worst, std::hypot(a[2 * k] - b[2 * k], a[2 * k + 1] - b[2 * k + 1]));
+    const double dx = a[2 * k] - b[2 * k], dy = a[2 * k + 1] - b[2 * k + 1];
+    if (dx * dx + dy * dy >= kSamePx * kSamePx) return false;
   }
-  return worst;
+  return true;
 }
 
 }  // namespace
@@ -44,6 +45,26 @@ std::vector<std::array<double, 8>> dark_squares(const cv::Mat& smoothed, double 
   cv::Mat s, mean, dark;
   std::vector<std::vector<cv::Point>> contours;
   std::vector<cv::Point> hull, polygon;
+  // the blobs of a mask whose hull is a quadrilateral, each place once
+  auto add_quadrilaterals = [&](const cv::Mat& mask) {
+    cv::findContours(mask, contours, cv::RETR_LIST, cv::CHAIN_APPROX_SIMPLE);
+    for (const auto& contour : contours) {
+      const double area = cv::contourArea(contour);
+      if (area < kMinAreaPx || area > max_area) continue;
+      cv::convexHull(contour, hull);
+      cv::approxPolyDP(hull, polygon, kPolygonTolerance * cv::arcLength(hull, true), true);
+      if (polygon.size() != 4) continue;
+      std::array<double, 8> q;
+      for (int k = 0; k < 4; ++k) {
+        q[2 * k] = polygon[k].x;
+        q[2 * k + 1] = polygon[k].y;
+      }
+      if (std::none_of(out.begin(), out.end(),
+                       [&](const std::array<double, 8>& o) { return same_place(o, q); })) {
+        out.push_back(q);
+      }
+    }
+  };
   for (const double factor : kSmoothings) {
     const double sigma = std::max(0.5, smoothing_px) * factor;
     if (factor == 1.0) {
@@ -54,27 +75,20 @@ std::vector<std::array<double, 8>> dark_squares(const cv::Mat& smoothed, double 
     }
     // white noise of sigma n smoothed by a Gaussian of sigma s: n / (2 sqrt(pi) s)
     const double cut = kDarkSigmas * noise / (2.0 * std::sqrt(M_PI) * sigma);
+    // The smoothed noise's own dark blobs are about 2 sigma across; one that touches the black
+    // square joins it, and their hull is no longer a quadrilateral. Opened by a disk that wide
+    // (odd), the mask loses every part narrower than the disk, such blobs and the necks that
+    // join them, while a black square keeps its shape with its corners rounded (the edge fit
+    // finds them again). A small tag's border a cell wide can be narrower than the disk: the
+    // mask is searched both as it is and opened.
+    const int width = 2 * static_cast<int>(std::lround(sigma)) + 1;
+    const cv::Mat disk = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(width, width));
     for (const int box : kBoxesPx) {
       cv::blur(s, mean, cv::Size(box, box));
       cv::compare(s, mean - cut, dark, cv::CMP_LT);
-      cv::findContours(dark, contours, cv::RETR_LIST, cv::CHAIN_APPROX_SIMPLE);
-      for (const auto& contour : contours) {
-        const double area = cv::contourArea(contour);
-        if (area < kMinAreaPx || area > max_area) continue;
-        cv::convexHull(contour, hull);
-        cv::approxPolyDP(hull, polygon, kPolygonTolerance * cv::arcLength(hull, true), true);
-        if (polygon.size() != 4) continue;
-        std::array<double, 8> q;
-        for (int k = 0; k < 4; ++k) {
-          q[2 * k] = polygon[k].x;
-          q[2 * k + 1] = polygon[k].y;
-        }
-        if (std::none_of(out.begin(), out.end(), [&](const std::array<double, 8>& o) {
-              return corner_distance(o, q) < kSamePx;
-            })) {
-          out.push_back(q);
-        }
-      }
+      add_quadrilaterals(dark);
+      cv::morphologyEx(dark, dark, cv::MORPH_OPEN, disk);
+      add_quadrilaterals(dark);
     }
   }
   return out;

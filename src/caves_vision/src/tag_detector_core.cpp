@@ -355,13 +355,25 @@ bool TagDetectorCore::accepted(int id, float margin, int hamming) const {
   return w.empty() || std::find(w.begin(), w.end(), id) != w.end();
 }
 
-bool TagDetectorCore::every_wanted_id_found() const {
+bool TagDetectorCore::found_in(const Window& w) const {
+  return std::any_of(detections_.begin(), detections_.end(), [&w](const Detection& d) {
+    return d.id == w.id && d.centre.x >= w.x0 && d.centre.x < w.x1 && d.centre.y >= w.y0 &&
+           d.centre.y < w.y1;
+  });
+}
+
+bool TagDetectorCore::missing(int id) const {
+  // Two tags of one id (two faces of a cube): one found does not find the other.
+  return std::none_of(detections_.begin(), detections_.end(),
+                      [id](const Detection& d) { return d.id == id; }) ||
+         std::any_of(windows_.begin(), windows_.end(),
+                     [&](const Window& w) { return w.id == id && !found_in(w); });
+}
+
+bool TagDetectorCore::every_wanted_tag_found() const {
   // Without a whitelist any tag may be missing still.
   const auto& w = params_.id_whitelist;
-  return !w.empty() && std::all_of(w.begin(), w.end(), [&](int id) {
-    return std::any_of(detections_.begin(), detections_.end(),
-                       [id](const Detection& d) { return d.id == id; });
-  });
+  return !w.empty() && std::none_of(w.begin(), w.end(), [&](int id) { return missing(id); });
 }
 
 bool TagDetectorCore::duplicate(const Detection& candidate) const {
@@ -595,10 +607,7 @@ void TagDetectorCore::acquire_by_code(const GrayView& image, Pass pass) {
     }
   }
   for (const int id : params_.id_whitelist) {
-    if (std::any_of(detections_.begin(), detections_.end(),
-                    [id](const Detection& d) { return d.id == id; })) {
-      continue;
-    }
+    if (!missing(id)) continue;
     const CodeCheck& check = code_check(id);
     auto read = [&](std::array<double, 8> corners) {
       if (!fit_edges(acquire_smoothed_, cells, corners)) return CodeMatch{};
@@ -624,6 +633,7 @@ void TagDetectorCore::acquire_by_code(const GrayView& image, Pass pass) {
       }
     }
     for (const Detection& d : found) {
+      if (duplicate(d)) continue;  // a tag of this id found by the passes
       detections_.push_back(d);
       passes_.push_back(pass);
       stats_.code_acquired++;
@@ -712,32 +722,27 @@ const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
       stats_.roi_area_px += static_cast<double>(w.x1 - w.x0) * (w.y1 - w.y0);
     }
     // Every tracked tag must be found again inside its window (ids may repeat: match by place).
-    for (const Window& w : windows_) {
-      bool found = false;
-      for (const auto& d : detections_) {
-        found |= d.id == w.id && d.centre.x >= w.x0 && d.centre.x < w.x1 && d.centre.y >= w.y0 &&
-                 d.centre.y < w.y1;
-      }
-      all_found &= found;
-    }
+    all_found = std::all_of(windows_.begin(), windows_.end(),
+                            [this](const Window& w) { return found_in(w); });
   }
   if (!params_.roi_tracking || !all_found) {
     stats_.full_frame = true;
     pass_ = Pass::kPlain;
     search(image.data, image.width, image.height, image.stride, 0, 0, params_.decimate);
-    if (params_.low_contrast && !every_wanted_id_found()) {
+    if (params_.low_contrast && !every_wanted_tag_found()) {
       ContrastStage stage;
       stage.smoothing_px = params_.low_contrast_smoothing_px;
       stage.scale_px = params_.low_contrast_scale_px;
       stage.noise_sigmas = params_.low_contrast_noise_sigmas;
       pass_ = Pass::kContrast;
       search_normalised(image, 0, 0, image.width, image.height, params_.decimate, stage);
-      const bool mean = detections_.empty() && params_.low_contrast_frames > 1 &&
-                        add_to_mean(image);
+      // the mean when nothing was found, or (a whitelist) a wanted tag is still missing
+      const bool mean = (detections_.empty() || !params_.id_whitelist.empty()) &&
+                        params_.low_contrast_frames > 1 && add_to_mean(image);
       if (mean) search_mean(0, 0, image.width, image.height, params_.decimate, stage);
-      if (params_.code_acquisition && !params_.id_whitelist.empty() && !every_wanted_id_found()) {
+      if (params_.code_acquisition && !params_.id_whitelist.empty() && !every_wanted_tag_found()) {
         acquire_by_code(image, Pass::kCode);
-        if (mean && !every_wanted_id_found()) {
+        if (mean && !every_wanted_tag_found()) {
           // the mean searched above (average_, the whole frame), in 8 bits: its rounding adds
           // noise of 0.29 grey levels, against ~3.4 / sqrt(frames) of the mean's own
           average_.convertTo(mean_grey_, CV_8U);

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <functional>
 #include <vector>
 
 #include <opencv2/imgproc.hpp>
@@ -56,15 +57,35 @@ CodeCheck check_of(int id) {
   return CodeCheck(std::move(bitmap), total, border);
 }
 
-// Tag `id` of black-square side `side` at `quad`, its contrast squeezed to `levels` grey levels
-// around 128, blurred by `blur` px (the water's halo, the lens) and under noise of `noise`.
-cv::Mat faint(int id, const Quad& quad, double levels, double blur, double noise, int seed) {
+// Tag `id` of black-square side `side` at `quad` (and whatever `more` draws, in black and white),
+// its contrast squeezed to `levels` grey levels around 128, blurred by `blur` px (the water's
+// halo, the lens) and under noise of `noise`.
+cv::Mat faint(int id, const Quad& quad, double levels, double blur, double noise, int seed,
+              const std::function<void(cv::Mat&)>& more = {}) {
   cv::Mat image = caves_test::blank(255);
   caves_test::draw_tag(image, id, quad);
+  if (more) more(image);
   image.convertTo(image, CV_8UC1, levels / 255.0, 128.0 - levels / 2.0);
   if (blur > 0.0) cv::GaussianBlur(image, image, cv::Size(), blur);
   caves_test::add_noise(image, noise, seed);
   return image;
+}
+
+// The image's candidate black squares (its noise measured, smoothed as the detector does).
+std::vector<std::array<double, 8>> candidates(const cv::Mat& image) {
+  cv::Mat grey, smoothed;
+  image.convertTo(grey, CV_32F);
+  cv::GaussianBlur(grey, smoothed, cv::Size(), 1.5);
+  const double noise = caves_vision::noise_sigma(image.data, image.cols, image.rows,
+                                                 static_cast<int>(image.step));
+  return caves_vision::dark_squares(smoothed, 1.5, noise);
+}
+
+// The candidate nearest to `quad` (distance_any_start), or 1e300.
+double nearest(const std::vector<std::array<double, 8>>& squares, const Quad& quad) {
+  double best = 1e300;
+  for (const auto& s : squares) best = std::min(best, distance_any_start(s, quad));
+  return best;
 }
 
 DetectorParams whitelisted(int id, bool acquisition) {
@@ -111,23 +132,30 @@ TEST(Orient, EveryOrderOfTheCornersGivesTheTagsOwnOrder) {
 TEST(DarkSquares, AFaintTagsBlackSquareIsACandidate) {
   const Quad quad = caves_test::square(300.0, 250.0, 70.0, 0.25);
   for (int seed = 0; seed < 5; ++seed) {
-    const cv::Mat image = faint(0, quad, 8.0, 2.0, 3.0, seed);
-    cv::Mat grey, smoothed;
-    image.convertTo(grey, CV_32F);
-    cv::GaussianBlur(grey, smoothed, cv::Size(), 1.5);
-    const double noise = caves_vision::noise_sigma(image.data, image.cols, image.rows,
-                                                   static_cast<int>(image.step));
-    const auto squares = caves_vision::dark_squares(smoothed, 1.5, noise);
-    double nearest = 1e300;
-    for (const auto& s : squares) nearest = std::min(nearest, distance_any_start(s, quad));
-    EXPECT_LT(nearest, 3.0) << "seed " << seed << ": " << squares.size() << " candidates";
+    const auto squares = candidates(faint(0, quad, 8.0, 2.0, 3.0, seed));
+    EXPECT_LT(nearest(squares, quad), 3.0) << "seed " << seed << ": " << squares.size()
+                                           << " candidates";
   }
   cv::Mat flat_frame = caves_test::blank(128);
   caves_test::add_noise(flat_frame, 3.0, 1);
-  cv::Mat grey, smoothed;
-  flat_frame.convertTo(grey, CV_32F);
-  cv::GaussianBlur(grey, smoothed, cv::Size(), 1.5);
-  EXPECT_TRUE(caves_vision::dark_squares(smoothed, 1.5, 3.0).empty());
+  EXPECT_TRUE(candidates(flat_frame).empty());
+}
+
+// The same faint tag with a dark blob beside it, joined to its black square by a neck 2 px wide
+// (a shadow, a seam, the noise's own dark speckle): the mask's blob is tag, neck and blob, whose
+// hull is no quadrilateral, and only the opened mask (dark_squares.cpp) still holds the square
+// on its own.
+TEST(DarkSquares, ASquareJoinedToADarkBlobByANeckIsACandidate) {
+  const Quad quad = caves_test::square(300.0, 250.0, 70.0, 0.25);
+  auto blob_and_neck = [](cv::Mat& image) {
+    cv::circle(image, cv::Point(420, 250), 22, cv::Scalar(0), cv::FILLED, cv::LINE_AA);
+    cv::line(image, cv::Point(330, 250), cv::Point(405, 250), cv::Scalar(0), 2, cv::LINE_AA);
+  };
+  for (int seed = 0; seed < 5; ++seed) {
+    const auto squares = candidates(faint(0, quad, 8.0, 2.0, 3.0, seed, blob_and_neck));
+    EXPECT_LT(nearest(squares, quad), 3.0) << "seed " << seed << ": " << squares.size()
+                                           << " candidates";
+  }
 }
 
 // A tag of 5 grey levels, blurred by 2 px, under noise of 3, frame by frame: libapriltag's passes
@@ -188,6 +216,40 @@ TEST(CodeAcquisition, FindsTheWhitelistedTagWhereNoQuadIs) {
     TagDetectorCore core(whitelisted(0, true));
     EXPECT_TRUE(core.detect(caves_test::view(clutter)).empty()) << "tag-free frame " << seed;
   }
+}
+
+// Two tags of id 0, both tracked; one jumps out of its window and fades to 5 grey levels, the
+// other stays clear. The other being found does not find the first: acquisition by the code
+// still looks for id 0, finds the faint tag, and reports the clear one, which its candidates
+// also hold, only once.
+TEST(CodeAcquisition, ATagOfAnIdFoundElsewhereIsAcquiredAndTheOtherNotRepeated) {
+  const Quad clear = caves_test::square(520.0, 380.0, 60.0);
+  const Quad first = caves_test::square(120.0, 380.0, 60.0);
+  const Quad faint_place = caves_test::square(300.0, 150.0, 70.0, 0.25);
+  constexpr int kSeeds = 6;
+  int acquired = 0;
+  for (int seed = 0; seed < kSeeds; ++seed) {
+    DetectorParams p = whitelisted(0, true);
+    p.roi_tracking = true;
+    TagDetectorCore core(p);
+    cv::Mat image = caves_test::blank(255);
+    caves_test::draw_tag(image, 0, first);
+    caves_test::draw_tag(image, 0, clear);
+    ASSERT_EQ(core.detect(caves_test::view(image)).size(), 2u);
+    image = faint(0, faint_place, 5.0, 2.0, 3.0, seed);
+    caves_test::draw_tag(image, 0, clear);
+    const auto& found = core.detect(caves_test::view(image));
+    ASSERT_LE(found.size(), 2u) << "seed " << seed;
+    int near_clear = 0;
+    for (const auto& d : found) {
+      Quad corners;
+      for (int k = 0; k < 4; ++k) corners[k] = d.corners[k];
+      near_clear += distance_any_start(flat(corners), clear) < 2.0;
+      acquired += distance_any_start(flat(corners), faint_place) < 4.0;
+    }
+    EXPECT_EQ(near_clear, 1) << "seed " << seed;
+  }
+  EXPECT_GE(acquired, kSeeds - 1) << "the faint tag found in " << acquired << " of " << kSeeds;
 }
 
 // One place's cells, sampled once in their 8 orders, serve every id of the family: each id's

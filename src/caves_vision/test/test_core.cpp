@@ -389,6 +389,36 @@ TEST(Tracking, WindowFollowsAMovingTagAndFallsBackOnAMiss) {
   EXPECT_LT(max_corner_error(ds[0], q), 0.5);
 }
 
+// Two tags of one id, both tracked; one jumps out of its window and fades below the contrast
+// floor (25 grey levels; 15 left), the other stays: the other's id being found does not find
+// the first, which the full frame's low-contrast stage still looks for.
+TEST(Tracking, ATagOfAnIdFoundElsewhereIsStillLookedFor) {
+  DetectorParams p;
+  p.id_whitelist = {3};
+  p.min_white_black_diff = 25;
+  TagDetectorCore core(p);
+  const Quad a = caves_test::square(140, 330, 60, 0.1), b = caves_test::square(500, 330, 60);
+  cv::Mat image = caves_test::blank(170);
+  caves_test::draw_tag(image, 3, a);
+  caves_test::draw_tag(image, 3, b);
+  ASSERT_EQ(core.detect(caves_test::view(image)).size(), 2u);
+  const Quad moved = caves_test::square(300, 110, 60, 0.1);
+  image = caves_test::blank(170);
+  caves_test::draw_tag(image, 3, moved);
+  image.convertTo(image, CV_8UC1, 15.0 / 255.0, 128.0 - 15.0 / 2.0);
+  caves_test::draw_tag(image, 3, b);
+  const auto& ds = core.detect(caves_test::view(image));
+  ASSERT_EQ(ds.size(), 2u);
+  EXPECT_TRUE(core.stats().full_frame);
+  double to_moved = 1e300, to_b = 1e300;
+  for (const auto& d : ds) {
+    to_moved = std::min(to_moved, max_corner_error(d, moved));
+    to_b = std::min(to_b, max_corner_error(d, b));
+  }
+  EXPECT_LT(to_moved, 1.0);
+  EXPECT_LT(to_b, 0.5);
+}
+
 TEST(Pose, TranslationFromARenderedPinholeView) {
   // Tag of 0.15 m, 1 m in front of a camera with fx = fy = 533: 80 px wide, centred at (x, y).
   const double fx = 533.0, cx = 319.5, cy = 239.5, size = 0.15, z = 1.0, x = 0.1, y = -0.05;

@@ -156,7 +156,10 @@ class TagDetectorCore {
                         const ContrastStage& stage);
   bool accepted(int id, float margin, int hamming) const;
   bool duplicate(const Detection& candidate) const;
-  bool every_wanted_id_found() const;  // each id of a non-empty whitelist is in detections_
+  // Each id of a non-empty whitelist is in detections_, and each tag tracked into a window
+  // found again in it (missing(id): not so for id).
+  bool every_wanted_tag_found() const;
+  bool missing(int id) const;
 
   DetectorParams params_;
   std::unique_ptr<Impl> impl_;
@@ -174,6 +177,7 @@ class TagDetectorCore {
     Pass pass;                 // how it was found last frame
   };
   ContrastStage window_stage(const Window& window) const;
+  bool found_in(const Window& window) const;  // a detection of its id lies inside it
   int search_window(const GrayView& image, const Window& window);
   // The window's tag by its code at the predicted corners; whether it was found.
   bool match_code(const GrayView& image, const Window& window);
