@@ -15,15 +15,16 @@ roi_tracking: true        # search windows around the last frame's tags first
 estimate_pose: false      # tag pose from camera_info and config/vet.yaml's tag_size_m (the launch
                           # sets ~tag_size_m from it): the ground truth of real runs
 # murky water (docs/vision.md, "Murky water"): a tracked window the plain search missed, and a
-# full frame without the whitelisted ids, are searched again smoothed and stretched between
-# their local black and white; a full frame still without a tag, in the mean of recent frames
+# full frame without every whitelisted tag (each id, and each tracked tag where it was), are
+# searched again smoothed and stretched between their local black and white; a full frame
+# still without them, in the mean of recent frames
 low_contrast: true
 low_contrast_smoothing_px: 1.5   # full frames' Gaussian against noise (windows: a quarter cell)
 low_contrast_scale_px: 24.0      # full frames' radius of the local black and white
 low_contrast_noise_sigmas: 4.0   # contrast under this many noise sigmas is not amplified
 low_contrast_frames: 8           # frames in the (box) mean while searching (1: none)
 code_tracking: true              # a tracked tag no window pass found: looked for by its code
-code_acquisition: true           # a whitelisted id no full-frame pass found: looked for by its
+code_acquisition: true           # a whitelisted tag no full-frame pass found: looked for by its
                                  # code on the dark squares of the frame and the mean of frames
 diagnostics_min_rate_hz: 20.0   # input and detection rate expected by diagnostics
 diagnostics_max_rate_hz: 60.0

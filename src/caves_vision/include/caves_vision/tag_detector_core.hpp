@@ -48,8 +48,9 @@ struct DetectorParams {
   double tag_size_m = 0.0;            // edge of the black square, for the pose (config/vet.yaml's,
                                       // set by the launch; 0: none given)
   // The low-contrast stage (contrast.hpp): a tracked window in which the plain search found
-  // nothing, and a full frame unless it found every id of a non-empty whitelist, are searched
-  // again smoothed and normalised to their local contrast.
+  // nothing, and a full frame unless it found every tag of a non-empty whitelist (each id, and
+  // each tracked tag where it was: every_wanted_tag_found), are searched again smoothed and
+  // normalised to their local contrast.
   bool low_contrast = true;
   double low_contrast_smoothing_px = 1.5;  // full frames; windows a quarter of a bit cell
   double low_contrast_scale_px = 24.0;     // full frames: radius of the local black and white
@@ -58,7 +59,7 @@ struct DetectorParams {
   // A tracked tag no window pass found is looked for at its predicted place by its own code
   // (code_check.hpp).
   bool code_tracking = true;
-  // A full frame in which the low-contrast stage found no whitelisted id: each missing id is
+  // A full frame in which the low-contrast stage left a whitelisted tag missing: each missing id is
   // looked for by its code on the dark squares (dark_squares.hpp) of the frame, then of the mean
   // of frames, no bit wrong.
   bool code_acquisition = true;
