@@ -17,7 +17,7 @@ estimate_pose: false      # tag pose from camera_info and config/vet.yaml's tag_
 # murky water (docs/vision.md, "Murky water"): a tracked window the plain search missed, and a
 # full frame without every whitelisted tag (each id, and each tracked tag where it was), are
 # searched again smoothed and stretched between their local black and white; a full frame
-# still without them, in the mean of recent frames
+# still without a tag, in the mean of recent frames
 low_contrast: true
 low_contrast_smoothing_px: 1.5   # full frames' Gaussian against noise (windows: a quarter cell)
 low_contrast_scale_px: 24.0      # full frames' radius of the local black and white

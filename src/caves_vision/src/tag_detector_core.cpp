@@ -736,9 +736,10 @@ const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
       stage.noise_sigmas = params_.low_contrast_noise_sigmas;
       pass_ = Pass::kContrast;
       search_normalised(image, 0, 0, image.width, image.height, params_.decimate, stage);
-      // the mean when nothing was found, or (a whitelist) a wanted tag is still missing
-      const bool mean = (detections_.empty() || !params_.id_whitelist.empty()) &&
-                        params_.low_contrast_frames > 1 && add_to_mean(image);
+      // the mean only of frames in which nothing was found: one that shows a tag would hold it
+      // in the mean for low_contrast_frames frames after it has gone
+      const bool mean = detections_.empty() && params_.low_contrast_frames > 1 &&
+                        add_to_mean(image);
       if (mean) search_mean(0, 0, image.width, image.height, params_.decimate, stage);
       if (params_.code_acquisition && !params_.id_whitelist.empty() && !every_wanted_tag_found()) {
         acquire_by_code(image, Pass::kCode);
