@@ -81,7 +81,7 @@ constexpr double kCodeMinSigmas = 2.0;
 // still reads most of them; content that is not the tag gets about half of them wrong); then
 // its edges are fitted and the code, shifted as a tracked tag's, must read with no bit wrong.
 // Content that is not the tag passes with about 0.55^36 ~ 5e-10 per place and order
-// (code_check.hpp), times the 25 places, 8 orders and ~100 candidates of a frame: ~1e-5 a frame.
+// (code_check.hpp), times the 25 places, 8 orders and ~160 candidates of a frame: ~2e-5 a frame.
 constexpr int kAcquireLooseHamming = 8;
 
 // Below this many decimated pixels a search runs single-threaded (thread start-up costs more).
