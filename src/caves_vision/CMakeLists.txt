@@ -73,4 +73,10 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(gtest_code_acquisition ${PROJECT_NAME}_core apriltag::apriltag
     ${OpenCV_LIBS})
   catkin_add_gtest(gtest_frame_stamp test/test_frame_stamp.cpp)
+  # needs a master: run by tests/caves_tests/detector_nodelet_load.test, not with the gtest_*
+  catkin_add_executable_with_gtest(rostest_detector_nodelet_load test/test_nodelet_load.cpp
+    EXCLUDE_FROM_ALL)
+  add_dependencies(tests rostest_detector_nodelet_load)
+  add_dependencies(rostest_detector_nodelet_load ${PROJECT_NAME}_nodelet)
+  target_link_libraries(rostest_detector_nodelet_load ${catkin_LIBRARIES})
 endif()

@@ -11,7 +11,7 @@ import sys
 import threading
 import time
 from pathlib import Path
-from typing import Callable, Dict, List, Optional, Tuple
+from typing import Callable, Dict, List, Optional, Tuple, Union
 
 import pytest
 
@@ -23,16 +23,27 @@ from caves_experiments.runner import _stop, free_port, ros_master  # noqa: E402
 from caves_experiments.runner import node_pid as runner_node_pid  # noqa: E402
 
 
-def await_true(condition: Callable[[], object], timeout_s: float, what: str):
-    """Poll until condition() is truthy; fails naming what was awaited."""
+def await_true(condition: Callable[[], object], timeout_s: float,
+               what: Union[str, Callable[[], str]], log: Optional[Path] = None):
+    """Poll until condition() is truthy; fails naming what was awaited (what() if callable: the
+    state at the timeout) and, given the log of what was started, quoting its end (a CI run's
+    temporary files are gone when its report is read)."""
     deadline = time.monotonic() + timeout_s
     while True:
         value = condition()
         if value:
             return value
         assert time.monotonic() < deadline, \
-            "timed out after %.1f s waiting for %s" % (timeout_s, what)
+            "timed out after %.1f s waiting for %s%s" % (
+                timeout_s, what() if callable(what) else what, log_tail(log))
         time.sleep(0.02)
+
+
+def log_tail(log: Optional[Path], lines: int = 30) -> str:
+    if log is None:
+        return ""
+    text = log.read_text(errors="replace").splitlines() if log.exists() else ["(no log)"]
+    return "\n-- the last lines of %s:\n%s" % (log, "\n".join(text[-lines:]))
 
 
 def write_tag_video(path: Path, tag_id: int, centre: Tuple[float, float], side: float) -> Path:
@@ -170,8 +181,8 @@ class Rig:
 
     def await_link(self, timeout_s: float = 20.0) -> None:
         await_true(lambda: self.link().get("link") == "up", timeout_s,
-                   "the bridge's diagnostics to report the FCU link up (log: %s)"
-                   % (self.tmp / "bridge.log"))
+                   "the bridge's diagnostics to report the FCU link up",
+                   log=self.tmp / "bridge.log")
 
     def command(self, linear=(0.0, 0.0, 0.0), angular=(0.0, 0.0, 0.0)) -> None:
         """Publish this cmd_vel at 20 Hz from now on (None: stop publishing)."""

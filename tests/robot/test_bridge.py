@@ -242,8 +242,8 @@ def test_the_bridge_speaks_mavlink_over_a_serial_line(rig_factory):
             return next((m for m in fcu.received if m.get_type() == "SET_POSITION_TARGET_LOCAL_NED"
                          and near([m.vx], [0.05])), None)
 
-        sp = await_true(forward_setpoint, 20.0, "a forward setpoint over the serial line (log: %s)"
-                        % (rig.tmp / "bridge.log"))
+        sp = await_true(forward_setpoint, 20.0, "a forward setpoint over the serial line",
+                        log=rig.tmp / "bridge.log")
         assert (sp.coordinate_frame, sp.type_mask) == (BODY_NED, MASK)
         assert any(m.get_type() == "HEARTBEAT" and m.autopilot == mavlink.MAV_AUTOPILOT_INVALID
                    for m in fcu.received)

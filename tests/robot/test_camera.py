@@ -19,8 +19,7 @@ def video(tmp_path):
 def launch_camera(env, tmp_path, device):
     with open(tmp_path / "camera.log", "w") as log:
         return subprocess.Popen(["roslaunch", str(ROOT / "launch" / "camera.launch"), "robot:=auv",
-                                 "namespace:=bluerov", "device:=%s" % device, "loop:=true",
-                                 "id_whitelist:=[0]"],
+                                 "namespace:=bluerov", "device:=%s" % device, "loop:=true"],
                                 stdout=log, stderr=subprocess.STDOUT, env=env,
                                 start_new_session=True)
 
@@ -38,8 +37,12 @@ def test_frames_from_the_driver_are_detected_in_the_same_manager(ros, tmp_path, 
                              lambda m: got["info"].append(m))]
     launch = launch_camera(ros, tmp_path, video)
     try:
+        # start-up (roslaunch, the config check, the manager and its two nodelets) may take long
+        # on a loaded machine; the frames' rate is asserted once they flow
+        log = tmp_path / "camera.log"
+        await_true(lambda: got["detections"], 60.0, "the first detection array", log=log)
         await_true(lambda: len(got["detections"]) >= 60, 30.0,
-                   "60 detection arrays (log: %s)" % (tmp_path / "camera.log"))
+                   lambda: "60 detection arrays (%d came)" % len(got["detections"]), log=log)
         arrays = [m for _, m in got["detections"]]
         assert all(len(m.detections) == 1 and m.detections[0].id == 0 for m in arrays[5:])
         centre = arrays[-1].detections[0].centre
@@ -74,7 +77,7 @@ def test_a_missing_camera_is_an_error_on_diagnostics_not_a_crash(ros, tmp_path):
     launch = launch_camera(ros, tmp_path, "/dev/video97")
     try:
         await_true(lambda: any("cannot open /dev/video97" in e for e in errors), 20.0,
-                   "the device error on diagnostics (log: %s)" % (tmp_path / "camera.log"))
+                   "the device error on diagnostics", log=tmp_path / "camera.log")
         assert launch.poll() is None
     finally:
         sub.unregister()

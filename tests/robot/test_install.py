@@ -99,9 +99,9 @@ def test_roslaunch_caves_bringup_auv_launch_brings_u_up_from_the_install_space(p
                 start_new_session=True)
         log_path = tmp_path / "launch.log"
         await_true(lambda: any(d.id == 0 for m in got["detections"] for d in m.detections), 60.0,
-                   "U's detector to report S's tag from the video (log: %s)" % log_path)
-        await_true(lambda: got["link"], 60.0, "the bridge's FCU link up (log: %s)" % log_path)
-        await_true(lambda: got["tether"], 60.0, "U's tether_state (log: %s)" % log_path)
+                   "U's detector to report S's tag from the video", log=log_path)
+        await_true(lambda: got["link"], 60.0, "the bridge's FCU link up", log=log_path)
+        await_true(lambda: got["tether"], 60.0, "U's tether_state", log=log_path)
         # the nodes are the installed ones: the detector's library and the controller's script
         maps = Path("/proc/%d/maps" % node_pid("/bluerov/vision_manager")).read_text()
         assert str(prefix / "lib" / "libcaves_vision_nodelet.so") in maps

@@ -130,10 +130,6 @@ void TagDetectorNodelet::onInit() {
   it_ = std::make_unique<image_transport::ImageTransport>(nh);
   private_it_ = std::make_unique<image_transport::ImageTransport>(pnh);
   debug_pub_ = private_it_->advertise("debug_image", 1);
-  image_sub_ = it_->subscribe("image", kImageQueue, &TagDetectorNodelet::on_image, this);
-  if (params.estimate_pose) {
-    info_sub_ = nh.subscribe("camera_info", 1, &TagDetectorNodelet::on_camera_info, this);
-  }
 
   updater_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
   updater_->setHardwareID("caves_vision");
@@ -146,6 +142,13 @@ void TagDetectorNodelet::onInit() {
   updater_->add(*input_rate_);
   updater_->add(*detection_rate_);
   updater_->add("processing time", this, &TagDetectorNodelet::processing_status);
+  // Subscribed last: the manager's worker threads call on_image as soon as a frame comes (at
+  // once, from a camera publishing in this manager), possibly before onInit has returned, and
+  // on_image uses all of the above (test/test_nodelet_load.cpp).
+  image_sub_ = it_->subscribe("image", kImageQueue, &TagDetectorNodelet::on_image, this);
+  if (params.estimate_pose) {
+    info_sub_ = nh.subscribe("camera_info", 1, &TagDetectorNodelet::on_camera_info, this);
+  }
   NODELET_INFO("TagDetector: family %s, decimate %.1f, %d thread(s), ROI tracking %s",
                params.family.c_str(), params.decimate, params.threads,
                params.roi_tracking ? "on" : "off");
