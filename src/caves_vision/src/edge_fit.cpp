@@ -14,6 +14,12 @@ constexpr double kReachCells = 0.5;   // the centroid is taken within this of th
 constexpr double kStepPx = 0.25;      // along the normal
 constexpr double kBaselinePx = 1.0;   // the gradient: grey at +1 px minus grey at -1 px
 constexpr int kMinPoints = 8;         // per edge
+// The farthest a corner may move: each round's reach is centred on the last round's edges, so
+// kRounds rounds follow an edge up to 1.5 cells, and a corner where two such edges meet at a
+// right angle moves about 2 cells. A limit of one cell refused fits that were bringing back a
+// corner libapriltag had put out into the white margin, and tracking by the code then kept that
+// corner in every later frame (at_fitted_edges keeps the code's place when the fit is refused).
+constexpr double kMaxMoveCells = 2.0;
 constexpr int kRounds = 3;            // fits, each centred on the last (see fit_edges)
 constexpr double kSettledPx = 0.05;   // no further round once no corner moves more than this
 constexpr double kMaxClearFraction = 0.3;  // of an edge left out at each corner, at most
@@ -147,7 +153,7 @@ bool fit_edges(const cv::Mat& linear, int cells_across, std::array<double, 8>& c
       from_start = std::max(from_start, std::hypot(fitted[2 * k] - corners[2 * k],
                                                    fitted[2 * k + 1] - corners[2 * k + 1]));
     }
-    if (!(from_start <= cell)) return false;
+    if (!(from_start <= kMaxMoveCells * cell)) return false;
     if (moved <= kSettledPx) break;
   }
   corners = fitted;

@@ -66,6 +66,25 @@ TEST(EdgeFit, BlurredEdgesAreFoundFromCornersPulledInwards) {
   }
 }
 
+// libapriltag's quad can put one corner more than a bit cell off, out into the white margin
+// (a test crop at 20 % transmission: 8.5 px on a 58 px tag). The rounds follow both of its edges
+// back: the fit is not refused, else tracking by the code would keep that corner in every frame.
+TEST(EdgeFit, ACornerMoreThanACellOffIsBroughtBack) {
+  const Quad quad = caves_test::square(320.2, 240.7, 64.0, 0.3);
+  const double cell = 64.0 / kCells;
+  for (const double off : {1.2, 1.6}) {
+    std::array<double, 8> corners = flat(quad);
+    // corner 0 moved outwards along the diagonal from the centre
+    const double cx = (quad[0].x + quad[2].x) / 2.0, cy = (quad[0].y + quad[2].y) / 2.0;
+    const double r = std::hypot(quad[0].x - cx, quad[0].y - cy);
+    corners[0] += off * cell * (quad[0].x - cx) / r;
+    corners[1] += off * cell * (quad[0].y - cy) / r;
+    ASSERT_GT(worst(corners, quad), cell);
+    ASSERT_TRUE(fit_edges(blurred(quad, 1.5), kCells, corners)) << off << " cells off";
+    EXPECT_LT(worst(corners, quad), 0.5) << off << " cells off";
+  }
+}
+
 TEST(EdgeFit, NoEdgeOrATagOffTheImageIsRefusedLeavingTheCorners) {
   const Quad quad = caves_test::square(320.0, 240.0, 80.0);
   cv::Mat grey(480, 640, CV_32F, cv::Scalar(120.0f));

@@ -27,7 +27,7 @@ namespace caves_vision {
 // pixel-centre coordinates; linear: CV_32F; cells_across: bit cells across the black square
 // (8 for tag36h11), which a white margin a cell wide must frame. Returns false, leaving the
 // corners as they were, if an edge has too few points, the lines do not cross, or a corner would
-// move by more than a bit cell.
+// move by more than two bit cells.
 bool fit_edges(const cv::Mat& linear, int cells_across, std::array<double, 8>& corners);
 
 }  // namespace caves_vision
