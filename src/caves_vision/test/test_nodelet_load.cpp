@@ -57,8 +57,8 @@ TEST(DetectorNodeletLoad, FramesArrivingDuringOnInitAreAnsweredNotACrash) {
   nodelet::Loader loader(false);
   const nodelet::M_string remappings{{ros::names::resolve("image"), ros::names::resolve("frames")}};
   const nodelet::V_string argv;
+  const std::string name = ros::names::resolve("tag_detector");
   for (int k = 0; k < kLoads; ++k) {
-    const std::string name = ros::names::resolve("tag_detector");
     // a frame published after this load began, answered by this load's nodelet (not an array
     // of the last one still in the queue)
     const double loaded = ros::Time::now().toSec();
