@@ -222,3 +222,21 @@ def test_a_rendered_campaign_in_murky_water(short_scenario, tmp_path):
                          capture_output=True, text=True, timeout=120)
     assert bad.returncode == 1 and "unknown water 'lake'" in bad.stderr
     assert not (tmp_path / "lake" / "campaign.csv").exists()
+
+
+def test_a_campaign_in_a_bisected_water(short_scenario, tmp_path):
+    """The water campaign's bisected waters (caves_experiments.water_campaign.between) are
+    mappings: every variant carries it, and a mapping the water model refuses stops the
+    campaign before anything runs."""
+    from caves_common.validation import ConfigError
+    from caves_experiments.campaign import run_campaign
+    water = {"beam_attenuation_per_m": 4.24, "backscatter_per_m": 4.24}
+    found, summary = run_campaign(short_scenario, 1, 1, tmp_path / "c", 5, water=water)
+    assert [r["status"] for r in found] == ["ok"] * 3 and summary["vet"]["runs"] == 1
+    variant = yaml.safe_load((tmp_path / "c" / "trials" / "trial_000" / "scenario.yaml")
+                             .read_text())
+    assert variant["water"] == water
+    with pytest.raises(ConfigError, match="beam_attenuation_per_m: must be > 0"):
+        run_campaign(short_scenario, 1, 1, tmp_path / "bad", 5,
+                     water={"beam_attenuation_per_m": -1.0})
+    assert not (tmp_path / "bad" / "campaign.csv").exists()

@@ -115,9 +115,10 @@ def test_murky_water_claims_and_the_water_at_which_each_controller_breaks():
               "murky_pond": point(39, 12, 22), "very_murky": point(10, 2, 0)}
     assert breaking_water(waters) == {"vet": "very_murky", "vet_paper": "murky_pond",
                                       "baseline": "clear_pond"}
-    assert summary_lines(waters)[-3:] == ["vet breaks in very_murky",
-                                          "vet_paper breaks in murky_pond",
-                                          "baseline breaks in clear_pond"]
+    assert summary_lines(waters)[-3:] == [
+        "vet breaks in very_murky (c 6.00/m), holds in murky_pond (c 3.00/m)",
+        "vet_paper breaks in murky_pond (c 3.00/m), holds in clear_pond (c 1.00/m)",
+        "baseline breaks in clear_pond (c 1.00/m), holds in tank (c 0.25/m)"]
     results = {("exp2_perturbation", MURKY): metrics(recovery_time_s=6.0),
                ("exp3_lawnmower", MURKY): metrics(mission_completed=False)}
     held = {c: h for c, h, _ in claims(results, None, waters)}
@@ -130,3 +131,60 @@ def test_murky_water_claims_and_the_water_at_which_each_controller_breaks():
     held = {c: h for c, h, _ in claims(results, None, waters)}
     assert held["ours: with the recovery VET keeps >= 95 % of 40 randomised pushes in "
                 "murky_pond water"] is False
+
+
+def _point(vet, paper, base):
+    return {label: {"kept": k, "runs": 40, "survival": k / 40, "survival_ci95": (0.0, 1.0)}
+            for label, k in (("vet", vet), ("vet_paper", paper), ("baseline", base))}
+
+
+def test_the_break_is_bisected_until_its_waters_are_within_the_ratio(tmp_path, monkeypatch):
+    # Survival falls at c = 5.5 for VET and 3.3 for the others: the bisection must close in on
+    # both, never run a water twice, and leave each break between waters <= REFINE_RATIO apart.
+    from caves_experiments import water_campaign as wc
+
+    def truth(c):
+        return _point(40 if c < 5.5 else 0, 30 if c < 3.3 else 5, 25 if c < 3.3 else 0)
+
+    sim = wc.load_sim_config(str(wc.SIM_CONFIG))
+    runs = []
+
+    def fake(scenario, trials, jobs, out, seed, camera_mode="", water=""):
+        c = sim.water(water).beam_attenuation_per_m if isinstance(water, str) else \
+            water["beam_attenuation_per_m"]
+        runs.append(c)
+        return [], truth(c)
+
+    monkeypatch.setattr(wc, "run_campaign", fake)
+    results = wc.survival_by_water(tmp_path / "s.yaml", 40, 1, tmp_path, 1)
+    assert runs[:4] == [0.25, 1.0, 3.0, 6.0] and len(set(runs)) == len(runs)
+    c = {w: wc.attenuation(w, sim) for w in results}
+    assert list(results) == sorted(results, key=lambda w: c[w])
+    for label, at in (("vet", 5.5), ("vet_paper", 3.3), ("baseline", 3.3)):
+        kept, broken = wc.bracket(results, c, label)
+        assert c[kept] < at <= c[broken] and c[broken] / c[kept] <= wc.REFINE_RATIO
+    assert wc.next_water(results, c) is None
+    assert wc.summary_lines(results)[-3:] == [
+        "vet breaks in very_murky (c 6.00/m), holds in c 5.04/m",
+        "vet_paper breaks in c 3.57/m, holds in murky_pond (c 3.00/m)",
+        "baseline breaks in c 3.57/m, holds in murky_pond (c 3.00/m)"]
+
+
+def test_a_bisected_water_is_its_clearer_preset_at_another_c():
+    from caves_experiments.water_campaign import between
+    from caves_sim.water import parse_water
+    murky = parse_water({"beam_attenuation_per_m": 3.0, "backscatter_per_m": 2.0,
+                         "patchiness": 0.3}, "w")
+    water = parse_water(between(murky, 4.5), "w")
+    assert water.beam_attenuation_per_m == 4.5 and water.backscatter_per_m == pytest.approx(3.0)
+    assert (water.patchiness, water.halo_rad) == (murky.patchiness, murky.halo_rad)
+
+
+def test_no_bisection_where_no_controller_breaks_or_one_breaks_in_the_clearest_water():
+    from caves_experiments.water_campaign import bracket, next_water
+    c = {"a": 1.0, "b": 4.0}
+    assert next_water({"a": _point(40, 40, 40), "b": _point(40, 40, 40)}, c) is None
+    results = {"a": _point(0, 40, 40), "b": _point(0, 40, 40)}
+    assert bracket(results, c, "vet") == (None, "a") and next_water(results, c) is None
+    results["b"] = _point(0, 40, 0)
+    assert next_water(results, c) == pytest.approx(2.0)   # the baseline's, in log c

@@ -196,12 +196,13 @@ def local_jobs(jobs: int, runs: int) -> int:
 
 def run_campaign(scenario: Path, trials: int, jobs: int, out: Path, seed: int = 1,
                  engine: str = "inprocess", cluster: Optional[str] = None,
-                 camera_mode: str = "", water: str = ""
+                 camera_mode: str = "", water: Union[str, Dict[str, float]] = ""
                  ) -> Tuple[List[Dict], Dict[str, Dict]]:
     """The campaign's rows and summary; writes campaign.csv (row by row as runs finish, so an
     interrupted campaign resumes from it without rerunning finished runs), summary.json and
     survival.png to ``out`` and prints progress. A bad scenario is a ConfigError.
-    ``camera_mode``, ``water``: set in every variant ('' = the scenario's)."""
+    ``camera_mode``, ``water`` (a preset's name or a water's mapping, caves_sim.water): set in
+    every variant ('' = the scenario's)."""
     if cluster and engine != "inprocess":
         raise ConfigError("--cluster runs the in-process engine only (ros runs need a roscore "
                           "and shared storage per worker)")

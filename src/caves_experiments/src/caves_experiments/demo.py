@@ -19,13 +19,14 @@ from typing import Any, Dict, List, Optional, Tuple
 from caves_common.paths import config_file
 from caves_common.validation import ConfigError
 from caves_control.controller import CONTROLLERS
-from caves_experiments.campaign import run_campaign
+from caves_experiments.campaign import SIM_CONFIG, run_campaign
 from caves_experiments.campaign_stats import summary_lines
 from caves_experiments.report import gaps_text, write_report
 from caves_experiments.runner import ROOT, RunError, run, stopped_by, terminating_signals
-from caves_experiments.water_campaign import breaking_water, survival_by_water, water_plot
+from caves_experiments.water_campaign import breaking_water, describe, survival_by_water, water_plot
 from caves_experiments.water_campaign import summary_lines as water_lines
 from caves_sim.scenario import load_scenario
+from caves_sim.sim_config import load_sim_config
 
 SCENARIOS = ("exp1_nominal", "exp2_perturbation", "exp2_sideways", "exp3_lawnmower", "dropout")
 MAVLINK = "vet via MAVLink"   # flown through the bridges: PX4 flying velocity setpoints
@@ -140,15 +141,16 @@ def claims(results: Dict[Tuple[str, str], Optional[dict]], campaign: Optional[Di
                                                   lawn["mission_completed"])))
     if waters and MURKY_WATER in waters:
         v = waters[MURKY_WATER]["vet"]
-        broken = breaking_water(waters)
+        broken, sim = breaking_water(waters), load_sim_config(str(SIM_CONFIG))
         out.append(("ours: with the recovery VET keeps >= %.0f %% of %d randomised pushes in %s "
                     "water" % (100 * SURVIVAL_AIM, v["runs"], MURKY_WATER),
                     v["survival"] is not None and v["survival"] >= SURVIVAL_AIM,
                     "%d of %d (95 %% CI %.0f-%.0f %%); breaks: VET %s, the paper's VET %s, the "
                     "baseline %s" % (v["kept"], v["runs"], 100 * v["survival_ci95"][0],
                                      100 * v["survival_ci95"][1],
-                                     *(broken[k] or "never" for k in ("vet", "vet_paper",
-                                                                      "baseline")))))
+                                     *(describe(b, sim) if b else "never" for b in (
+                                         broken["vet"], broken["vet_paper"],
+                                         broken["baseline"])))))
     for label, autopilots in AUTOPILOTS.items():
         for scenario in ("exp1_nominal", "exp2_perturbation"):
             mav = get(scenario, label)
