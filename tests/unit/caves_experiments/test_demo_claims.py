@@ -188,3 +188,28 @@ def test_no_bisection_where_no_controller_breaks_or_one_breaks_in_the_clearest_w
     assert bracket(results, c, "vet") == (None, "a") and next_water(results, c) is None
     results["b"] = _point(0, 40, 0)
     assert next_water(results, c) == pytest.approx(2.0)   # the baseline's, in log c
+
+
+def test_the_bisection_ends_where_the_names_cannot_tell_the_waters_apart(tmp_path, monkeypatch):
+    # A preset of c 0.01/m kept and one of 0.05/m broken: the middles round onto 0.01-0.03/m and
+    # the bisection must stop instead of running the same named water for ever.
+    from caves_experiments import water_campaign as wc
+    from caves_sim.water import parse_water
+
+    class Sim:
+        def water(self, name):
+            return parse_water({"beam_attenuation_per_m": {"a": 0.01, "b": 0.05}[name]}, name)
+
+    runs = []
+
+    def fake(scenario, trials, jobs, out, seed, camera_mode="", water=""):
+        c = water if isinstance(water, str) else water["beam_attenuation_per_m"]
+        runs.append(c)
+        assert len(runs) < 20, "the bisection does not end"
+        broken = c == "b" or (not isinstance(c, str) and c > 0.02)
+        return [], _point(0 if broken else 40, 40, 40)
+
+    monkeypatch.setattr(wc, "run_campaign", fake)
+    monkeypatch.setattr(wc, "load_sim_config", lambda path: Sim())
+    results = wc.survival_by_water(tmp_path / "s.yaml", 40, 1, tmp_path, 1, waters=("a", "b"))
+    assert len(runs) == len(results) < 10

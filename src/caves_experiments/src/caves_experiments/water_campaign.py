@@ -11,7 +11,7 @@ REFINE_RATIO apart, each new water a campaign of the same pushes.
 """
 import math
 from pathlib import Path
-from typing import Dict, List, Optional, Tuple
+from typing import Dict, List, Optional, Sequence, Tuple, Union
 
 from caves_experiments.campaign import SIM_CONFIG, run_campaign
 from caves_experiments.campaign_rows import LABELS
@@ -76,14 +76,14 @@ def next_water(results: Dict[str, Dict], c: Dict[str, float]) -> Optional[float]
 
 
 def survival_by_water(scenario: Path, trials: int, jobs: int, out: Path, seed: int,
-                      camera_mode: str = "", waters=WATERS,
+                      camera_mode: str = "", waters: Sequence[str] = WATERS,
                       known: Optional[Dict[str, Dict]] = None) -> Dict[str, Dict]:
     """water -> the campaign's summary (campaign.summary), in order of c: the presets given and
     the waters bisected between them; ``known``: summaries already run."""
     sim = load_sim_config(str(SIM_CONFIG))
     results = dict(known or {})
 
-    def campaign(name: str, water) -> None:
+    def campaign(name: str, water: Union[str, Dict[str, float]]) -> None:
         print("water campaign: %s, %d pushes" % (name, trials), flush=True)
         _, results[name] = run_campaign(scenario, trials, jobs, out / name, seed,
                                         camera_mode=camera_mode, water=water)
@@ -97,6 +97,8 @@ def survival_by_water(scenario: Path, trials: int, jobs: int, out: Path, seed: i
         if middle is None:
             break
         name = refined_name(middle)
+        if name in results:   # a bracket narrower than the names' 0.01/m (c of a few 0.01/m)
+            break
         c[name] = attenuation(name, sim)
         base = max((w for w in waters if c[w] < c[name]), key=lambda w: c[w])
         campaign(name, between(sim.water(base), c[name]))
