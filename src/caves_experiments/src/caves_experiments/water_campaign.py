@@ -9,6 +9,7 @@ The presets are a factor of 2-4 apart in c, too coarse to say where a controller
 last water it holds and the first it breaks in are bisected (in log c) until they are at most
 REFINE_RATIO apart, each new water a campaign of the same pushes.
 """
+import dataclasses
 import math
 from pathlib import Path
 from typing import Dict, List, Optional, Sequence, Tuple, Union
@@ -46,11 +47,16 @@ def describe(water: str, sim: SimConfig) -> str:
 def between(clearer: Water, c: float) -> Dict[str, float]:
     """A water of beam attenuation c otherwise like `clearer`, its backscatter scaled with c
     (beta_B = c by default, caves_sim.water)."""
-    scale = c / clearer.beam_attenuation_per_m
-    return {"beam_attenuation_per_m": c, "scattering_albedo": clearer.scattering_albedo,
-            "backscatter_per_m": clearer.backscatter_per_m * scale,
-            "forward_fraction": clearer.forward_fraction, "halo_rad": clearer.halo_rad,
-            "patchiness": clearer.patchiness}
+    water = {k: v for k, v in dataclasses.asdict(clearer).items() if k != "name"}
+    water["backscatter_per_m"] *= c / clearer.beam_attenuation_per_m
+    water["beam_attenuation_per_m"] = c
+    return water
+
+
+def broken(summary: Dict, label: str) -> bool:
+    """The controller kept the formation in fewer than BREAKS_BELOW of the pushes."""
+    survival = summary[label]["survival"]
+    return survival is not None and survival < BREAKS_BELOW
 
 
 def bracket(results: Dict[str, Dict], c: Dict[str, float], label: str
@@ -59,8 +65,7 @@ def bracket(results: Dict[str, Dict], c: Dict[str, float], label: str
     breaks in none; (None, the clearest) if it breaks already there."""
     ordered = sorted(results, key=lambda w: c[w])
     for i, water in enumerate(ordered):
-        survival = results[water][label]["survival"]
-        if survival is not None and survival < BREAKS_BELOW:
+        if broken(results[water], label):
             return (ordered[i - 1] if i > 0 else None), water
     return None
 
@@ -109,8 +114,7 @@ def breaking_water(results: Dict[str, Dict]) -> Dict[str, Optional[str]]:
     """controller -> the first water (in the order given, clear to murky) where it breaks."""
     out: Dict[str, Optional[str]] = {}
     for label in LABELS:
-        out[label] = next((w for w, s in results.items() if s[label]["survival"] is not None
-                           and s[label]["survival"] < BREAKS_BELOW), None)
+        out[label] = next((w for w, s in results.items() if broken(s, label)), None)
     return out
 
 
