@@ -15,12 +15,12 @@ constexpr double kStepPx = 0.25;      // along the normal
 constexpr double kBaselinePx = 1.0;   // the gradient: grey at +1 px minus grey at -1 px
 constexpr int kMinPoints = 8;         // per edge
 // The farthest a corner may move: each round's reach is centred on the last round's edges, so
-// kRounds rounds follow an edge up to 1.5 cells, and a corner where two such edges meet at a
-// right angle moves about 2 cells. A limit of one cell refused fits that were bringing back a
-// corner libapriltag had put out into the white margin, and tracking by the code then kept that
-// corner in every later frame (at_fitted_edges keeps the code's place when the fit is refused).
+// three rounds (the default) follow an edge up to 1.5 cells, and a corner where two such edges
+// meet at a right angle moves about 2 cells (more rounds could follow it further: the limit
+// holds them). A limit of one cell refused fits that were bringing back a corner libapriltag had
+// put out into the white margin, and tracking by the code then kept that corner in every later
+// frame (at_fitted_edges keeps the code's place when the fit is refused).
 constexpr double kMaxMoveCells = 2.0;
-constexpr int kRounds = 3;            // fits, each centred on the last (see fit_edges)
 constexpr double kSettledPx = 0.05;   // no further round once no corner moves more than this
 constexpr double kMaxClearFraction = 0.3;  // of an edge left out at each corner, at most
 
@@ -129,7 +129,8 @@ bool fit_once(const cv::Mat& linear, int cells_across, std::array<double, 8>& co
 
 }  // namespace
 
-bool fit_edges(const cv::Mat& linear, int cells_across, std::array<double, 8>& corners) {
+bool fit_edges(const cv::Mat& linear, int cells_across, std::array<double, 8>& corners,
+               int max_rounds) {
   if (linear.type() != CV_32F || linear.cols < 2 || linear.rows < 2 || cells_across < 1) {
     return false;
   }
@@ -143,7 +144,7 @@ bool fit_edges(const cv::Mat& linear, int cells_across, std::array<double, 8>& c
   // of the gradient's profile and pulls the centroid towards its own middle): each round is
   // centred on the last one's edges.
   std::array<double, 8> fitted = corners;
-  for (int round = 0; round < kRounds; ++round) {
+  for (int round = 0; round < max_rounds; ++round) {
     const std::array<double, 8> last = fitted;
     if (!fit_once(linear, cells_across, fitted)) return false;
     double moved = 0.0, from_start = 0.0;

@@ -83,6 +83,17 @@ constexpr double kCodeMinSigmas = 2.0;
 // Content that is not the tag passes with about 0.55^36 ~ 5e-10 per place and order
 // (code_check.hpp), times the 25 places, 8 orders and ~160 candidates of a frame: ~2e-5 a frame.
 constexpr int kAcquireLooseHamming = 8;
+// Tracking by the edges (docs/vision.md, "Tracking by the edges"). The edge fit's rounds from the
+// predicted corners: each round's reach is centred on the last round's edges, so an offset start
+// settles over several (three rounds left the corners of U's view at c r 3 a median 1.9 px and
+// up to 7 px off, twelve 1.3 px and 3.0, as libapriltag's corners fitted again). The most a corner
+// may move against the others between two frames, in bit cells: half a cell, the tag turning
+// 5 degrees or growing 9 % in a frame. The code read at the fitted corners with no bit wrong and
+// 10 sigmas of contrast: below that a chain of fits from fits drifted (U's view in murky_pond at
+// 3-6 sigmas: 4-5 px off, then lost), where the passes find the corners afresh every frame.
+constexpr int kEdgeTrackRounds = 12;
+constexpr double kEdgeTrackShapeCells = 0.5;
+constexpr double kEdgeTrackMinSigmas = 10.0;
 
 // Below this many decimated pixels a search runs single-threaded (thread start-up costs more).
 constexpr double kThreadedMinPixels = 40000.0;
@@ -548,27 +559,68 @@ const CodeCheck& TagDetectorCore::code_check(int id) {
   return code_checks_.back().second;
 }
 
-bool TagDetectorCore::match_code(const GrayView& image, const Window& w) {
+std::array<double, 8> TagDetectorCore::predicted(const Window& w) const {
   const Detection& track = tracks_[w.track];
   const Point motion = w.track < static_cast<int>(motion_.size()) ? motion_[w.track] : Point{};
-  std::array<double, 8> predicted;
+  std::array<double, 8> corners;
   for (int k = 0; k < 4; ++k) {
-    predicted[2 * k] = track.corners[k].x + motion.x;
-    predicted[2 * k + 1] = track.corners[k].y + motion.y;
+    corners[2 * k] = track.corners[k].x + motion.x;
+    corners[2 * k + 1] = track.corners[k].y + motion.y;
   }
+  return corners;
+}
+
+const cv::Mat& TagDetectorCore::smoothed_window(const GrayView& image, const Window& w) {
+  const cv::Mat frame(image.height, image.width, CV_8U, const_cast<uint8_t*>(image.data),
+                      static_cast<size_t>(image.stride));
+  frame(cv::Rect(w.nx0, w.ny0, w.nx1 - w.nx0, w.ny1 - w.ny0)).convertTo(track_grey_, CV_32F);
+  cv::GaussianBlur(track_grey_, track_smoothed_, cv::Size(), window_stage(w).smoothing_px);
+  return track_smoothed_;
+}
+
+bool TagDetectorCore::track_by_edges(const GrayView& image, const Window& w) {
+  if (impl_->framed_cells <= 0 || w.pass == Pass::kMean) return false;
+  const std::array<double, 8> prediction = predicted(w);
+  std::array<double, 8> corners = prediction;
+  for (int k = 0; k < 4; ++k) corners[2 * k] -= w.nx0, corners[2 * k + 1] -= w.ny0;
+  if (!fit_edges(smoothed_window(image, w), impl_->framed_cells, corners, kEdgeTrackRounds)) {
+    return false;
+  }
+  for (int k = 0; k < 4; ++k) corners[2 * k] += w.nx0, corners[2 * k + 1] += w.ny0;
+  // The image of the tag moves almost rigidly from one frame to the next: each corner within
+  // kEdgeTrackShapeCells of the prediction once the square's mean shift is taken out.
+  double mx = 0.0, my = 0.0;
+  for (int k = 0; k < 4; ++k) {
+    mx += (corners[2 * k] - prediction[2 * k]) / 4.0;
+    my += (corners[2 * k + 1] - prediction[2 * k + 1]) / 4.0;
+  }
+  const double cell = tracks_[w.track].side_px / impl_->framed_cells;
+  for (int k = 0; k < 4; ++k) {
+    if (std::hypot(corners[2 * k] - prediction[2 * k] - mx,
+                   corners[2 * k + 1] - prediction[2 * k + 1] - my) > kEdgeTrackShapeCells * cell) {
+      return false;
+    }
+  }
+  const CodeMatch m = code_check(w.id).at(image.data, image.width, image.height, image.stride,
+                                          corners, params_.max_hamming, kCodeMinSigmas);
+  if (!m.found || m.hamming > 0 || m.sigmas < kEdgeTrackMinSigmas) return false;
+  const Detection d = from_code(w.id, m);
+  if (duplicate(d)) return false;
+  detections_.push_back(d);
+  passes_.push_back(w.pass);
+  stats_.edge_tracks++;
+  return true;
+}
+
+bool TagDetectorCore::match_code(const GrayView& image, const Window& w) {
   const CodeCheck& check = code_check(w.id);
-  CodeMatch m = check.find(image.data, image.width, image.height, image.stride, predicted,
+  CodeMatch m = check.find(image.data, image.width, image.height, image.stride, predicted(w),
                            params_.max_hamming, kCodeMinSigmas);
   if (!m.found) return false;
   // the edges on the window smoothed as its stage smooths it
   if (impl_->framed_cells > 0) {
-    const cv::Rect box(w.nx0, w.ny0, w.nx1 - w.nx0, w.ny1 - w.ny0);
-    const cv::Mat frame(image.height, image.width, CV_8U, const_cast<uint8_t*>(image.data),
-                        static_cast<size_t>(image.stride));
-    frame(box).convertTo(track_grey_, CV_32F);
-    cv::GaussianBlur(track_grey_, track_smoothed_, cv::Size(), window_stage(w).smoothing_px);
-    m = at_fitted_edges(check, image, track_smoothed_, box.x, box.y, impl_->framed_cells, m,
-                        params_.max_hamming);
+    m = at_fitted_edges(check, image, smoothed_window(image, w), w.nx0, w.ny0,
+                        impl_->framed_cells, m, params_.max_hamming);
   }
   const Detection d = from_code(w.id, m);
   if (duplicate(d)) return false;
@@ -717,7 +769,9 @@ const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
                    window_cost < 0.5 * full_cost;
   if (all_found) {
     for (const Window& w : windows_) {
-      if (search_window(image, w) == 0 && params_.code_tracking) match_code(image, w);
+      // followed by its edges first; the passes, then its code, where that is not verified
+      const bool followed = params_.code_tracking && track_by_edges(image, w);
+      if (!followed && search_window(image, w) == 0 && params_.code_tracking) match_code(image, w);
       stats_.roi_searches++;
       stats_.roi_area_px += static_cast<double>(w.x1 - w.x0) * (w.y1 - w.y0);
     }

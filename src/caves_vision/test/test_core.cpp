@@ -389,6 +389,44 @@ TEST(Tracking, WindowFollowsAMovingTagAndFallsBackOnAMiss) {
   EXPECT_LT(max_corner_error(ds[0], q), 0.5);
 }
 
+// Tracking by the edges: a clear tag moving and turning is followed by its edges in every frame
+// after the first, its corners within half a pixel; a turn of a fifth of a radian in one frame
+// (a corner 6 px against the others, half a cell is 4) and a tag whose code reads under 10
+// sigmas (5 grey levels under noise of 3) are found by the passes instead.
+TEST(Tracking, AClearTagIsFollowedByItsEdgesAndAFastTurnOrAFaintTagByThePasses) {
+  DetectorParams p;
+  p.id_whitelist = {2};
+  TagDetectorCore core(p);
+  std::mt19937 rng(5);
+  auto frame = [&](const Quad& q, double contrast, float noise) {
+    cv::Mat clean = caves_test::blank(255);
+    caves_test::draw_tag(clean, 2, q);
+    clean.convertTo(clean, CV_32F, contrast / 255.0, 128.0 - contrast / 2.0);
+    return filmed(clean, noise, rng);
+  };
+  for (int i = 0; i < 10; ++i) {
+    const Quad q = caves_test::square(200 + 6.0 * i, 220 + 2.5 * i, 64 + 0.5 * i, 0.03 * i);
+    const Detection* d = find_id(core.detect(caves_test::view(frame(q, 200.0, 1.0f))), 2);
+    ASSERT_NE(d, nullptr) << "frame " << i;
+    EXPECT_LT(max_corner_error(*d, q), 0.5) << "frame " << i;
+    EXPECT_EQ(core.stats().edge_tracks, i > 0 ? 1 : 0) << "frame " << i;
+  }
+  const Quad turned = caves_test::square(254, 242.5, 68.5, 0.27 + 0.2);
+  const Detection* d = find_id(core.detect(caves_test::view(frame(turned, 200.0, 1.0f))), 2);
+  ASSERT_NE(d, nullptr);
+  EXPECT_LT(max_corner_error(*d, turned), 0.5);
+  EXPECT_EQ(core.stats().edge_tracks, 0);
+  EXPECT_FALSE(core.stats().full_frame);
+  for (int i = 0; i < 5; ++i) {
+    const Quad q = caves_test::square(254 + 2.0 * i, 242.5, 68.5, 0.47);
+    const Detection* f = find_id(core.detect(caves_test::view(frame(q, 5.0, 3.0f))), 2);
+    ASSERT_NE(f, nullptr) << "faint frame " << i;
+    EXPECT_LT(max_corner_error(*f, q), 1.5) << "faint frame " << i;
+    EXPECT_EQ(core.stats().edge_tracks, 0) << "faint frame " << i;
+    EXPECT_FALSE(core.stats().full_frame) << "faint frame " << i;
+  }
+}
+
 // Two tags of one id, both tracked; one jumps out of its window and fades below the contrast
 // floor (25 grey levels; 15 left), the other stays: the other's id being found does not find
 // the first, which the full frame's low-contrast stage still looks for.

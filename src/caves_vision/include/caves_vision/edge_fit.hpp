@@ -11,8 +11,8 @@
 // of the squared gradient (grey 1 px outside minus 1 px inside; only where the outside is
 // brighter, as the white margin is than the black border) within half a bit cell of the edge,
 // a line through those points by least squares, and the corners where the lines cross; then
-// again from those corners (up to three rounds, until no corner moves 0.05 px), since a reach
-// not centred on the edge cuts one tail of the gradient's profile and pulls the centroid
+// again from those corners (up to three rounds by default, until no corner moves 0.05 px), since
+// a reach not centred on the edge cuts one tail of the gradient's profile and pulls the centroid
 // towards the reach's middle. Measured on the murky photographs: the stage's corners then lie
 // 0.3 % of the side inside the reference's, as in clear water.
 #pragma once
@@ -27,7 +27,8 @@ namespace caves_vision {
 // pixel-centre coordinates; linear: CV_32F; cells_across: bit cells across the black square
 // (8 for tag36h11), which a white margin a cell wide must frame. Returns false, leaving the
 // corners as they were, if an edge has too few points, the lines do not cross, or a corner would
-// move by more than two bit cells.
-bool fit_edges(const cv::Mat& linear, int cells_across, std::array<double, 8>& corners);
+// move by more than two bit cells. Up to max_rounds rounds, fewer once no corner moves 0.05 px.
+bool fit_edges(const cv::Mat& linear, int cells_across, std::array<double, 8>& corners,
+               int max_rounds = 3);
 
 }  // namespace caves_vision

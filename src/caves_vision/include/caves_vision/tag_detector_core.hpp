@@ -114,6 +114,7 @@ struct FrameStats {
   int low_contrast_searches = 0;  // regions searched again, normalised (the low-contrast stage)
   int averaged_frames = 0;        // frames in the mean searched (0: none)
   int code_matches = 0;           // tracked tags found by their code (code_check.hpp)
+  int edge_tracks = 0;            // tracked tags followed by their edges, the code read there
   int code_acquired = 0;          // tags found by their code on a dark square (dark_squares.hpp)
 };
 
@@ -182,6 +183,12 @@ class TagDetectorCore {
   int search_window(const GrayView& image, const Window& window);
   // The window's tag by its code at the predicted corners; whether it was found.
   bool match_code(const GrayView& image, const Window& window);
+  // The window's tag by its edges fitted from the predicted corners, its code read at exactly
+  // the fitted ones; whether it was found.
+  bool track_by_edges(const GrayView& image, const Window& window);
+  std::array<double, 8> predicted(const Window& window) const;  // last corners + last motion
+  // The window's low-contrast region (nx0..nx1) smoothed as its stage smooths it (CV_32F).
+  const cv::Mat& smoothed_window(const GrayView& image, const Window& window);
   const CodeCheck& code_check(int id);
   // Each whitelisted id not yet found, looked for by its code on the dark squares of `image`
   // (the frame, or the mean of frames), reported as found by `pass`.
