@@ -78,9 +78,11 @@ bool CodeCheck::sample(const uint8_t* data, int width, int height, int stride,
   // cell coordinates (cell i spans [i, i + 1)) -> pixel-centre coordinates
   const cv::Matx33d h(cv::getPerspectiveTransform(
       std::vector<cv::Point2f>{{lo, lo}, {hi, lo}, {hi, hi}, {lo, hi}}, image));
+  // the black square's cells only: judge() leaves the white margin out of the fit, so a tag whose
+  // margin the image's edge cuts off is read too
   means.assign(static_cast<size_t>(total_) * total_, 0.0);
-  for (int j = 0; j < total_; ++j) {
-    for (int i = 0; i < total_; ++i) {
+  for (int j = border_; j < total_ - border_; ++j) {
+    for (int i = border_; i < total_ - border_; ++i) {
       double sum = 0.0;
       for (int sj = 0; sj < kSamples; ++sj) {
         for (int si = 0; si < kSamples; ++si) {

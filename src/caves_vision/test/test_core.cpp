@@ -427,6 +427,23 @@ TEST(Tracking, AClearTagIsFollowedByItsEdgesAndAFastTurnOrAFaintTagByThePasses) 
   }
 }
 
+// A tag whose white margin the image's edge cuts off (a cell of 8 px, 4 left) is followed by its
+// edges too: the code check reads the black square's cells only.
+TEST(Tracking, ATagWhoseMarginTheImageCutsIsFollowedByItsEdges) {
+  DetectorParams p;
+  p.id_whitelist = {2};
+  TagDetectorCore core(p);
+  for (int i = 0; i < 4; ++i) {
+    cv::Mat image = caves_test::blank(170);
+    const Quad q = caves_test::square(300 + 2.0 * i, 480 - 36, 64);
+    caves_test::draw_tag(image, 2, q);
+    const Detection* d = find_id(core.detect(caves_test::view(image)), 2);
+    ASSERT_NE(d, nullptr) << "frame " << i;
+    EXPECT_LT(max_corner_error(*d, q), 0.5) << "frame " << i;
+    EXPECT_EQ(core.stats().edge_tracks, i > 0 ? 1 : 0) << "frame " << i;
+  }
+}
+
 // Two tags of one id, both tracked; one jumps out of its window and fades below the contrast
 // floor (25 grey levels; 15 left), the other stays: the other's id being found does not find
 // the first, which the full frame's low-contrast stage still looks for.

@@ -55,7 +55,7 @@ class CodeCheck {
     std::array<std::vector<double>, 8> means;
     std::array<std::array<double, 8>, 8> corners;
   };
-  // False if part of the tag is outside the image.
+  // False if part of the black square is outside the image.
   bool orders(const uint8_t* data, int width, int height, int stride,
               const std::array<double, 8>& corners, Orders& out) const;
   // The order that reads this check's code with the fewest bit errors (then the largest margin);
@@ -71,8 +71,9 @@ class CodeCheck {
                const std::array<double, 8>& corners, int max_hamming, double min_sigmas) const;
 
  private:
-  // The mean of each cell's kSamples^2 samples, row-major over the bitmap; false if part of the
-  // tag is outside the image.
+  // The mean of each cell's kSamples^2 samples over the black square (row-major over the bitmap;
+  // the white margin's cells, which judge() leaves out, 0); false if part of the black square is
+  // outside the image.
   bool sample(const uint8_t* data, int width, int height, int stride,
               const std::array<double, 8>& corners, std::vector<double>& means) const;
   CodeMatch judge(const std::vector<double>& means, const std::array<double, 8>& corners,
