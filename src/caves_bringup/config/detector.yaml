@@ -23,7 +23,8 @@ low_contrast_smoothing_px: 1.5   # full frames' Gaussian against noise (windows:
 low_contrast_scale_px: 24.0      # full frames' radius of the local black and white
 low_contrast_noise_sigmas: 4.0   # contrast under this many noise sigmas is not amplified
 low_contrast_frames: 8           # frames in the (box) mean while searching (1: none)
-code_tracking: true              # a tracked tag no window pass found: looked for by its code
+code_tracking: true              # a tracked tag: followed by its edges, its code read there; if
+                                 # that and the window passes miss it, looked for by its code
 code_acquisition: true           # a whitelisted tag no full-frame pass found: looked for by its
                                  # code on the dark squares of the frame and the mean of frames
 diagnostics_min_rate_hz: 20.0   # input and detection rate expected by diagnostics
