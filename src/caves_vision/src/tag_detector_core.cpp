@@ -594,7 +594,7 @@ bool TagDetectorCore::track_by_edges(const GrayView& image, const Window& w) {
     mx += (corners[2 * k] - prediction[2 * k]) / 4.0;
     my += (corners[2 * k + 1] - prediction[2 * k + 1]) / 4.0;
   }
-  const double cell = tracks_[w.track].side_px / impl_->framed_cells;
+  const double cell = w.side_px / impl_->framed_cells;
   for (int k = 0; k < 4; ++k) {
     if (std::hypot(corners[2 * k] - prediction[2 * k] - mx,
                    corners[2 * k + 1] - prediction[2 * k + 1] - my) > kEdgeTrackShapeCells * cell) {
