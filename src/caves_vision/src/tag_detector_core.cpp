@@ -89,11 +89,19 @@ constexpr int kAcquireLooseHamming = 8;
 // up to 7 px off, twelve 1.3 px and 3.0, as libapriltag's corners fitted again). The most a corner
 // may move against the others between two frames, in bit cells: half a cell, the tag turning
 // 5 degrees or growing 9 % in a frame. The code read at the fitted corners with no bit wrong and
-// 10 sigmas of contrast: below that a chain of fits from fits drifted (U's view in murky_pond at
-// 3-6 sigmas: 4-5 px off, then lost), where the passes find the corners afresh every frame.
+// 10 sigmas of contrast, for as many frames in a row as it holds. In fainter water the noise's
+// gradient weighs on the whole of each edge point's reach and pulls its centroid towards the
+// reach's middle, that is towards the predicted start, so a fit settles short of the edge and a
+// chain of fits from fits walks (U's view in murky_pond at 3-6 sigmas: 4-5 px off over about 15
+// frames, ~0.3 px a frame, then lost), where the passes find the corners afresh. So from 6 to 10
+// sigmas a tag is followed by its edges at most 3 frames in a row (a walk of under a pixel, the
+// passes' own median error there), then found by the passes; under 6 sigmas not at all (allowed
+// from 4 sigmas, the chains' corners were up to 6-7 px off; docs/vision.md).
 constexpr int kEdgeTrackRounds = 12;
 constexpr double kEdgeTrackShapeCells = 0.5;
 constexpr double kEdgeTrackMinSigmas = 10.0;
+constexpr double kEdgeChainMinSigmas = 6.0;
+constexpr int kEdgeChainFrames = 3;
 
 // Below this many decimated pixels a search runs single-threaded (thread start-up costs more).
 constexpr double kThreadedMinPixels = 40000.0;
@@ -603,9 +611,13 @@ bool TagDetectorCore::track_by_edges(const GrayView& image, const Window& w) {
   }
   const CodeMatch m = code_check(w.id).at(image.data, image.width, image.height, image.stride,
                                           corners, params_.max_hamming, kCodeMinSigmas);
-  if (!m.found || m.hamming > 0 || m.sigmas < kEdgeTrackMinSigmas) return false;
+  // at 6 to 10 sigmas only kEdgeChainFrames frames in a row, then the passes again
+  const double least = w.chain < kEdgeChainFrames ? kEdgeChainMinSigmas : kEdgeTrackMinSigmas;
+  if (!m.found || m.hamming > 0 || m.sigmas < least) return false;
   const Detection d = from_code(w.id, m);
   if (duplicate(d)) return false;
+  chains_.resize(detections_.size());  // the detections before it: none followed by its edges
+  chains_.push_back(m.sigmas < kEdgeTrackMinSigmas ? w.chain + 1 : 0);
   detections_.push_back(d);
   passes_.push_back(w.pass);
   stats_.edge_tracks++;
@@ -708,6 +720,7 @@ const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
   detections_.clear();
   mean_has_frame_ = false;
   passes_.clear();
+  chains_.clear();
   stats_ = FrameStats{};
   // Intrinsics calibrated at another size would give a pose at the wrong distance (half of it
   // for 640x480 intrinsics on 1280x720 images): no pose then, and the frame says why.
@@ -743,6 +756,7 @@ const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
       w.track = static_cast<int>(i);
       w.side_px = t.side_px;
       w.pass = i < track_passes_.size() ? track_passes_[i] : Pass::kPlain;
+      w.chain = i < track_chains_.size() ? track_chains_[i] : 0;
       w.x0 = std::max(0, static_cast<int>(std::floor(cx - half)));
       w.y0 = std::max(0, static_cast<int>(std::floor(cy - half)));
       w.x1 = std::min(image.width, static_cast<int>(std::ceil(cx + half)) + 1);
@@ -848,6 +862,8 @@ const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
   }
   tracks_ = detections_;
   track_passes_ = passes_;
+  chains_.resize(detections_.size());
+  track_chains_ = chains_;
   return detections_;
 }
 

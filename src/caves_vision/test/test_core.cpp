@@ -391,9 +391,11 @@ TEST(Tracking, WindowFollowsAMovingTagAndFallsBackOnAMiss) {
 
 // Tracking by the edges: a clear tag moving and turning is followed by its edges in every frame
 // after the first, its corners within half a pixel; a turn of a fifth of a radian in one frame
-// (a corner 6 px against the others, half a cell is 4) and a tag whose code reads under 10
-// sigmas (5 grey levels under noise of 3) are found by the passes instead.
-TEST(Tracking, AClearTagIsFollowedByItsEdgesAndAFastTurnOrAFaintTagByThePasses) {
+// (a corner 6 px against the others, half a cell is 4) is found by the passes instead. A tag whose
+// code reads at 6 to 10 sigmas (4.25 grey levels under noise of 3: 6.7-8.4) is followed by its
+// edges three frames in a row, then found by the passes afresh; one under 6 sigmas (2.25 grey
+// levels: 3.9-4.5) by the passes only.
+TEST(Tracking, AClearTagIsFollowedByItsEdgesAFaintOneThreeFramesInFourAFainterNot) {
   DetectorParams p;
   p.id_whitelist = {2};
   TagDetectorCore core(p);
@@ -417,13 +419,20 @@ TEST(Tracking, AClearTagIsFollowedByItsEdgesAndAFastTurnOrAFaintTagByThePasses) 
   EXPECT_LT(max_corner_error(*d, turned), 0.5);
   EXPECT_EQ(core.stats().edge_tracks, 0);
   EXPECT_FALSE(core.stats().full_frame);
-  for (int i = 0; i < 5; ++i) {
+  for (int i = 0; i < 8; ++i) {
     const Quad q = caves_test::square(254 + 2.0 * i, 242.5, 68.5, 0.47);
-    const Detection* f = find_id(core.detect(caves_test::view(frame(q, 5.0, 3.0f))), 2);
+    const Detection* f = find_id(core.detect(caves_test::view(frame(q, 4.25, 3.0f))), 2);
     ASSERT_NE(f, nullptr) << "faint frame " << i;
     EXPECT_LT(max_corner_error(*f, q), 1.5) << "faint frame " << i;
-    EXPECT_EQ(core.stats().edge_tracks, 0) << "faint frame " << i;
+    EXPECT_EQ(core.stats().edge_tracks, i % 4 == 3 ? 0 : 1) << "faint frame " << i;
     EXPECT_FALSE(core.stats().full_frame) << "faint frame " << i;
+  }
+  for (int i = 0; i < 4; ++i) {
+    const Quad q = caves_test::square(270 + 2.0 * i, 242.5, 68.5, 0.47);
+    const Detection* f = find_id(core.detect(caves_test::view(frame(q, 2.25, 3.0f))), 2);
+    ASSERT_NE(f, nullptr) << "fainter frame " << i;
+    EXPECT_LT(max_corner_error(*f, q), 2.0) << "fainter frame " << i;
+    EXPECT_EQ(core.stats().edge_tracks, 0) << "fainter frame " << i;
   }
 }
 

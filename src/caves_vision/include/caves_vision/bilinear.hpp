@@ -8,9 +8,10 @@ namespace caves_vision {
 
 // The grey at (x, y) in pixel-centre coordinates of a width x height image of T (uint8_t or
 // float) with `stride` elements from one row to the next, unchecked: the image at least 2 pixels
-// a side and (x, y) inside it.
+// a side and (x, y) inside it. Inlined: the edge fit's and code check's inner loops call it.
 template <typename T>
-double bilinear_inside(const T* data, int width, int height, size_t stride, double x, double y) {
+[[gnu::always_inline]] inline double bilinear_inside(const T* data, int width, int height,
+                                                    size_t stride, double x, double y) {
   const int x0 = std::min(static_cast<int>(x), width - 2);
   const int y0 = std::min(static_cast<int>(y), height - 2);
   const double fx = x - x0, fy = y - y0;

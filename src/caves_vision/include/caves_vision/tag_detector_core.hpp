@@ -177,6 +177,7 @@ class TagDetectorCore {
     int nx0, ny0, nx1, ny1;    // the smaller window of the low-contrast passes
     double decimate, side_px;  // side_px: the tracked tag's
     Pass pass;                 // how it was found last frame
+    int chain;                 // frames in a row it was followed by its edges under 10 sigmas
   };
   ContrastStage window_stage(const Window& window) const;
   bool found_in(const Window& window) const;  // a detection of its id lies inside it
@@ -196,6 +197,8 @@ class TagDetectorCore {
   std::vector<std::pair<int, CodeCheck>> code_checks_;  // by id, made on first use
   Pass pass_ = Pass::kPlain;             // of the search under way
   std::vector<Pass> passes_, track_passes_;  // of detections_ and tracks_
+  std::vector<int> chains_, track_chains_;   // Window::chain of detections_ and tracks_ (0:
+                                             // not followed by its edges, or at 10 sigmas)
   // The running mean of frames (add_to_mean: this frame into it, once; whether it holds two),
   // and a region of it searched through the low-contrast stage.
   bool add_to_mean(const GrayView& image);
