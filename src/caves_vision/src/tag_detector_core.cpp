@@ -450,7 +450,7 @@ int TagDetectorCore::search(const uint8_t* data, int w, int h, int stride, int x
       free_matrix(pose.t);
     }
     detections_.push_back(d);
-    passes_.push_back(pass_);
+    passes_.push_back({pass_});
   }
   apriltag_detections_destroy(found);
   return static_cast<int>(detections_.size() - before);
@@ -616,10 +616,8 @@ bool TagDetectorCore::track_by_edges(const GrayView& image, const Window& w) {
   if (!m.found || m.hamming > 0 || m.sigmas < least) return false;
   const Detection d = from_code(w.id, m);
   if (duplicate(d)) return false;
-  chains_.resize(detections_.size());  // the detections before it: none followed by its edges
-  chains_.push_back(m.sigmas < kEdgeTrackMinSigmas ? w.chain + 1 : 0);
   detections_.push_back(d);
-  passes_.push_back(w.pass);
+  passes_.push_back({w.pass, m.sigmas < kEdgeTrackMinSigmas ? w.chain + 1 : 0});
   stats_.edge_tracks++;
   return true;
 }
@@ -637,7 +635,7 @@ bool TagDetectorCore::match_code(const GrayView& image, const Window& w) {
   const Detection d = from_code(w.id, m);
   if (duplicate(d)) return false;
   detections_.push_back(d);
-  passes_.push_back(Pass::kCode);
+  passes_.push_back({Pass::kCode});
   stats_.code_matches++;
   return true;
 }
@@ -699,7 +697,7 @@ void TagDetectorCore::acquire_by_code(const GrayView& image, Pass pass) {
     for (const Detection& d : found) {
       if (duplicate(d)) continue;  // a tag of this id found by the passes
       detections_.push_back(d);
-      passes_.push_back(pass);
+      passes_.push_back({pass});
       stats_.code_acquired++;
     }
   }
@@ -720,7 +718,6 @@ const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
   detections_.clear();
   mean_has_frame_ = false;
   passes_.clear();
-  chains_.clear();
   stats_ = FrameStats{};
   // Intrinsics calibrated at another size would give a pose at the wrong distance (half of it
   // for 640x480 intrinsics on 1280x720 images): no pose then, and the frame says why.
@@ -755,8 +752,9 @@ const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
       w.id = t.id;
       w.track = static_cast<int>(i);
       w.side_px = t.side_px;
-      w.pass = i < track_passes_.size() ? track_passes_[i] : Pass::kPlain;
-      w.chain = i < track_chains_.size() ? track_chains_[i] : 0;
+      const Found found = i < track_passes_.size() ? track_passes_[i] : Found{Pass::kPlain};
+      w.pass = found.pass;
+      w.chain = found.chain;
       w.x0 = std::max(0, static_cast<int>(std::floor(cx - half)));
       w.y0 = std::max(0, static_cast<int>(std::floor(cy - half)));
       w.x1 = std::min(image.width, static_cast<int>(std::ceil(cx + half)) + 1);
@@ -851,7 +849,8 @@ const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
   // the frame enters it, while the tags hold still (within half a cell of their anchors: the
   // mean's premise) for fewer than low_contrast_frames frames in a row: a tag just found is
   // often found again only by the mean.
-  if (std::any_of(passes_.begin(), passes_.end(), [](Pass p) { return p != Pass::kMean; })) {
+  if (std::any_of(passes_.begin(), passes_.end(),
+                  [](const Found& f) { return f.pass != Pass::kMean; })) {
     if (average_frames_ > 0 && !moved && ++own_frames_ < params_.low_contrast_frames) {
       add_to_mean(image);
     } else {
@@ -862,8 +861,6 @@ const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
   }
   tracks_ = detections_;
   track_passes_ = passes_;
-  chains_.resize(detections_.size());
-  track_chains_ = chains_;
   return detections_;
 }
 

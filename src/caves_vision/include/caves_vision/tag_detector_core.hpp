@@ -196,9 +196,13 @@ class TagDetectorCore {
   void acquire_by_code(const GrayView& image, Pass pass);
   std::vector<std::pair<int, CodeCheck>> code_checks_;  // by id, made on first use
   Pass pass_ = Pass::kPlain;             // of the search under way
-  std::vector<Pass> passes_, track_passes_;  // of detections_ and tracks_
-  std::vector<int> chains_, track_chains_;   // Window::chain of detections_ and tracks_ (0:
-                                             // not followed by its edges, or at 10 sigmas)
+  // How each of detections_ and tracks_ was found: its pass, and Window::chain (0: not followed
+  // by its edges, or at 10 sigmas).
+  struct Found {
+    Pass pass;
+    int chain = 0;
+  };
+  std::vector<Found> passes_, track_passes_;
   // The running mean of frames (add_to_mean: this frame into it, once; whether it holds two),
   // and a region of it searched through the low-contrast stage.
   bool add_to_mean(const GrayView& image);
