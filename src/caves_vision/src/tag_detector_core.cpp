@@ -581,8 +581,18 @@ std::array<double, 8> TagDetectorCore::predicted(const Window& w) const {
 const cv::Mat& TagDetectorCore::smoothed_window(const GrayView& image, const Window& w) {
   const cv::Mat frame(image.height, image.width, CV_8U, const_cast<uint8_t*>(image.data),
                       static_cast<size_t>(image.stride));
-  frame(cv::Rect(w.nx0, w.ny0, w.nx1 - w.nx0, w.ny1 - w.ny0)).convertTo(track_grey_, CV_32F);
-  cv::GaussianBlur(track_grey_, track_smoothed_, cv::Size(), window_stage(w).smoothing_px);
+  // G_sigma straight from the 8-bit window into floats, its kernel cut at 3 sigma as OpenCV's
+  // GaussianBlur cuts it for 8-bit images (the tails beyond hold 0.27 % of the weight); the
+  // window's border mirrored (BORDER_ISOLATED: the pixels outside it are not read).
+  const double sigma = window_stage(w).smoothing_px;
+  if (sigma != track_sigma_) {
+    track_kernel_ = cv::getGaussianKernel(2 * static_cast<int>(std::ceil(3.0 * sigma)) + 1, sigma,
+                                          CV_32F);
+    track_sigma_ = sigma;
+  }
+  cv::sepFilter2D(frame(cv::Rect(w.nx0, w.ny0, w.nx1 - w.nx0, w.ny1 - w.ny0)), track_smoothed_,
+                  CV_32F, track_kernel_, track_kernel_, cv::Point(-1, -1), 0.0,
+                  cv::BORDER_REFLECT_101 | cv::BORDER_ISOLATED);
   return track_smoothed_;
 }
 

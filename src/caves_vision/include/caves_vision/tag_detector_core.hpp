@@ -218,7 +218,9 @@ class TagDetectorCore {
   FrameStats stats_;
   ContrastNormaliser normaliser_;
   cv::Mat acquire_grey_, acquire_smoothed_;  // the image acquired from as CV_32F, and smoothed
-  cv::Mat track_grey_, track_smoothed_;      // a window matched by its code, likewise
+  cv::Mat track_smoothed_;                   // a tracked window, smoothed (smoothed_window)
+  cv::Mat track_kernel_;                     // its 1-D Gaussian, for track_sigma_
+  double track_sigma_ = -1.0;
   cv::Mat mean_grey_;                        // the mean of frames in 8 bits
   std::vector<uint8_t> normalised_;
   Camera camera_;
