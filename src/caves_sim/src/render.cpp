@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -12,13 +13,10 @@
 
 namespace {
 
-constexpr int kHaloScale = 4;       // the halo is smooth: blurred at 1/4 resolution
 constexpr int kBlock = 8;           // JPEG block: a grey JPEG codes every block on its own
+constexpr double kHaloCells = 3.0;  // the halo is blurred on cells of at most a third of its sigma
 constexpr double kHaloMargin = 2.5; // crop margin in halo standard deviations (the rest < 1 %)
 constexpr int kSupersample = 2;     // the tag's coverage: 2x2 samples per pixel
-// The samples' offset from the pixel's centre, (1 - 1/kSupersample) / 2 px along each axis, with a
-// quarter more for the map's curvature over it (tag_layers' single-sample test).
-constexpr float kSampleReach = 1.25f * (1.0f - 1.0f / kSupersample) / 2.0f;
 
 cv::Mat wrap(const float* data, int width, int height) {
   return cv::Mat(height, width, CV_32F, const_cast<float*>(data));
@@ -43,24 +41,40 @@ void aligned(double lo, double hi, int size, int& a, int& b) {
   b = std::min(size, static_cast<int>(std::ceil(hi / kBlock)) * kBlock);
 }
 
+// The halo is smooth: it is blurred on s x s cells, s the largest of 8, 4, 2, 1 (whole JPEG
+// blocks) that leaves kHaloCells cells per sigma (a linear enlargement is then within 1.5 % of
+// the Gaussian's peak: h^2 / 8 of its curvature 1 / sigma^2).
+int halo_scale(const caves_formation& f) {
+  int s = kBlock;
+  while (s > 1 && f.halo_px / s < kHaloCells) s /= 2;
+  return s;
+}
+
+// G_halo on the cells: the shrinking (a box, variance s^2 / 12 px^2) and the linear enlargement
+// (a triangle, s^2 / 6) widen the blur by s^2 / 4 in all: the cells' sigma leaves that out.
+void blur_cells(const caves_formation& f, int s, cv::Mat small) {
+  const double sigma = std::sqrt(std::max(f.halo_px * f.halo_px - s * s / 4.0, 0.0)) / s;
+  if (sigma > 0.0) cv::GaussianBlur(small, small, cv::Size(), sigma, 0.0, cv::BORDER_REPLICATE);
+}
+
 // out (source's size, CV_32F) = G_halo * source.
 void halo(const caves_formation& f, const cv::Mat& source, cv::Mat out) {
   if (f.halo_px <= 0.0) {
     out.setTo(0.0f);
     return;
   }
-  cv::Mat small = scratch(kSmall, std::max(1, source.rows / kHaloScale),
-                          std::max(1, source.cols / kHaloScale));
+  const int s = halo_scale(f);
+  cv::Mat small = scratch(kSmall, std::max(1, source.rows / s), std::max(1, source.cols / s));
   cv::resize(source, small, small.size(), 0.0, 0.0, cv::INTER_AREA);
-  cv::GaussianBlur(small, small, cv::Size(), f.halo_px / kHaloScale, 0.0, cv::BORDER_REPLICATE);
+  blur_cells(f, s, small);
   cv::resize(small, out, source.size(), 0.0, 0.0, cv::INTER_LINEAR);
 }
 
-// The halo of the tag's difference from the background over `area` (whole halo blocks): G_halo *
+// The halo of the tag's difference from the background over `area` (whole halo cells): G_halo *
 // source, where source is given over `box` and zero elsewhere (area's coordinates; box of whole
-// blocks). Equal to halo() of the whole area where it is computed: only box's blocks are shrunk
-// (a block's mean depends on that block alone), and `out` (area's size) is enlarged over `need`
-// and wherever the halo reaches half a grey level (a block of the enlarged halo is a mix of its
+// cells). Equal to halo() of the whole area where it is computed: only box's cells are shrunk
+// (a cell's mean depends on that cell alone), and `out` (area's size) is enlarged over `need`
+// and wherever the halo reaches half a grey level (a cell of the enlarged halo is a mix of its
 // own and its neighbours' blurred values; elsewhere a finished pixel plus the halo rounds to
 // itself). Returns that second region.
 cv::Rect tag_halo(const caves_formation& f, cv::Size area, const cv::Mat& source, cv::Rect box,
@@ -69,12 +83,12 @@ cv::Rect tag_halo(const caves_formation& f, cv::Size area, const cv::Mat& source
     out(need).setTo(0.0f);
     return {};
   }
-  const int s = kHaloScale;
+  const int s = halo_scale(f);
   cv::Mat small = scratch(kSmall, area.height / s, area.width / s);
   small.setTo(0.0f);
   const cv::Rect shrunk(box.x / s, box.y / s, box.width / s, box.height / s);
   cv::resize(source, small(shrunk), shrunk.size(), 0.0, 0.0, cv::INTER_AREA);
-  cv::GaussianBlur(small, small, cv::Size(), f.halo_px / s, 0.0, cv::BORDER_REPLICATE);
+  blur_cells(f, s, small);
   int lo_x = small.cols, lo_y = small.rows, hi_x = -1, hi_y = -1;
   for (int y = 0; y < small.rows; ++y) {
     const float* v = small.ptr<float>(y);
@@ -84,18 +98,18 @@ cv::Rect tag_halo(const caves_formation& f, cv::Size area, const cv::Mat& source
       lo_y = std::min(lo_y, y), hi_y = std::max(hi_y, y);
     }
   }
-  // Regions of blocks and one block more around them (within the area), so that each of their
+  // Regions of cells and one cell more around them (within the area), so that each of their
   // pixels mixes the same neighbours as in the whole area's enlargement.
-  const cv::Rect blocks(0, 0, small.cols, small.rows);
-  auto grown = [&blocks](const cv::Rect& r) {
-    return cv::Rect(r.x - 1, r.y - 1, r.width + 2, r.height + 2) & blocks;
+  const cv::Rect cells(0, 0, small.cols, small.rows);
+  auto grown = [&cells](const cv::Rect& r) {
+    return cv::Rect(r.x - 1, r.y - 1, r.width + 2, r.height + 2) & cells;
   };
   auto pixels = [s](const cv::Rect& r) {
     return cv::Rect(r.x * s, r.y * s, r.width * s, r.height * s);
   };
   const cv::Rect ring = hi_x >= 0
       ? pixels(grown(cv::Rect(lo_x, lo_y, hi_x - lo_x + 1, hi_y - lo_y + 1))) : cv::Rect();
-  // Enlarged over the blocks of both regions.
+  // Enlarged over the cells of both regions.
   const cv::Rect wanted = ring.area() > 0 ? (need | ring) : need;
   const cv::Rect from = grown(cv::Rect(wanted.x / s, wanted.y / s,
                                        (wanted.x + wanted.width + s - 1) / s - wanted.x / s,
@@ -113,16 +127,15 @@ void finish(const caves_formation& f, cv::Mat image, const cv::Mat& noise, cv::M
   const float gain = static_cast<float>(f.shot_noise_gain);
   thread_local cv::Mat grey;
   grey.create(image.size(), CV_8U);
-  const int cols = image.cols;   // a local: the stores through uint8_t* could alias a member
+  // shot and read noise in place (a float loop the compiler vectorises), then rounded and
+  // saturated to 8 bits by OpenCV's (vectorised) conversion
+  const int cols = image.cols;
   for (int y = 0; y < image.rows; ++y) {
-    const float* v = image.ptr<float>(y);
+    float* v = image.ptr<float>(y);
     const float* n = noise.ptr<float>(y);
-    uint8_t* o = grey.ptr<uint8_t>(y);
-    for (int x = 0; x < cols; ++x) {
-      const float sigma = std::sqrt(read2 + gain * std::max(v[x], 0.0f));
-      o[x] = static_cast<uint8_t>(std::clamp(v[x] + sigma * n[x] + 0.5f, 0.0f, 255.0f));
-    }
+    for (int x = 0; x < cols; ++x) v[x] += std::sqrt(read2 + gain * std::max(v[x], 0.0f)) * n[x];
   }
+  image.convertTo(grey, CV_8U);
   thread_local std::vector<uint8_t> data;
   if (f.jpeg_quality > 0 &&
       cv::imencode(".jpg", grey, data, {cv::IMWRITE_JPEG_QUALITY, f.jpeg_quality})) {
@@ -149,6 +162,50 @@ void motion_blur(cv::Mat& image, const double d[2]) {
   cv::filter2D(image, image, -1, kernel, cv::Point(-1, -1), 0.0, cv::BORDER_REPLICATE);
 }
 
+// The codes of one row of samples (py; sample m at px = (m + 0.5) / kSupersample - 0.5, m in
+// [m0, m1)): 0 off the bitmap, 1 on a black cell, 3 on a white one. Where w > 0 along the row the
+// map u = (h00 px + A) / (h20 px + W) is monotone (a ratio of affine functions), and so is t: the
+// cell changes only where u or t crosses a whole number, so the row is cut there and each piece
+// takes the cell of its middle sample.
+void sample_row(const cv::Matx33d& h, const uint8_t* bitmap, int size, double py, int m0, int m1,
+                std::vector<int>& cuts, uint8_t* code) {
+  const double a = h(0, 1) * py + h(0, 2), b = h(1, 1) * py + h(1, 2), w0 = h(2, 1) * py + h(2, 2);
+  auto px = [](int m) { return (m + 0.5) / kSupersample - 0.5; };
+  auto code_at = [&](int m) -> uint8_t {
+    const double x = px(m), w = h(2, 0) * x + w0;
+    if (!(w > 0.0)) return 0;  // behind the tag's plane
+    const double u = (h(0, 0) * x + a) / w, t = (h(1, 0) * x + b) / w;
+    if (!(u >= 0.0 && u < size && t >= 0.0 && t < size)) return 0;
+    return bitmap[static_cast<int>(t) * size + static_cast<int>(u)] != 0 ? 3 : 1;
+  };
+  const double wa = h(2, 0) * px(m0) + w0, wb = h(2, 0) * px(m1 - 1) + w0;
+  if (!(wa > 0.0 && wb > 0.0)) {  // the row crosses the plane's horizon: sample by sample
+    for (int m = m0; m < m1; ++m) code[m - m0] = code_at(m);
+    return;
+  }
+  cuts.clear();
+  for (const auto& [d, e] : {std::pair{h(0, 0), a}, std::pair{h(1, 0), b}}) {
+    const double va = (d * px(m0) + e) / wa, vb = (d * px(m1 - 1) + e) / wb;
+    const int k0 = std::max(0, static_cast<int>(std::floor(std::min(va, vb))) + 1);
+    const int k1 = std::min(size, static_cast<int>(std::floor(std::max(va, vb))));
+    for (int k = k0; k <= k1; ++k) {
+      const double den = d - k * h(2, 0);
+      if (den == 0.0) continue;
+      // the first sample at or past the crossing (d x + e = k (h20 x + w0))
+      const int m = static_cast<int>(std::ceil(((k * w0 - e) / den + 0.5) * kSupersample - 0.5));
+      if (m > m0 && m < m1) cuts.push_back(m);
+    }
+  }
+  std::sort(cuts.begin(), cuts.end());
+  cuts.push_back(m1);
+  int from = m0;
+  for (const int to : cuts) {
+    if (to <= from) continue;
+    std::fill(code + (from - m0), code + (to - m0), code_at((from + to - 1) / 2));
+    from = to;
+  }
+}
+
 // Over the box at (x0, y0) of value's size: the tag's reflectance (0 black, 1 white)
 // premultiplied by its coverage, and the coverage, from kSupersample^2 samples per pixel mapped
 // into the bitmap.
@@ -171,15 +228,12 @@ void tag_layers(const uint8_t* bitmap, int size, int border, const double corner
                            outline, h.inv());
   const float step = 1.0f / kSupersample, first = step / 2.0f - 0.5f;
   const float share = 1.0f / (kSupersample * kSupersample);
-  const float h00 = static_cast<float>(h(0, 0)), h01 = static_cast<float>(h(0, 1));
-  const float h02 = static_cast<float>(h(0, 2)), h10 = static_cast<float>(h(1, 0));
-  const float h11 = static_cast<float>(h(1, 1)), h12 = static_cast<float>(h(1, 2));
-  const float h20 = static_cast<float>(h(2, 0)), h21 = static_cast<float>(h(2, 1));
-  const float h22 = static_cast<float>(h(2, 2));
   value.setTo(0.0f);
   cover.setTo(0.0f);
+  thread_local std::vector<uint8_t> codes;
+  thread_local std::vector<int> cuts;
+  codes.resize(static_cast<size_t>(kSupersample) * kSupersample * value.cols);
   for (int y = 0; y < value.rows; ++y) {
-    float u0[kSupersample], t0[kSupersample], w0[kSupersample];
     float left = 1e30f, right = -1e30f;
     for (int j = 0; j < kSupersample; ++j) {
       const float py = y + first + j * step;
@@ -190,48 +244,23 @@ void tag_layers(const uint8_t* bitmap, int size, int border, const double corner
         const float x = p.x + (py - p.y) * (q.x - p.x) / (q.y - p.y);
         left = std::min(left, x), right = std::max(right, x);
       }
-      u0[j] = h01 * py + h02, t0[j] = h11 * py + h12, w0[j] = h21 * py + h22;
+    }
+    const int from = std::max(0, static_cast<int>(std::floor(left)) - 1);
+    const int to = std::min(value.cols, static_cast<int>(std::ceil(right)) + 2);
+    if (to <= from) continue;
+    const int samples = (to - from) * kSupersample;   // per row of samples
+    for (int j = 0; j < kSupersample; ++j) {
+      sample_row(h, bitmap, size, y + first + j * step, from * kSupersample, to * kSupersample,
+                 cuts, codes.data() + static_cast<size_t>(j) * samples);
     }
     float* v = value.ptr<float>(y);
     float* c = cover.ptr<float>(y);
-    const int from = std::max(0, static_cast<int>(std::floor(left)) - 1);
-    const int to = std::min(value.cols, static_cast<int>(std::ceil(right)) + 2);
-    const float yc = static_cast<float>(y);
-    const float uc0 = h01 * yc + h02, tc0 = h11 * yc + h12, wc0 = h21 * yc + h22;
     for (int x = from; x < to; ++x) {
-      // The pixel's centre and how far (in bitmap cells) its samples can lie from it: the
-      // map's derivatives times the samples' offset, with a quarter to spare. If that reach
-      // stays inside one cell of the bitmap, every sample reads that cell: one sample serves.
-      const float xc = static_cast<float>(x);
-      const float wc = h20 * xc + wc0;
-      if (wc > 0.0f) {
-        const float inv = 1.0f / wc;
-        const float u = (h00 * xc + uc0) * inv, t = (h10 * xc + tc0) * inv;
-        const float reach = kSampleReach * inv;
-        const float reach_u = reach * (std::abs(h00 - u * h20) + std::abs(h01 - u * h21));
-        const float reach_t = reach * (std::abs(h10 - t * h20) + std::abs(h11 - t * h21));
-        const float ul = u - reach_u, uh = u + reach_u, tl = t - reach_t, th = t + reach_t;
-        // (all four are >= 0 there, so truncation is their floor)
-        if (ul >= 0.0f && uh < extent && tl >= 0.0f && th < extent &&
-            static_cast<int>(ul) == static_cast<int>(uh) &&
-            static_cast<int>(tl) == static_cast<int>(th)) {
-          c[x] = 1.0f;
-          v[x] = bitmap[static_cast<int>(t) * size + static_cast<int>(u)] != 0 ? 1.0f : 0.0f;
-          continue;
-        }
-      }
       int inside = 0, white = 0;
       for (int j = 0; j < kSupersample; ++j) {
-        for (int i = 0; i < kSupersample; ++i) {
-          const float px = x + first + i * step;
-          const float w = h20 * px + w0[j];
-          if (!(w > 0.0f)) continue;  // behind the tag's plane
-          const float inv = 1.0f / w;
-          const float u = (h00 * px + u0[j]) * inv, t = (h10 * px + t0[j]) * inv;
-          if (!(u >= 0.0f && u < extent && t >= 0.0f && t < extent)) continue;
-          ++inside;
-          white += bitmap[static_cast<int>(t) * size + static_cast<int>(u)] != 0;
-        }
+        const uint8_t* row = codes.data() + static_cast<size_t>(j) * samples +
+                             (x - from) * kSupersample;
+        for (int i = 0; i < kSupersample; ++i) inside += row[i] & 1, white += row[i] >> 1;
       }
       c[x] = inside * share;
       v[x] = white * share;
@@ -308,8 +337,8 @@ void caves_render_tag(const caves_formation* f, const caves_background* bg,
   aligned(std::min<double>(x0, tx0 - far), std::max<double>(x1, tx1 + far), width, hx0, hx1);
   aligned(std::min<double>(y0, ty0 - far), std::max<double>(y1, ty1 + far), height, hy0, hy1);
   const cv::Rect around(hx0, hy0, hx1 - hx0, hy1 - hy0);
-  // the difference is formed over the tag's box widened to whole halo blocks of `around`
-  const int s = kHaloScale;
+  // the difference is formed over the tag's box widened to whole halo cells of `around`
+  const int s = halo_scale(*f);
   const int bx0 = (tx0 - hx0) / s * s, by0 = (ty0 - hy0) / s * s;
   const cv::Rect box(bx0, by0, (tx1 - hx0 + s - 1) / s * s - bx0,
                      (ty1 - hy0 + s - 1) / s * s - by0);

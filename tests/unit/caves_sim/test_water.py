@@ -2,12 +2,13 @@
 import dataclasses
 import math
 
+import cv2
 import numpy as np
 import pytest
 
 from caves_common.validation import ConfigError
 from caves_sim.cameras import Camera
-from caves_sim.render import Formation, Renderer, background_range, patch_field
+from caves_sim.render import Formation, Renderer, background_range, patch_field, smooth_unit_field
 from caves_sim.water import parse_water
 
 U = (0.1, 0.0, -1.0, 0.0, 0.0, 0.0)
@@ -71,6 +72,19 @@ def test_forward_scatter_blur_grows_with_range(camera_params):
     for r, measured in zip((0.2, 0.6, 1.0, 1.5), halo):
         share = w.halo_weight(r) / (w.halo_weight(r) + w.transmission(r))
         assert measured == pytest.approx(share * beyond, rel=0.05)
+
+
+@pytest.mark.parametrize("sigma", [64.0, 100.0, 128.0])
+def test_a_smooth_field_is_the_full_resolution_blur_of_its_noise(sigma):
+    # blurred at a reduced resolution when it is this smooth: the same field nonetheless
+    h, w = 480, 640
+    field = smooth_unit_field(np.random.default_rng(3), h, w, sigma)
+    noise = np.random.default_rng(3).normal(0.0, 1.0, (h, w)).astype(np.float32)
+    full = cv2.GaussianBlur(noise, (0, 0), sigma, borderType=cv2.BORDER_REFLECT)
+    full = (full - full.mean()) / full.std()
+    assert field.shape == (h, w) and field.dtype == np.float32
+    assert np.corrcoef(field.ravel(), full.ravel())[0, 1] > 0.999
+    assert float(np.abs(field - full).max()) < 0.1
 
 
 def test_the_patchy_medium_varies_c_by_its_patchiness():

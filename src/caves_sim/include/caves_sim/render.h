@@ -27,7 +27,7 @@ typedef struct {
 void caves_render_weights(const caves_formation* f, const float* c, int n, double range_m,
                           float* transmission, float* halo, float* veil);
 
-// G_halo * source (width x height), at a quarter of the resolution (the halo is smooth).
+// G_halo * source (width x height), blurred on cells of up to 8 x 8 px (the halo is smooth).
 void caves_render_halo(const caves_formation* f, const float* source, int width, int height,
                        float* out);
 
