@@ -11,7 +11,7 @@ namespace caves_vision {
 namespace {
 
 constexpr double kReachCells = 0.5;   // the centroid is taken within this of the found edge
-constexpr double kStepPx = 0.25;      // along the normal
+constexpr double kStepPx = 0.5;       // along the normal
 constexpr double kBaselinePx = 1.0;   // the gradient: grey at +1 px minus grey at -1 px
 constexpr int kMinPoints = 8;         // per edge
 // The farthest a corner may move: each round's reach is centred on the last round's edges, so
