@@ -36,7 +36,7 @@ NOISE_BANK = 8
 JPEG_BLOCK = 8                # the crop is cut along MJPEG's 8x8 blocks: the frame is whole blocks
 BACKGROUND_TOLERANCE = 0.02   # relative change of the background's range
 PATCH_SCALE = 0.2             # the patchy medium's blobs: this fraction of the image width
-FIELD_SHRINK_SIGMAS = 32.0    # a smooth field is blurred at a resolution that keeps sigma >= 32 px
+FIELD_SHRINK_SIGMAS = 32.0    # a smooth field is blurred on cells that keep sigma >= 32 cells
 GLARE_GREY = 245.0            # a dropped frame: glare, 2 % of the contrast left
 MIN_RANGE_M, MAX_RANGE_M = 0.05, 20.0
 
@@ -90,7 +90,7 @@ def smooth_unit_field(rng: np.random.Generator, h: int, w: int, sigma: float) ->
     is blurred at 1/s of the resolution, s the largest power of two <= sigma / FIELD_SHRINK_SIGMAS:
     the noise is averaged over s x s cells (a box of variance s^2 / 12 px^2), blurred by the rest,
     sqrt(sigma^2 - s^2 / 12) / s cells, and enlarged; the full-resolution blur of the same noise
-    within 0.1 % (correlation) at a 20th of its cost (sigma 128 px: 1025 taps per pixel). The
+    within 2e-4 in correlation at a 15th of its cost (sigma 128 px: 1025 taps per pixel). The
     border mirrors the edge pixel too (BORDER_REFLECT): its period, twice the side, is the same at
     both resolutions, so a kernel wider than the image folds back alike."""
     noise = rng.normal(0.0, 1.0, (h, w)).astype(np.float32)
