@@ -27,5 +27,7 @@ code_tracking: true              # a tracked tag: followed by its edges, its cod
                                  # that and the window passes miss it, looked for by its code
 code_acquisition: true           # a whitelisted tag no full-frame pass found: looked for by its
                                  # code on the dark squares of the frame and the mean of frames
+low_contrast_spread: true        # missing from low_contrast_frames frames in a row searched with
+                                 # all four full-frame searches above: one of them a frame, in turn
 diagnostics_min_rate_hz: 20.0   # input and detection rate expected by diagnostics
 diagnostics_max_rate_hz: 60.0

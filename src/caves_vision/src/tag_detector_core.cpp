@@ -2,6 +2,7 @@
 #include "caves_vision/tag_detector_core.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdlib>
 #include <numeric>
@@ -290,6 +291,7 @@ std::string set_param(DetectorParams& p, const std::string& key, const std::stri
   if (key == "low_contrast_frames") return whole(p.low_contrast_frames);
   if (key == "code_tracking") return boolean(p.code_tracking);
   if (key == "code_acquisition") return boolean(p.code_acquisition);
+  if (key == "low_contrast_spread") return boolean(p.low_contrast_spread);
   return key + ": unknown detector parameter";
 }
 
@@ -497,16 +499,21 @@ bool TagDetectorCore::add_to_mean(const GrayView& image) {
   return average_frames_ >= 2;
 }
 
+int TagDetectorCore::mean_region(int x0, int y0, int w, int h) {
+  const int n = std::min(average_frames_, params_.low_contrast_frames);
+  mean_sum_(cv::Rect(x0, y0, w, h)).convertTo(average_, CV_32F, 1.0 / n);
+  return n;
+}
+
 int TagDetectorCore::search_mean(int x0, int y0, int w, int h, double decimate,
                                  const ContrastStage& stage) {
   // With the stage's own curve (k = 3): k = 15 here lost recall on the murky photographs and
   // changed nothing in U's backlit view (docs/vision.md).
   if (w / decimate < kMinDecimatedSidePx || h / decimate < kMinDecimatedSidePx) return 0;
-  const int n = std::min(average_frames_, params_.low_contrast_frames);
+  const int n = mean_region(x0, y0, w, h);
   double noise = 0.0;
   for (int k = 0; k < n; ++k) noise += mean_noise_[static_cast<size_t>(k)] / n;
   pass_ = Pass::kMean;
-  mean_sum_(cv::Rect(x0, y0, w, h)).convertTo(average_, CV_32F, 1.0 / n);
   normaliser_.run(average_, noise / std::sqrt(static_cast<double>(n)), stage, normalised_);
   stats_.low_contrast_searches++;
   stats_.averaged_frames = n;
@@ -713,6 +720,54 @@ void TagDetectorCore::acquire_by_code(const GrayView& image, Pass pass) {
   }
 }
 
+void TagDetectorCore::search_whole(const GrayView& image) {
+  ContrastStage stage;
+  stage.smoothing_px = params_.low_contrast_smoothing_px;
+  stage.scale_px = params_.low_contrast_scale_px;
+  stage.noise_sigmas = params_.low_contrast_noise_sigmas;
+  // The stages: the frame normalised, the mean of frames normalised, acquisition by the code in
+  // the frame and in the mean. Every frame all of them; once the tags have been missing from
+  // low_contrast_frames frames in a row searched with all of them (the mean then spans frames
+  // that were all searched whole), with low_contrast_spread one a frame, in turn: each image is
+  // then searched by each stage at most 3 frames late (docs/vision.md, "Lost: the stages in
+  // turn").
+  const bool means = params_.low_contrast_frames > 1;
+  const bool acquire = params_.code_acquisition && !params_.id_whitelist.empty();
+  const std::array<bool, kWholeStages> used{true, means, acquire, acquire && means};
+  int turn = -1;  // all
+  if (params_.low_contrast_spread && lost_frames_ >= params_.low_contrast_frames) {
+    std::array<int, kWholeStages> order{};
+    int n = 0;
+    for (int k = 0; k < kWholeStages; ++k) {
+      if (used[k]) order[n++] = k;
+    }
+    turn = order[lost_frames_ % n];
+  }
+  auto runs = [&](int s) {
+    const bool run = used[s] && (turn < 0 || turn == s);
+    stats_.whole_stages += run;
+    return run;
+  };
+  if (runs(0)) {
+    pass_ = Pass::kContrast;
+    search_normalised(image, 0, 0, image.width, image.height, params_.decimate, stage);
+  }
+  // the mean only of frames in which nothing was found: one that shows a tag would hold it in the
+  // mean for low_contrast_frames frames after it has gone
+  const bool mean = detections_.empty() && means && add_to_mean(image);
+  if (mean && runs(1)) search_mean(0, 0, image.width, image.height, params_.decimate, stage);
+  if (every_wanted_tag_found()) return;
+  if (runs(2)) acquire_by_code(image, Pass::kCode);
+  if (mean && !every_wanted_tag_found() && runs(3)) {
+    // the mean (average_, the whole frame; searched above or not), in 8 bits: its rounding adds
+    // noise of 0.29 grey levels, against ~3.4 / sqrt(frames) of the mean's own
+    if (turn == 3) mean_region(0, 0, image.width, image.height);
+    average_.convertTo(mean_grey_, CV_8U);
+    acquire_by_code({mean_grey_.data, mean_grey_.cols, mean_grey_.rows,
+                     static_cast<int>(mean_grey_.step)}, Pass::kMean);
+  }
+}
+
 ContrastStage TagDetectorCore::window_stage(const Window& w) const {
   // Smooth over a quarter of a bit cell (the bits stay readable); black and white within two
   // cells (a cell and its neighbours).
@@ -805,30 +860,12 @@ const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
     stats_.full_frame = true;
     pass_ = Pass::kPlain;
     search(image.data, image.width, image.height, image.stride, 0, 0, params_.decimate);
-    if (params_.low_contrast && !every_wanted_tag_found()) {
-      ContrastStage stage;
-      stage.smoothing_px = params_.low_contrast_smoothing_px;
-      stage.scale_px = params_.low_contrast_scale_px;
-      stage.noise_sigmas = params_.low_contrast_noise_sigmas;
-      pass_ = Pass::kContrast;
-      search_normalised(image, 0, 0, image.width, image.height, params_.decimate, stage);
-      // the mean only of frames in which nothing was found: one that shows a tag would hold it
-      // in the mean for low_contrast_frames frames after it has gone
-      const bool mean = detections_.empty() && params_.low_contrast_frames > 1 &&
-                        add_to_mean(image);
-      if (mean) search_mean(0, 0, image.width, image.height, params_.decimate, stage);
-      if (params_.code_acquisition && !params_.id_whitelist.empty() && !every_wanted_tag_found()) {
-        acquire_by_code(image, Pass::kCode);
-        if (mean && !every_wanted_tag_found()) {
-          // the mean searched above (average_, the whole frame), in 8 bits: its rounding adds
-          // noise of 0.29 grey levels, against ~3.4 / sqrt(frames) of the mean's own
-          average_.convertTo(mean_grey_, CV_8U);
-          acquire_by_code({mean_grey_.data, mean_grey_.cols, mean_grey_.rows,
-                           static_cast<int>(mean_grey_.step)}, Pass::kMean);
-        }
-      }
-    }
+    if (params_.low_contrast && !every_wanted_tag_found()) search_whole(image);
   }
+  // a frame searched whole that still lacks a wanted tag (without a whitelist: any tag)
+  const bool lost = stats_.full_frame && (params_.id_whitelist.empty() ? detections_.empty()
+                                                                      : !every_wanted_tag_found());
+  lost_frames_ = lost ? lost_frames_ + 1 : 0;
   // Motion of each tag from the last frame to this one (its nearest track of the same id), for
   // the next prediction. The vectors keep their capacity: no allocation once warmed up.
   motion_.clear();

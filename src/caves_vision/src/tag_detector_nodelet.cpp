@@ -110,6 +110,7 @@ DetectorParams read_params(ros::NodeHandle& pnh) {
   p.low_contrast_frames = param(pnh, "low_contrast_frames", p.low_contrast_frames);
   p.code_tracking = param(pnh, "code_tracking", p.code_tracking);
   p.code_acquisition = param(pnh, "code_acquisition", p.code_acquisition);
+  p.low_contrast_spread = param(pnh, "low_contrast_spread", p.low_contrast_spread);
   return p;
 }
 

@@ -287,6 +287,90 @@ TEST(CodeAcquisition, OnePlaceSampledOnceServesEveryWhitelistedId) {
   }
 }
 
+// Tag-free frames searched whole: for the first low_contrast_frames all four of the
+// low-contrast stage's full-frame searches run (the first frame's mean holds one frame: two),
+// then one a frame, in turn: the frame normalised, the mean normalised and the two acquisitions
+// once in every four frames. Without the mean, the frame's two alternate; without
+// low_contrast_spread all run every frame.
+TEST(Lost, AfterAMeansSpanTheFullFrameSearchesRunOneAFrameInTurn) {
+  struct Case {
+    int frames;
+    bool spread;
+    int cycle;  // stages run in turn (0: all, every frame)
+  };
+  for (const Case c : {Case{8, true, 4}, Case{1, true, 2}, Case{8, false, 0}, Case{5, true, 4}}) {
+    DetectorParams p = whitelisted(0, true);
+    p.low_contrast_frames = c.frames;
+    p.low_contrast_spread = c.spread;
+    TagDetectorCore core(p);
+    std::vector<std::pair<int, bool>> turns;  // (normalised searches, of the mean) a frame
+    for (int frame = 0; frame < c.frames + 4 * 4; ++frame) {
+      cv::Mat image = caves_test::blank(130);
+      caves_test::add_noise(image, 3.0, 100 + frame);
+      ASSERT_TRUE(core.detect(caves_test::view(image)).empty());
+      const auto& st = core.stats();
+      ASSERT_TRUE(st.full_frame);
+      const int all = c.frames > 1 ? (frame == 0 ? 2 : 4) : 2;
+      if (frame < c.frames || c.cycle == 0) {
+        EXPECT_EQ(st.whole_stages, all) << "frame " << frame << " of " << c.frames;
+        continue;
+      }
+      EXPECT_EQ(st.whole_stages, 1) << "frame " << frame << " of " << c.frames;
+      turns.emplace_back(st.low_contrast_searches, st.averaged_frames > 0);
+    }
+    if (c.cycle == 0) continue;
+    ASSERT_EQ(turns.size(), 16u);
+    for (size_t k = c.cycle; k < turns.size(); ++k) {
+      EXPECT_EQ(turns[k], turns[k - c.cycle]) << "turn " << k << ", cycle " << c.cycle;
+    }
+    const auto count = [&](std::pair<int, bool> t) {
+      return std::count(turns.begin(), turns.begin() + c.cycle, t);
+    };
+    EXPECT_EQ(count({1, false}), 1);                   // the frame normalised
+    EXPECT_EQ(count({1, true}), c.cycle == 4 ? 1 : 0);  // the mean normalised
+    EXPECT_EQ(count({0, false}), c.cycle / 2);          // the acquisitions
+  }
+}
+
+// The faint tag only acquisition by the code finds (5 grey levels) appears after 20 tag-free
+// frames, and stays: searched one stage a frame, it is found within a cycle of the four stages,
+// where every stage every frame finds it at once; the next tag-free frame is searched by all.
+TEST(Lost, ATagAppearingAfterALongLossIsFoundWithinACycle) {
+  const Quad quad = caves_test::square(300.0, 250.0, 70.0, 0.25);
+  constexpr int kSeeds = 6;
+  int found_at_once = 0;
+  for (int seed = 0; seed < kSeeds; ++seed) {
+    DetectorParams p = whitelisted(0, true);
+    p.low_contrast_frames = 8;
+    TagDetectorCore spread(p);
+    p.low_contrast_spread = false;
+    TagDetectorCore every(p);
+    for (int frame = 0; frame < 20; ++frame) {
+      cv::Mat image = caves_test::blank(130);
+      caves_test::add_noise(image, 3.0, 200 + frame);
+      ASSERT_TRUE(spread.detect(caves_test::view(image)).empty());
+      ASSERT_TRUE(every.detect(caves_test::view(image)).empty());
+    }
+    const cv::Mat tag = faint(0, quad, 5.0, 2.0, 3.0, seed);
+    if (every.detect(caves_test::view(tag)).empty()) continue;
+    ++found_at_once;
+    int late = 0;
+    while (late < 4 && spread.detect(caves_test::view(tag)).empty()) ++late;
+    EXPECT_LT(late, 4) << "seed " << seed << ": not found in 4 frames";
+    const auto& found = spread.detect(caves_test::view(tag));
+    ASSERT_EQ(found.size(), 1u) << "seed " << seed;
+    Quad corners;
+    for (int k = 0; k < 4; ++k) corners[k] = found[0].corners[k];
+    EXPECT_LT(distance_any_start(flat(corners), quad), 4.0) << "seed " << seed;
+    // found, the tags are no longer missing: the next tag-free frame is searched by all stages
+    cv::Mat image = caves_test::blank(130);
+    caves_test::add_noise(image, 3.0, 300 + seed);
+    spread.detect(caves_test::view(image));
+    EXPECT_GE(spread.stats().whole_stages, 2) << "seed " << seed;
+  }
+  EXPECT_GE(found_at_once, kSeeds - 1);
+}
+
 int main(int argc, char** argv) {
   ::testing::InitGoogleTest(&argc, argv);
   return RUN_ALL_TESTS();

@@ -63,6 +63,10 @@ struct DetectorParams {
   // looked for by its code on the dark squares (dark_squares.hpp) of the frame, then of the mean
   // of frames, no bit wrong.
   bool code_acquisition = true;
+  // Missing from low_contrast_frames frames in a row searched whole with all of the low-contrast
+  // stage's full-frame searches (the frame, the mean, acquisition in each), the tags are looked
+  // for by one of them a frame, in turn (search_whole).
+  bool low_contrast_spread = true;
 };
 
 // Returns an empty string if the parameters are valid, else what is wrong, naming the parameter.
@@ -116,6 +120,7 @@ struct FrameStats {
   int code_matches = 0;           // tracked tags found by their code (code_check.hpp)
   int edge_tracks = 0;            // tracked tags followed by their edges, the code read there
   int code_acquired = 0;          // tags found by their code on a dark square (dark_squares.hpp)
+  int whole_stages = 0;           // the low-contrast stage's full-frame searches run (of 4)
 };
 
 // The smallest image side that can hold a tag36h11 with its white margin (10 cells of at least
@@ -143,6 +148,7 @@ class TagDetectorCore {
   void reset_tracking() {
     tracks_.clear();
     average_frames_ = 0;
+    lost_frames_ = 0;
   }
 
  private:
@@ -153,6 +159,11 @@ class TagDetectorCore {
   // (edge_fit.hpp); none for the plain search, whose image is linear.
   int search(const uint8_t* data, int w, int h, int stride, int x0, int y0, double decimate,
              const cv::Mat* linear = nullptr);
+  // A full frame plainly searched without every wanted tag: the low-contrast stage's searches
+  // of it (all, or one in turn while lost).
+  void search_whole(const GrayView& image);
+  static constexpr int kWholeStages = 4;
+  int lost_frames_ = 0;  // frames in a row searched whole that lacked a wanted tag
   // The region again through the low-contrast stage.
   int search_normalised(const GrayView& image, int x0, int y0, int w, int h, double decimate,
                         const ContrastStage& stage);
@@ -207,6 +218,8 @@ class TagDetectorCore {
   // and a region of it searched through the low-contrast stage.
   bool add_to_mean(const GrayView& image);
   int search_mean(int x0, int y0, int w, int h, double decimate, const ContrastStage& stage);
+  // The region of the mean of frames into average_ (CV_32F); how many frames it holds.
+  int mean_region(int x0, int y0, int w, int h);
   std::vector<cv::Mat> mean_ring_;  // the frames in the mean (CV_8U), frame k in slot k % size
   std::vector<double> mean_noise_;   // their noise sigmas, in the same slots
   cv::Mat mean_sum_, average_;       // their sum; a searched region of their mean (CV_32F)
