@@ -4,16 +4,64 @@ stock settings, detection rate and CPU per frame against the water's optical dep
   - rendered: each robot's camera filming the other's tag (caves_sim.detection_curve);
   - photographs: the repository's photographs through the same water (caves_sim.photographs),
     a still 10-frame video of each of 24 crops;
-and the render campaigns' engine: exp2 in process with rendered cameras, real-time factor per
-core, in each water preset. Writes the JSON given as argument; prints a summary."""
+the render campaigns' engine: exp2 in process with rendered cameras, real-time factor per
+core, in each water preset; and a lost detector: each camera filming `murky_pond` with the
+partner out of view, every frame searched whole, CPU per frame over the first
+low_contrast_frames (every stage) and after them (the stages in turn, and every stage for
+comparison). Writes the JSON given as argument; prints a summary."""
 import dataclasses
 import json
 import sys
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING, Dict
+
+if TYPE_CHECKING:
+    from caves_common.config import VetConfig
+    from caves_sim.sim_config import SimConfig
+    from caves_sim.water import Water
 
 ROOT = Path(__file__).resolve().parents[1]
 TRANSMISSIONS = (0.3, 0.2, 0.1, 0.05, 0.03, 0.02)
+LOST_FRAMES = 48   # searched whole after the first low_contrast_frames
+
+
+def lost_frame_ms(vet: "VetConfig", sim: "SimConfig", params: Dict[str, str],
+                  water: "Water") -> Dict[str, Dict[str, float]]:
+    """Each robot's camera in ``water``, the partner out of view (the background only): ms of
+    detector CPU per frame over the first low_contrast_frames frames and over LOST_FRAMES more,
+    with the stages in turn (low_contrast_spread) and with every stage every frame."""
+    import dataclasses
+
+    from caves_common.config import VIEWS
+    from caves_sim.cameras import Camera
+    from caves_sim.detection_curve import U_POSE
+    from caves_sim.render import Renderer
+    from caves_vision.detector import Detector
+    first = int(params["low_contrast_frames"])
+    out = {}
+    for robot, other in VIEWS:
+        camera = Camera(vet, sim.cameras, robot, [])
+        s_pose = (0.1, 0.0, 0.0, 0.0, 0.0, 0.0)
+        view = camera.view(U_POSE, s_pose) if robot == "auv" else camera.view(s_pose, U_POSE)
+        view = dataclasses.replace(view, corners=None)
+        renderer = Renderer(camera, sim, water, 1)
+        images = [renderer.render(view, False) for _ in range(first + LOST_FRAMES)]
+        row = {}
+        for label, spread in (("in_turn", "true"), ("every_stage", "false")):
+            reader = Detector(dict(params, id_whitelist=str(vet.robot(other).tag_id),
+                                   low_contrast_spread=spread))
+            cpu = []
+            for image in images:
+                start = time.process_time()
+                if reader.detect(image):
+                    raise RuntimeError("bench: a tag found in a tag-free %s frame" % robot)
+                cpu.append(time.process_time() - start)
+            if spread == "true":
+                row["first_%d_ms" % first] = 1e3 * sum(cpu[:first]) / first
+            row["after_ms_" + label] = 1e3 * sum(cpu[first:]) / LOST_FRAMES
+        out[robot] = row
+    return out
 
 
 def main(out: str) -> int:
@@ -58,6 +106,7 @@ def main(out: str) -> int:
         result["render_engine"][water] = {"sim_s": scenario.duration, "cpu_s": cpu,
                                           "real_time_factor_per_core": scenario.duration / cpu,
                                           "frames": len(trace.time)}
+    result["lost_frame_murky_pond"] = lost_frame_ms(vet, sim, ours, sim.water("murky_pond"))
     Path(out).write_text(json.dumps(result, indent=2) + "\n")
     for key, rows in result["photographs"].items():
         print("photographs %-18s %s" % (key, "  ".join("T %.2f: %.2f (%.1f ms)" % (
@@ -68,6 +117,9 @@ def main(out: str) -> int:
     for water, r in result["render_engine"].items():
         print("render engine, exp2 in %s: %.1fx real time per core" % (
             water, r["real_time_factor_per_core"]))
+    for robot, r in result["lost_frame_murky_pond"].items():
+        print("lost in murky_pond, %s's camera: %s" % (robot, "  ".join(
+            "%s %.1f ms" % (k, v) for k, v in r.items())))
     return 0
 
 
