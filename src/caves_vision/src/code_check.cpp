@@ -34,6 +34,33 @@ CodeCheck::CodeCheck(std::vector<uint8_t> bitmap, int total, int border)
   // + k2 v), (u, v) the cell centre's offset from the tag's centre in half black squares. The
   // base's degree: the highest, up to 3, with at least 4 cells per parameter (tag36h11's 64
   // cells: degree 3, 13 parameters).
+  // Corner k of order n is corner o(k) of the given one: o(k) = r + k or r - k (mod 4), n = 4
+  // mirrored + r. The order's cell (i, j) is then the given order's cell A(i, j), A the symmetry
+  // of the bitmap's square taking its corner k to its corner o(k); the samples of a cell are
+  // symmetric within it, so its mean is the same (orders()).
+  const double lo = border_, hi = total_ - border_;
+  const std::array<cv::Point2f, 4> square{cv::Point2f(lo, lo), cv::Point2f(hi, lo),
+                                          cv::Point2f(hi, hi), cv::Point2f(lo, hi)};
+  for (int mirrored = 0; mirrored < 2; ++mirrored) {
+    for (int r = 0; r < 4; ++r) {
+      const size_t n = static_cast<size_t>(4 * mirrored + r);
+      std::array<int, 4>& o = order_corners_[n];
+      for (int k = 0; k < 4; ++k) o[k] = mirrored ? (r - k + 4) % 4 : (r + k) % 4;
+      const cv::Point2f from[3] = {square[0], square[1], square[3]};
+      const cv::Point2f to[3] = {square[o[0]], square[o[1]], square[o[3]]};
+      const cv::Matx23d a(cv::getAffineTransform(from, to));
+      std::vector<int>& cells = order_cells_[n];
+      cells.resize(static_cast<size_t>(total_) * total_);
+      for (int j = 0; j < total_; ++j) {
+        for (int i = 0; i < total_; ++i) {
+          const double x = a(0, 0) * (i + 0.5) + a(0, 1) * (j + 0.5) + a(0, 2);
+          const double y = a(1, 0) * (i + 0.5) + a(1, 1) * (j + 0.5) + a(1, 2);
+          cells[static_cast<size_t>(j) * total_ + i] =
+              static_cast<int>(std::floor(y)) * total_ + static_cast<int>(std::floor(x));
+        }
+      }
+    }
+  }
   const int side = total_ - 2 * border_;
   cells_ = side > 0 ? side * side : 0;
   degree_ = 3;
@@ -104,7 +131,7 @@ bool CodeCheck::sample(const uint8_t* data, int width, int height, int stride,
 }
 
 CodeMatch CodeCheck::judge(const std::vector<double>& means, const std::array<double, 8>& corners,
-                           int max_hamming, double min_sigmas) const {
+                           int max_hamming, double min_sigmas, bool contrast_first) const {
   CodeMatch match;
   if (design_.empty()) return match;
   const int side = total_ - 2 * border_;
@@ -120,10 +147,19 @@ CodeMatch CodeCheck::judge(const std::vector<double>& means, const std::array<do
       y[j * side + i] = means[static_cast<size_t>(j + border_) * total_ + i + border_];
     }
   }
-  for (int k = 0; k < parameters_; ++k) {
+  const int white = kTermsOfDegree[degree_];  // the contrast's constant term
+  auto fit = [&](int k) {
     const double* row = solve_.ptr<double>(k);
     for (int c = 0; c < cells_; ++c) p[k] += row[c] * y[c];
+  };
+  // A negative contrast (these labels read the tag's negative) is refused by any min_sigmas >= 0
+  // whatever the noise: orient() asks for it first, and judges the rest only where it is not.
+  if (contrast_first && min_sigmas >= 0.0) {
+    fit(white);
+    if (p[white] < 0.0) return match;
+    p[white] = 0.0;
   }
+  for (int k = 0; k < parameters_; ++k) fit(k);
   // a cell's value under the model's terms `row` (a row of design_ or cut_)
   auto model = [&](const cv::Mat& terms, int c) {
     const double* row = terms.ptr<double>(c);
@@ -138,7 +174,7 @@ CodeMatch CodeCheck::judge(const std::vector<double>& means, const std::array<do
   const double sigma = std::max(kNoiseFloor, residuals[cells_ / 2] / 0.6745 *
                                                  std::sqrt(static_cast<double>(cells_) /
                                                            (cells_ - parameters_)));
-  const double contrast = p[kTermsOfDegree[degree_]];  // white - black at the centre
+  const double contrast = p[white];  // white - black at the centre
   match.noise = sigma;
   match.sigmas = contrast / sigma;
   if (match.sigmas < min_sigmas) return match;
@@ -171,38 +207,16 @@ CodeMatch CodeCheck::at(const uint8_t* data, int width, int height, int stride,
 
 bool CodeCheck::orders(const uint8_t* data, int width, int height, int stride,
                        const std::array<double, 8>& corners, Orders& out) const {
-  std::vector<double> means;
+  thread_local std::vector<double> means;
   if (!sample(data, width, height, stride, corners, means)) return false;
-  // Corner k of an order is corner o(k) of the given one: o(k) = r + k or r - k (mod 4). The
-  // order's cell (i, j) is then the given order's cell A(i, j), A the symmetry of the bitmap's
-  // square taking its corner k to its corner o(k); the samples of a cell are symmetric within
-  // it, so its mean is the same.
-  const double lo = border_, hi = total_ - border_;
-  const std::array<cv::Point2f, 4> square{cv::Point2f(lo, lo), cv::Point2f(hi, lo),
-                                          cv::Point2f(hi, hi), cv::Point2f(lo, hi)};
-  for (int mirrored = 0; mirrored < 2; ++mirrored) {
-    for (int r = 0; r < 4; ++r) {
-      const int n = 4 * mirrored + r;
-      std::array<int, 4> o;
-      for (int k = 0; k < 4; ++k) o[k] = mirrored ? (r - k + 4) % 4 : (r + k) % 4;
-      const cv::Point2f from[3] = {square[0], square[1], square[3]};
-      const cv::Point2f to[3] = {square[o[0]], square[o[1]], square[o[3]]};
-      const cv::Matx23d a(cv::getAffineTransform(from, to));
-      std::vector<double>& turned = out.means[static_cast<size_t>(n)];
-      turned.resize(static_cast<size_t>(total_) * total_);
-      for (int j = 0; j < total_; ++j) {
-        for (int i = 0; i < total_; ++i) {
-          const double x = a(0, 0) * (i + 0.5) + a(0, 1) * (j + 0.5) + a(0, 2);
-          const double y = a(1, 0) * (i + 0.5) + a(1, 1) * (j + 0.5) + a(1, 2);
-          turned[static_cast<size_t>(j) * total_ + i] =
-              means[static_cast<size_t>(std::floor(y)) * total_ +
-                    static_cast<size_t>(std::floor(x))];
-        }
-      }
-      for (int k = 0; k < 4; ++k) {
-        out.corners[static_cast<size_t>(n)][2 * k] = corners[2 * o[k]];
-        out.corners[static_cast<size_t>(n)][2 * k + 1] = corners[2 * o[k] + 1];
-      }
+  for (size_t n = 0; n < out.means.size(); ++n) {
+    const std::vector<int>& from = order_cells_[n];
+    std::vector<double>& turned = out.means[n];
+    turned.resize(from.size());
+    for (size_t c = 0; c < from.size(); ++c) turned[c] = means[static_cast<size_t>(from[c])];
+    for (int k = 0; k < 4; ++k) {
+      out.corners[n][2 * k] = corners[2 * order_corners_[n][k]];
+      out.corners[n][2 * k + 1] = corners[2 * order_corners_[n][k] + 1];
     }
   }
   return true;
@@ -212,7 +226,7 @@ CodeMatch CodeCheck::orient(const Orders& orders, int max_hamming, double min_si
   CodeMatch best;
   bool any = false;
   for (size_t n = 0; n < orders.means.size(); ++n) {
-    const CodeMatch m = judge(orders.means[n], orders.corners[n], max_hamming, min_sigmas);
+    const CodeMatch m = judge(orders.means[n], orders.corners[n], max_hamming, min_sigmas, true);
     if (m.sigmas >= min_sigmas && m.margin > 0.0 &&
         (!any || m.hamming < best.hamming ||
          (m.hamming == best.hamming && m.margin > best.margin))) {

@@ -76,8 +76,9 @@ class CodeCheck {
   // outside the image.
   bool sample(const uint8_t* data, int width, int height, int stride,
               const std::array<double, 8>& corners, std::vector<double>& means) const;
+  // contrast_first: refuse a negative contrast before fitting the rest (orient()).
   CodeMatch judge(const std::vector<double>& means, const std::array<double, 8>& corners,
-                  int max_hamming, double min_sigmas) const;
+                  int max_hamming, double min_sigmas, bool contrast_first = false) const;
 
   std::vector<uint8_t> bitmap_;
   int total_, border_;
@@ -85,6 +86,9 @@ class CodeCheck {
   cv::Mat design_;  // cells_ x parameters_: the model's terms per cell (row-major cells)
   cv::Mat cut_;     // likewise, half way between the cell's black and white
   cv::Mat solve_;   // parameters_ x cells_: least squares, (X^T X)^-1 X^T; empty: no model
+  // orders(): the given order's cell of each cell of order n, and its corner of each corner
+  std::array<std::vector<int>, 8> order_cells_;
+  std::array<std::array<int, 4>, 8> order_corners_{};
 };
 
 }  // namespace caves_vision
