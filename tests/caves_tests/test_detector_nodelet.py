@@ -223,6 +223,22 @@ class DetectorNodeletTest(unittest.TestCase):
             k += 1
             rospy.rostime.wallsleep(0.05)
 
+    def test_4bc_a_long_loss_searches_in_turn(self) -> None:
+        """Tag-free murky frames, one after another: after low_contrast_frames of them searched
+        with every full-frame search, the diagnostics count frames searched with those searches
+        in turn (docs/vision.md, "Lost: the stages in turn")."""
+        rng = np.random.default_rng(11)
+        background = cv2.GaussianBlur(rng.normal(150.0, 6.0, (H, W)), (0, 0), 8.0)
+        n = len(self.diagnostics.snapshot())
+        deadline = rospy.get_time() + 30.0
+        while not any(kv.key == "frames lost, the full-frame searches in turn" and int(kv.value) > 0
+                      for d in self.diagnostics.snapshot()[n:] for st in d.status
+                      for kv in st.values):
+            noisy = np.clip(background + rng.normal(0.0, 3.0, (H, W)) + 0.5, 0, 255)
+            self.pub.publish(image_msg(noisy.astype(np.uint8), rospy.Time.now()))
+            self.assertLess(rospy.get_time(), deadline, "no frame searched in turn")
+            rospy.rostime.wallsleep(0.05)
+
     def test_4c_slow_frames_leave_no_backlog(self) -> None:
         """Frames that come while one is searched wait one deep. Nine tag-free low-contrast
         frames of four times the robots' pixels (each searched whole through the low-contrast

@@ -742,6 +742,7 @@ void TagDetectorCore::search_whole(const GrayView& image) {
       if (used[k]) order[n++] = k;
     }
     turn = order[lost_frames_ % n];
+    stats_.in_turn = true;
   }
   auto runs = [&](int s) {
     const bool run = used[s] && (turn < 0 || turn == s);

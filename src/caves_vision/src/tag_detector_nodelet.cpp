@@ -62,7 +62,7 @@ class TagDetectorNodelet : public nodelet::Nodelet {
   std::unique_ptr<diagnostic_updater::FrequencyStatus> input_rate_, detection_rate_;
   double time_sum_ms_ = 0.0, time_max_ms_ = 0.0;
   int time_count_ = 0, skipped_ = 0, debug_images_ = 0, too_small_ = 0, pose_refused_ = 0;
-  int low_contrast_ = 0, averaged_ = 0, acquired_ = 0;
+  int low_contrast_ = 0, averaged_ = 0, acquired_ = 0, in_turn_ = 0;
   std::pair<int, int> camera_size_{0, 0};
 };
 
@@ -228,6 +228,7 @@ void TagDetectorNodelet::on_image(const sensor_msgs::ImageConstPtr& msg) {
   low_contrast_ += core_->stats().low_contrast_searches > 0;
   averaged_ += core_->stats().averaged_frames > 0;
   acquired_ += core_->stats().code_acquired > 0;
+  in_turn_ += core_->stats().in_turn;
   if (core_->stats().pose_refused) {
     ++pose_refused_;
     NODELET_WARN_THROTTLE(5.0, "TagDetector: camera_info is for %dx%d images but this one is "
@@ -293,9 +294,10 @@ void TagDetectorNodelet::processing_status(diagnostic_updater::DiagnosticStatusW
   status.add("frames through the low-contrast stage", low_contrast_);
   status.add("frames searched in the mean of frames", averaged_);
   status.add("frames with a tag acquired by its code", acquired_);
+  status.add("frames lost, the full-frame searches in turn", in_turn_);
   time_sum_ms_ = time_max_ms_ = 0.0;
   time_count_ = skipped_ = debug_images_ = too_small_ = pose_refused_ = 0;
-  low_contrast_ = averaged_ = acquired_ = 0;
+  low_contrast_ = averaged_ = acquired_ = in_turn_ = 0;
 }
 
 }  // namespace caves_vision

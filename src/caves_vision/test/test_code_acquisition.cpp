@@ -313,9 +313,11 @@ TEST(Lost, AfterAMeansSpanTheFullFrameSearchesRunOneAFrameInTurn) {
       const int all = c.frames > 1 ? (frame == 0 ? 2 : 4) : 2;
       if (frame < c.frames || c.cycle == 0) {
         EXPECT_EQ(st.whole_stages, all) << "frame " << frame << " of " << c.frames;
+        EXPECT_FALSE(st.in_turn) << "frame " << frame << " of " << c.frames;
         continue;
       }
       EXPECT_EQ(st.whole_stages, 1) << "frame " << frame << " of " << c.frames;
+      EXPECT_TRUE(st.in_turn) << "frame " << frame << " of " << c.frames;
       turns.emplace_back(st.low_contrast_searches, st.averaged_frames > 0);
     }
     if (c.cycle == 0) continue;

@@ -121,6 +121,7 @@ struct FrameStats {
   int edge_tracks = 0;            // tracked tags followed by their edges, the code read there
   int code_acquired = 0;          // tags found by their code on a dark square (dark_squares.hpp)
   int whole_stages = 0;           // the low-contrast stage's full-frame searches run (of 4)
+  bool in_turn = false;           // lost: those searches one a frame, in turn (search_whole)
 };
 
 // The smallest image side that can hold a tag36h11 with its white margin (10 cells of at least
