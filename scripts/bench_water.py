@@ -31,8 +31,6 @@ def lost_frame_ms(vet: "VetConfig", sim: "SimConfig", params: Dict[str, str],
     """Each robot's camera in ``water``, the partner out of view (the background only): ms of
     detector CPU per frame over the first low_contrast_frames frames and over LOST_FRAMES more,
     with the stages in turn (low_contrast_spread) and with every stage every frame."""
-    import dataclasses
-
     from caves_common.config import VIEWS
     from caves_sim.cameras import Camera
     from caves_sim.detection_curve import U_POSE

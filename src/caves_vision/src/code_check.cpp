@@ -30,10 +30,6 @@ void polynomial(double u, double v, int degree, double* row) {
 
 CodeCheck::CodeCheck(std::vector<uint8_t> bitmap, int total, int border)
     : bitmap_(std::move(bitmap)), total_(total), border_(border) {
-  // The model of the black square's cells (code_check.hpp): grey = base(u, v) + white (k0 + k1 u
-  // + k2 v), (u, v) the cell centre's offset from the tag's centre in half black squares. The
-  // base's degree: the highest, up to 3, with at least 4 cells per parameter (tag36h11's 64
-  // cells: degree 3, 13 parameters).
   // Corner k of order n is corner o(k) of the given one: o(k) = r + k or r - k (mod 4), n = 4
   // mirrored + r. The order's cell (i, j) is then the given order's cell A(i, j), A the symmetry
   // of the bitmap's square taking its corner k to its corner o(k); the samples of a cell are
@@ -61,6 +57,10 @@ CodeCheck::CodeCheck(std::vector<uint8_t> bitmap, int total, int border)
       }
     }
   }
+  // The model of the black square's cells (code_check.hpp): grey = base(u, v) + white (k0 + k1 u
+  // + k2 v), (u, v) the cell centre's offset from the tag's centre in half black squares. The
+  // base's degree: the highest, up to 3, with at least 4 cells per parameter (tag36h11's 64
+  // cells: degree 3, 13 parameters).
   const int side = total_ - 2 * border_;
   cells_ = side > 0 ? side * side : 0;
   degree_ = 3;
