@@ -4,10 +4,12 @@ stock settings, detection rate and CPU per frame against the water's optical dep
   - rendered: each robot's camera filming the other's tag (caves_sim.detection_curve);
   - photographs: the repository's photographs through the same water (caves_sim.photographs),
     a still 10-frame video of each of 24 crops;
-the render campaigns' engine: exp2 in process with rendered cameras, real-time factor per
-core, in each water preset; and a lost detector: each camera filming `murky_pond` with the
-partner out of view, every frame searched whole, CPU per frame over the first
-low_contrast_frames (every stage) and after them (the stages in turn, and every stage for
+the render campaigns' engine: exp2 in process with rendered cameras, real-time factor per core,
+in each water preset, and a run in which the formation breaks (trial 5 of the seed-11 campaign,
+the baseline: the robots lose each other from view for most of it), as the engine runs it and
+with every frame searched whole; and a lost detector (the robots' cost): each camera filming
+`murky_pond` with the partner out of view, every frame searched whole, CPU per frame over the
+first low_contrast_frames (every stage) and after them (the stages in turn, and every stage for
 comparison). Writes the JSON given as argument; prints a summary."""
 import dataclasses
 import json
@@ -62,6 +64,29 @@ def lost_frame_ms(vet: "VetConfig", sim: "SimConfig", params: Dict[str, str],
     return out
 
 
+def broken_run(vet: "VetConfig", sim: "SimConfig", params: Dict[str, str]) -> Dict[str, float]:
+    """Trial 5 of the seed-11 rendered murky_pond campaign with the baseline (the formation
+    breaks): CPU as the engine runs it, and with every frame searched whole (the same trace)."""
+    from caves_common.validation import load_yaml
+    from caves_experiments.campaign import variants
+    from caves_sim.closed_loop import run
+    from caves_sim.scenario import parse_scenario
+    base = load_yaml(str(ROOT / "config" / "scenarios" / "exp2_perturbation.yaml"))
+    scenario = parse_scenario(variants(dict(base, camera_mode="render"), 40, 11)[5])
+    cpu, commands = [], []
+    for search_out_of_view in (False, True):
+        start = time.process_time()
+        trace = run(vet, sim, scenario, "baseline", "render", sim.water("murky_pond"), params,
+                    search_out_of_view)
+        cpu.append(time.process_time() - start)
+        commands.append(trace.commands)
+    if commands[0] != commands[1]:
+        raise RuntimeError("bench: the broken run differs when every frame is searched whole")
+    return {"sim_s": scenario.duration, "cpu_s": cpu[0],
+            "real_time_factor_per_core": scenario.duration / cpu[0],
+            "searched_whole_cpu_s": cpu[1], "searched_whole_factor": scenario.duration / cpu[1]}
+
+
 def main(out: str) -> int:
     import math
 
@@ -104,6 +129,7 @@ def main(out: str) -> int:
         result["render_engine"][water] = {"sim_s": scenario.duration, "cpu_s": cpu,
                                           "real_time_factor_per_core": scenario.duration / cpu,
                                           "frames": len(trace.time)}
+    result["render_engine"]["murky_pond, a run that breaks"] = broken_run(vet, sim, ours)
     result["lost_frame_murky_pond"] = lost_frame_ms(vet, sim, ours, sim.water("murky_pond"))
     Path(out).write_text(json.dumps(result, indent=2) + "\n")
     for key, rows in result["photographs"].items():
@@ -113,8 +139,9 @@ def main(out: str) -> int:
         print("rendered %-22s %s" % (key, "  ".join("%.2f: %.2f (%.1f ms)" % (
             p["depth"], p["rate"], p["cpu_ms"]) for p in points)))
     for water, r in result["render_engine"].items():
-        print("render engine, exp2 in %s: %.1fx real time per core" % (
-            water, r["real_time_factor_per_core"]))
+        print("render engine, exp2 in %s: %.1fx real time per core%s" % (
+            water, r["real_time_factor_per_core"], "" if "searched_whole_factor" not in r else
+            " (every frame searched whole: %.1fx)" % r["searched_whole_factor"]))
     for robot, r in result["lost_frame_murky_pond"].items():
         print("lost in murky_pond, %s's camera: %s" % (robot, "  ".join(
             "%s %.1f ms" % (k, v) for k, v in r.items())))

@@ -64,11 +64,11 @@ void caves_detector_reset(void* detector) {
 
 // Detects in a mono8 image; writes up to `capacity` detections of caves_detector_stride()
 // values (id, a..d as x y, decision margin, hamming) and returns how many were found (which
-// may exceed capacity).
+// may exceed capacity). wanted_out_of_view (0 or 1): TagDetectorCore::detect's.
 int caves_detector_detect(void* detector, const uint8_t* data, int width, int height, int stride,
-                          double* out, int capacity) {
+                          int wanted_out_of_view, double* out, int capacity) {
   auto* core = static_cast<caves_vision::TagDetectorCore*>(detector);
-  const auto& found = core->detect({data, width, height, stride});
+  const auto& found = core->detect({data, width, height, stride}, wanted_out_of_view != 0);
   const int n = static_cast<int>(found.size());
   for (int i = 0; i < n && i < capacity; ++i) {
     double* row = out + static_cast<size_t>(i) * kValues;

@@ -487,6 +487,7 @@ bool TagDetectorCore::add_to_mean(const GrayView& image) {
     mean_sum_ = cv::Mat::zeros(frame.size(), CV_32F);
     mean_ring_.resize(static_cast<size_t>(capacity));
     mean_noise_.assign(static_cast<size_t>(capacity), 0.0);
+    mean_unseen_.assign(static_cast<size_t>(capacity), false);
   }
   cv::Mat& slot = mean_ring_[static_cast<size_t>(average_frames_ % capacity)];
   // sums of at most 64 frames of 8 bits: exact in float
@@ -495,8 +496,15 @@ bool TagDetectorCore::add_to_mean(const GrayView& image) {
   cv::add(mean_sum_, slot, mean_sum_, cv::noArray(), CV_32F);
   mean_noise_[static_cast<size_t>(average_frames_ % capacity)] =
       noise_sigma(image.data, image.width, image.height, image.stride);
+  mean_unseen_[static_cast<size_t>(average_frames_ % capacity)] = unseen_;
   average_frames_++;
   return average_frames_ >= 2;
+}
+
+bool TagDetectorCore::mean_unseen() const {
+  const int n = std::min(average_frames_, params_.low_contrast_frames);
+  return n > 0 && std::all_of(mean_unseen_.begin(), mean_unseen_.begin() + n,
+                              [](bool unseen) { return unseen; });
 }
 
 int TagDetectorCore::mean_region(int x0, int y0, int w, int h) {
@@ -744,8 +752,11 @@ void TagDetectorCore::search_whole(const GrayView& image) {
     turn = order[lost_frames_ % n];
     stats_.in_turn = true;
   }
+  // the frame's searches (0, 2) cannot find a tag the frame does not show, nor the mean's (1,
+  // 3) one that none of its frames shows (detect()'s wanted_out_of_view)
   auto runs = [&](int s) {
-    const bool run = used[s] && (turn < 0 || turn == s);
+    const bool unseen = s % 2 == 0 ? unseen_ : mean_unseen();
+    const bool run = used[s] && (turn < 0 || turn == s) && !unseen;
     stats_.whole_stages += run;
     return run;
   };
@@ -780,9 +791,11 @@ ContrastStage TagDetectorCore::window_stage(const Window& w) const {
   return stage;
 }
 
-const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image) {
+const std::vector<Detection>& TagDetectorCore::detect(const GrayView& image,
+                                                      bool wanted_out_of_view) {
   detections_.clear();
   mean_has_frame_ = false;
+  unseen_ = wanted_out_of_view;
   passes_.clear();
   stats_ = FrameStats{};
   // Intrinsics calibrated at another size would give a pose at the wrong distance (half of it

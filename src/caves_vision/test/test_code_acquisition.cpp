@@ -373,6 +373,80 @@ TEST(Lost, ATagAppearingAfterALongLossIsFoundWithinACycle) {
   EXPECT_GE(found_at_once, kSeeds - 1);
 }
 
+// Frames the caller knows to be without the wanted tag (detect()'s wanted_out_of_view, a
+// simulator's ground truth) skip the full-frame searches but move the state on as searching them
+// would: a detector told so finds a faint tag appearing later in the same frame and at the same
+// corners as one that searched every frame, and then loses it alike.
+TEST(Lost, FramesKnownWithoutTheTagSkipTheSearchesAndLeaveTheStateAsSearched) {
+  const Quad quad = caves_test::square(300.0, 250.0, 70.0, 0.25);
+  int compared = 0;
+  for (int seed = 0; seed < 4; ++seed) {
+    DetectorParams p = whitelisted(0, true);
+    p.low_contrast_frames = 8;
+    p.roi_tracking = true;
+    TagDetectorCore told(p), searched(p);
+    const cv::Mat tag = faint(0, quad, 5.0, 2.0, 3.0, seed);
+    for (int frame = 0; frame < 40; ++frame) {
+      const bool shown = frame >= 17 && frame < 30;  // the tag from frame 17 to 29
+      cv::Mat image = tag.clone();
+      if (!shown) {
+        image = caves_test::blank(130);
+        caves_test::add_noise(image, 3.0, 400 + 50 * seed + frame);
+      }
+      const auto told_found = told.detect(caves_test::view(image), !shown);
+      const auto& found = searched.detect(caves_test::view(image));
+      if (!shown) {
+        EXPECT_EQ(told.stats().whole_stages, 0) << "seed " << seed << ", frame " << frame;
+        EXPECT_GE(searched.stats().whole_stages, 1) << "seed " << seed << ", frame " << frame;
+        EXPECT_EQ(told.stats().in_turn, searched.stats().in_turn) << "frame " << frame;
+      }
+      ASSERT_EQ(told_found.size(), found.size()) << "seed " << seed << ", frame " << frame;
+      for (size_t i = 0; i < found.size(); ++i) {
+        for (int k = 0; k < 4; ++k) {
+          EXPECT_EQ(told_found[i].corners[k].x, found[i].corners[k].x) << "frame " << frame;
+          EXPECT_EQ(told_found[i].corners[k].y, found[i].corners[k].y) << "frame " << frame;
+        }
+      }
+      compared += static_cast<int>(found.size());
+    }
+  }
+  EXPECT_GE(compared, 4 * 8);  // the tag was found in most of its frames, by both alike
+}
+
+// The mean of frames holds a tag for a few frames after it has gone from view: a frame told
+// wanted_out_of_view skips the mean's searches only once no frame in the mean showed the tag.
+TEST(Lost, TheMeanIsSearchedWhileAFrameInItShowedTheTag) {
+  const Quad quad = caves_test::square(300.0, 250.0, 70.0, 0.25);
+  constexpr double kLevels = 2.5;
+  int held = 0;  // tag-free frames in which the mean still gave the tag
+  for (int seed = 0; seed < 4; ++seed) {
+    DetectorParams p = whitelisted(0, true);
+    p.low_contrast_frames = 8;
+    TagDetectorCore told(p), searched(p);
+    for (int frame = 0; frame < 36; ++frame) {
+      const bool shown = frame >= 12 && frame < 24;
+      cv::Mat image;
+      if (shown) {
+        image = faint(0, quad, kLevels, 2.0, 3.0, 1000 * seed + frame);
+      } else {
+        image = caves_test::blank(130);
+        caves_test::add_noise(image, 3.0, 500 + 50 * seed + frame);
+      }
+      const auto told_found = told.detect(caves_test::view(image), !shown);
+      const auto& found = searched.detect(caves_test::view(image));
+      ASSERT_EQ(told_found.size(), found.size()) << "seed " << seed << ", frame " << frame;
+      for (size_t i = 0; i < found.size(); ++i) {
+        for (int k = 0; k < 4; ++k) {
+          EXPECT_EQ(told_found[i].corners[k].x, found[i].corners[k].x) << "frame " << frame;
+          EXPECT_EQ(told_found[i].corners[k].y, found[i].corners[k].y) << "frame " << frame;
+        }
+      }
+      held += !shown && !found.empty();
+    }
+  }
+  EXPECT_GE(held, 1);
+}
+
 int main(int argc, char** argv) {
   ::testing::InitGoogleTest(&argc, argv);
   return RUN_ALL_TESTS();

@@ -85,3 +85,18 @@ def test_rendered_frame_is_read_by_the_real_detector(cams, sim_config, tmp_path,
     cv2.imwrite(str(path), blind)
     assert subprocess.run([str(ROOT / "caves"), "detect", str(path)], capture_output=True,
                           text=True, check=True).stdout == ""
+
+
+def test_the_renderer_says_whether_the_tags_black_square_can_be_in_the_frame(cams, sim_config):
+    """Renderer.tag_in_image, what render mode tells the detector (wanted_out_of_view): a tag
+    wholly or partly in the image may be; one beyond its edge by more than the lens blur and the
+    streak, seen from behind or in a dropped frame is not."""
+    for target, dropped, expected in ((s_at(0.0, 0.0), False, True),
+                                      (s_at(0.5, 0.0), False, True),      # half out of view
+                                      (s_at(0.0, 0.0), True, False),      # dropped: glare
+                                      (s_at(0.8, 0.0), False, False),     # beyond the edge
+                                      ((0.1, 0.0, -2.0, 0, 0, 0), False, False)):  # from behind
+        view = cams["auv"].view(U, target)
+        renderer = Renderer(cams["auv"], sim_config, sim_config.water(), 3)   # still: no streak
+        renderer.render(view, dropped)
+        assert renderer.tag_in_image == expected, (target, dropped)

@@ -63,28 +63,37 @@ class RenderedCameras:
     """Both cameras rendered through the water and read by the robots' detector."""
 
     def __init__(self, vet: VetConfig, sim: SimConfig, scenario: Scenario,
-                 cameras: Dict[str, Camera], water: Water, detector: Mapping[str, str]) -> None:
+                 cameras: Dict[str, Camera], water: Water, detector: Mapping[str, str],
+                 search_out_of_view: bool = False) -> None:
         from caves_sim.render import Renderer  # OpenCV and libapriltag
         from caves_vision.detector import Detector  # the C++ core
         self.renderers = {r: Renderer(cameras[r], sim, water, scenario.seed + i)
                           for i, r in enumerate(ROBOTS)}
         self.detectors = {r: Detector(dict(detector, id_whitelist=str(vet.other(r).tag_id)))
                           for r in ROBOTS}
+        self.search_out_of_view = search_out_of_view
 
     def detections(self, frame: Frame) -> Dict[str, List[Tuple[int, List[Tuple[float, float]]]]]:
         out = {}
         for r in ROBOTS:
             seen = frame.cameras[r]
-            image = self.renderers[r].render(seen.view, seen.dropped)
-            out[r] = [(f.id, f.corners) for f in self.detectors[r].detect(image)]
+            renderer = self.renderers[r]
+            image = renderer.render(seen.view, seen.dropped)
+            # the partner's tag out of the image: the same detections, without the full-frame
+            # searches that could find it only in the image (TagDetectorCore::detect)
+            hidden = not (renderer.tag_in_image or self.search_out_of_view)
+            found = self.detectors[r].detect(image, wanted_out_of_view=hidden)
+            out[r] = [(f.id, f.corners) for f in found]
         return out
 
 
 def run(vet: VetConfig, sim: SimConfig, scenario: Scenario, controller: str,
         camera_mode: str = "geometric", water: Optional[Water] = None,
-        detector: Optional[Mapping[str, str]] = None) -> Trace:
+        detector: Optional[Mapping[str, str]] = None, search_out_of_view: bool = False) -> Trace:
     """``camera_mode`` render needs the detector's parameters (caves_vision.detector.load_params);
-    ``water``: None for the scenario's (or the sim's default)."""
+    ``water``: None for the scenario's (or the sim's default); ``search_out_of_view``: every frame
+    searched whole, the partner's tag in the image or not (the same trace, at a lost robot's
+    cost: tests and `make bench` hold the two equal)."""
     world = World(sim, scenario)
     water = water or sim.water(scenario.water)
     cameras = {r: Camera(vet, sim.cameras, r, scenario.dropouts, water) for r in ROBOTS}
@@ -92,7 +101,8 @@ def run(vet: VetConfig, sim: SimConfig, scenario: Scenario, controller: str,
     if camera_mode == "render":
         if detector is None:
             raise ValueError("closed_loop.run: render mode needs the detector's parameters")
-        rendered = RenderedCameras(vet, sim, scenario, cameras, water, detector)
+        rendered = RenderedCameras(vet, sim, scenario, cameras, water, detector,
+                                   search_out_of_view)
     elif camera_mode != "geometric":
         raise ValueError("closed_loop.run: camera_mode is geometric or render, got %r"
                          % camera_mode)

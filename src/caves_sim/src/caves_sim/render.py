@@ -204,6 +204,7 @@ class Renderer:
         self._bank_range = -1.0
         self._frame = 0
         self._last: Optional[np.ndarray] = None   # the tag's corners in the last frame
+        self.tag_in_image = False   # the last frame may hold a pixel of the tag's black square
 
     def _background(self, range_m: float) -> None:
         if self._bank and abs(range_m - self._bank_range) <= \
@@ -234,6 +235,7 @@ class Renderer:
         if corners is not None and self._last is not None:
             motion = np.add.reduce(corners - self._last) / len(corners)   # the corners' mean
         self._last = None if corners is None else corners.copy()
+        self.tag_in_image = False
         if dropped:
             return cv2.addWeighted(image, 0.02, image, 0.0, GLARE_GREY)
         if corners is None or not view.facing:
@@ -241,6 +243,11 @@ class Renderer:
         if not ((corners > -self._size) & (corners < 2 * self._size)).all():
             return image
         streak = motion * (self.params.exposure_s / self.frame_s)
+        # the black square's box, widened as render.cpp forms its crop (3 lens sigmas, the
+        # streak and 2 px), against the image's
+        reach = 3.0 * self.params.lens_blur_px + float(np.hypot(*streak)) + 2.0
+        self.tag_in_image = bool((corners.max(axis=0) + reach >= 0).all() and
+                                 (corners.min(axis=0) - reach < self._size).all())
         s, bg = self.scene, self._native_background
         bg.noise = noise.ctypes.data
         _library().caves_render_tag(

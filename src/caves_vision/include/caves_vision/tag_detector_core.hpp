@@ -142,7 +142,14 @@ class TagDetectorCore {
   // Ignored (no pose) unless fx, fy > 0, cx, cy finite and width, height > 0.
   void set_camera(const Camera& camera);
   // Detections in this frame; the reference stays valid until the next call.
-  const std::vector<Detection>& detect(const GrayView& image);
+  // wanted_out_of_view: the caller knows that no pixel of a wanted tag's black square (the
+  // whitelist's ids; without one, any tag's) lies in this image, as a simulator does from its
+  // ground truth. The low-contrast stage's full-frame searches of the frame are then not run,
+  // nor those of the mean while every frame in it was so told; the frame moves the state on as
+  // their finding nothing would (the mean, the frames lost, the turns): the same detections,
+  // but for a false positive of theirs (docs/vision.md, "The simulator's frames without the
+  // tag").
+  const std::vector<Detection>& detect(const GrayView& image, bool wanted_out_of_view = false);
   const FrameStats& stats() const { return stats_; }
   const DetectorParams& params() const { return params_; }
   // Forget the tracked tags and the mean of searched frames (the next frame is searched whole).
@@ -161,7 +168,7 @@ class TagDetectorCore {
   int search(const uint8_t* data, int w, int h, int stride, int x0, int y0, double decimate,
              const cv::Mat* linear = nullptr);
   // A full frame plainly searched without every wanted tag: the low-contrast stage's searches
-  // of it (all, or one in turn while lost).
+  // of it (all, or one in turn while lost; detect()'s wanted_out_of_view leaves some out).
   void search_whole(const GrayView& image);
   static constexpr int kWholeStages = 4;
   int lost_frames_ = 0;  // frames in a row searched whole that lacked a wanted tag
@@ -223,6 +230,9 @@ class TagDetectorCore {
   int mean_region(int x0, int y0, int w, int h);
   std::vector<cv::Mat> mean_ring_;  // the frames in the mean (CV_8U), frame k in slot k % size
   std::vector<double> mean_noise_;   // their noise sigmas, in the same slots
+  std::vector<bool> mean_unseen_;    // whether each was told wanted_out_of_view, likewise
+  bool unseen_ = false;              // this frame's wanted_out_of_view
+  bool mean_unseen() const;          // every frame in the mean was
   cv::Mat mean_sum_, average_;       // their sum; a searched region of their mean (CV_32F)
   bool mean_has_frame_ = false;      // this frame is in the mean
   int average_frames_ = 0;           // frames added since the mean began (0: none)

@@ -34,7 +34,7 @@ def _library() -> ctypes.CDLL:
     lib.caves_detector_destroy.argtypes = [ctypes.c_void_p]
     lib.caves_detector_reset.argtypes = [ctypes.c_void_p]
     lib.caves_detector_detect.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int,
-                                          ctypes.c_int, ctypes.c_int,
+                                          ctypes.c_int, ctypes.c_int, ctypes.c_int,
                                           ctypes.POINTER(ctypes.c_double), ctypes.c_int]
     lib.caves_detector_detect.restype = ctypes.c_int
     lib.caves_detector_stride.restype = ctypes.c_int
@@ -97,13 +97,17 @@ class Detector:
     def reset(self) -> None:
         self._lib.caves_detector_reset(self._handle)
 
-    def detect(self, image: np.ndarray) -> List[Found]:
+    def detect(self, image: np.ndarray, wanted_out_of_view: bool = False) -> List[Found]:
+        """``wanted_out_of_view``: no pixel of a wanted tag's black square is in ``image`` (a
+        simulator's ground truth): the full-frame searches that could only find it there are not
+        run (TagDetectorCore::detect)."""
         if image.dtype != np.uint8 or image.ndim != 2:
             raise ValueError("detect: expected a mono8 image, got %s %s" % (image.dtype,
                                                                              image.shape))
         image = np.ascontiguousarray(image) if image.strides[1] != 1 else image
         n = self._lib.caves_detector_detect(self._handle, image.ctypes.data, image.shape[1],
-                                            image.shape[0], image.strides[0], self._out, CAPACITY)
+                                            image.shape[0], image.strides[0],
+                                            int(wanted_out_of_view), self._out, CAPACITY)
         rows = np.ctypeslib.as_array(self._out)[:min(n, CAPACITY) * self._stride].reshape(
             -1, self._stride)
         self.full_frame = bool(self._lib.caves_detector_full_frame(self._handle))
