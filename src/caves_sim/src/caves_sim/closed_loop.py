@@ -80,7 +80,7 @@ class RenderedCameras:
             renderer = self.renderers[r]
             image = renderer.render(seen.view, seen.dropped)
             # the partner's tag out of the image: the same detections, without the full-frame
-            # searches that could find it only in the image (TagDetectorCore::detect)
+            # searches that could find it only there (TagDetectorCore::detect)
             hidden = not (renderer.tag_in_image or self.search_out_of_view)
             found = self.detectors[r].detect(image, wanted_out_of_view=hidden)
             out[r] = [(f.id, f.corners) for f in found]

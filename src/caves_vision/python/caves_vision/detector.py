@@ -99,8 +99,8 @@ class Detector:
 
     def detect(self, image: np.ndarray, wanted_out_of_view: bool = False) -> List[Found]:
         """``wanted_out_of_view``: no pixel of a wanted tag's black square is in ``image`` (a
-        simulator's ground truth): the full-frame searches that could only find it there are not
-        run (TagDetectorCore::detect)."""
+        simulator's ground truth): the frame's full-frame searches are not run, nor the mean's
+        while every frame in the mean was so told (TagDetectorCore::detect)."""
         if image.dtype != np.uint8 or image.ndim != 2:
             raise ValueError("detect: expected a mono8 image, got %s %s" % (image.dtype,
                                                                              image.shape))
