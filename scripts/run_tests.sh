@@ -72,8 +72,10 @@ run_rostest() {
   for t in tests/caves_tests/*.test; do
     name=$(basename "$t" .test)
     while [ "$(jobs -rp | wc -l)" -ge "$cores" ]; do wait -n; done
-    ( rostest --results-filename="rostest-$name.xml" --results-base-dir="$PWD/$results" \
-        "$t" > "build/rostest-$name.log" 2>&1
+    # each its own log directory, so that a failure can show what its test processes printed
+    rm -rf "build/ros_log/$name"
+    ( ROS_LOG_DIR="$PWD/build/ros_log/$name" rostest --results-filename="rostest-$name.xml" \
+        --results-base-dir="$PWD/$results" "$t" > "build/rostest-$name.log" 2>&1
       echo $? > "build/rostest-$name.rc" ) &
   done
   wait
@@ -85,6 +87,10 @@ run_rostest() {
     if [ "$rc" != 0 ]; then
       status=1
       echo "FAILED (exit $rc): $t, log in build/rostest-$name.log"; tail -40 "build/rostest-$name.log"
+      local out
+      for out in "build/ros_log/$name"/*/*-std*.log; do
+        [ -s "$out" ] && { echo "-- the last lines of $out:"; tail -60 "$out"; }
+      done
     fi
   done
 }

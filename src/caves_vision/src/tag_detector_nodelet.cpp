@@ -39,7 +39,7 @@ constexpr uint32_t kImageQueue = 1;
 
 class TagDetectorNodelet : public nodelet::Nodelet {
  public:
-  ~TagDetectorNodelet() override = default;
+  ~TagDetectorNodelet() override;
 
  private:
   void onInit() override;
@@ -153,6 +153,20 @@ void TagDetectorNodelet::onInit() {
   NODELET_INFO("TagDetector: family %s, decimate %.1f, %d thread(s), ROI tracking %s",
                params.family.c_str(), params.decimate, params.threads,
                params.roi_tracking ? "on" : "off");
+}
+
+// Torn down in this order: no frame or camera_info after the first two lines; tag_detections
+// goes last, so its subscribers see the detector go only when its image transports (plugin
+// libraries loaded through class_loader) and its core are gone (test/test_nodelet_load.cpp).
+TagDetectorNodelet::~TagDetectorNodelet() {
+  image_sub_.shutdown();
+  info_sub_.shutdown();
+  debug_pub_.shutdown();
+  private_it_.reset();
+  it_.reset();
+  updater_.reset();
+  core_.reset();
+  detections_pub_.shutdown();
 }
 
 void TagDetectorNodelet::on_camera_info(const sensor_msgs::CameraInfoConstPtr& msg) {

@@ -20,15 +20,47 @@ namespace {
 
 constexpr int kLoads = 20;
 
+// A new flat frame each time: a published message is shared with the nodelet and must not be
+// written again. 160x120 keeps a frame every 0.2 ms cheap to make.
 sensor_msgs::ImagePtr flat_frame() {
   sensor_msgs::ImagePtr image(new sensor_msgs::Image);
   image->header.frame_id = "camera_optical_frame";
-  image->width = 640;
-  image->height = 480;
+  image->header.stamp = ros::Time::now();
+  image->width = 160;
+  image->height = 120;
   image->encoding = sensor_msgs::image_encodings::MONO8;
   image->step = image->width;
   image->data.assign(static_cast<size_t>(image->step) * image->height, 120);
   return image;
+}
+
+// Publishes a frame every 0.2 ms (several during any onInit) until destroyed, also when an
+// assertion leaves the test early.
+class FrameStream {
+ public:
+  explicit FrameStream(ros::Publisher& frames)
+      : thread_([this, &frames] {
+          while (running_) {
+            frames.publish(flat_frame());
+            std::this_thread::sleep_for(std::chrono::microseconds(200));
+          }
+        }) {}
+  ~FrameStream() {
+    running_ = false;
+    thread_.join();
+  }
+
+ private:
+  std::atomic<bool> running_{true};
+  std::thread thread_;
+};
+
+// Waits until done() or the wall-clock deadline; returns done().
+template <typename Done>
+bool await(Done done, double seconds) {
+  const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(seconds);
+  while (!done() && ros::WallTime::now() < deadline) ros::WallDuration(0.001).sleep();
+  return done();
 }
 
 }  // namespace
@@ -44,15 +76,7 @@ TEST(DetectorNodeletLoad, FramesArrivingDuringOnInitAreAnsweredNotACrash) {
   ros::AsyncSpinner spinner(1);
   spinner.start();
 
-  std::atomic<bool> running{true};
-  const sensor_msgs::ImagePtr image = flat_frame();
-  std::thread publisher([&] {  // a frame every 0.2 ms: several during any onInit
-    while (running) {
-      image->header.stamp = ros::Time::now();
-      frames.publish(image);
-      std::this_thread::sleep_for(std::chrono::microseconds(200));
-    }
-  });
+  FrameStream stream(frames);
 
   nodelet::Loader loader(false);
   const nodelet::M_string remappings{{ros::names::resolve("image"), ros::names::resolve("frames")}};
@@ -63,13 +87,15 @@ TEST(DetectorNodeletLoad, FramesArrivingDuringOnInitAreAnsweredNotACrash) {
     // of the last one still in the queue)
     const double loaded = ros::Time::now().toSec();
     ASSERT_TRUE(loader.load(name, "caves_vision/TagDetector", remappings, argv)) << "load " << k;
-    const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(60.0);
-    while (answered < loaded && ros::WallTime::now() < deadline) ros::WallDuration(0.001).sleep();
-    EXPECT_GE(answered, loaded) << "load " << k << ": no detection array within 60 s";
+    EXPECT_TRUE(await([&] { return answered >= loaded; }, 60.0))
+        << "load " << k << ": no detection array within 60 s";
     ASSERT_TRUE(loader.unload(name)) << "unload " << k;
+    // A nodelet unloaded in the middle of a frame is destroyed when that frame's callback
+    // returns, on the loader's worker thread. The next load waits for it to be gone (its
+    // detections publisher goes last, tag_detector_nodelet.cpp), so the two never overlap.
+    ASSERT_TRUE(await([&] { return answers.getNumPublishers() == 0; }, 60.0))
+        << "unload " << k << ": the nodelet still publishes 60 s later";
   }
-  running = false;
-  publisher.join();
 }
 
 int main(int argc, char** argv) {
