@@ -304,6 +304,10 @@ void caves_render_finish(const caves_formation* f, const float* image, const flo
          cv::Mat(height, width, CV_8U, out));
 }
 
+double caves_render_reach(const caves_formation* f, const double streak[2]) {
+  return 3.0 * f->lens_blur_px + std::hypot(streak[0], streak[1]) + 2.0;
+}
+
 void caves_render_tag(const caves_formation* f, const caves_background* bg,
                       const uint8_t* bitmap, int size, int border, const double corners[8],
                       double black_grey, double white_grey, double range_m,
@@ -323,7 +327,7 @@ void caves_render_tag(const caves_formation* f, const caves_background* bg,
   const int tx1 = std::min(static_cast<int>(std::ceil(hx)) + 3, width);
   const int ty1 = std::min(static_cast<int>(std::ceil(hy)) + 3, height);
   if (tx1 <= tx0 || ty1 <= ty0) return;
-  const double near = 3.0 * f->lens_blur_px + std::hypot(streak[0], streak[1]) + 2.0;
+  const double near = caves_render_reach(f, streak);
   int x0, x1, y0, y1;
   aligned(tx0 - near, tx1 + near, width, x0, x1);
   aligned(ty0 - near, ty1 + near, height, y0, y1);

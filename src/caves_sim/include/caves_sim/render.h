@@ -35,6 +35,10 @@ void caves_render_halo(const caves_formation* f, const float* source, int width,
 void caves_render_finish(const caves_formation* f, const float* image, const float* noise,
                          int width, int height, uint8_t* out);
 
+// How far beyond the tag's black square its formation reaches, in px: 3 lens-blur sigmas, the
+// exposure's streak (px) and 2 px (the crop caves_render_tag forms the tag in).
+double caves_render_reach(const caves_formation* f, const double streak[2]);
+
 // The scene of one camera: its background formed at its range (direct signal and veil; its halo;
 // the halo's source eta (e^(-a r) - e^(-c r)) J), the medium's c, and the noise of this frame;
 // all width x height, both multiples of 8 (whole JPEG blocks; caves_sim.render checks).

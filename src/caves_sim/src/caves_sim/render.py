@@ -67,6 +67,8 @@ def _library() -> ctypes.CDLL:
                                      ctypes.POINTER(ctypes.c_double * 2), p]
     for name in ("weights", "halo", "finish", "tag"):
         getattr(lib, "caves_render_" + name).restype = None
+    lib.caves_render_reach.argtypes = [form, ctypes.POINTER(ctypes.c_double * 2)]
+    lib.caves_render_reach.restype = ctypes.c_double
     return lib
 
 
@@ -242,16 +244,16 @@ class Renderer:
             return image
         if not ((corners > -self._size) & (corners < 2 * self._size)).all():
             return image
-        streak = motion * (self.params.exposure_s / self.frame_s)
-        # the black square's box, widened as render.cpp forms its crop (3 lens sigmas, the
-        # streak and 2 px), against the image's
-        reach = 3.0 * self.params.lens_blur_px + float(np.hypot(*streak)) + 2.0
+        streak = (ctypes.c_double * 2)(*(motion * (self.params.exposure_s / self.frame_s)))
+        # the black square's box, widened as render.cpp forms its crop, against the image's
+        lib = _library()
+        reach = lib.caves_render_reach(self.form.native, streak)
         self.tag_in_image = bool((corners.max(axis=0) + reach >= 0).all() and
                                  (corners.min(axis=0) - reach < self._size).all())
         s, bg = self.scene, self._native_background
         bg.noise = noise.ctypes.data
-        _library().caves_render_tag(
+        lib.caves_render_tag(
             self.form.native, bg, self._bitmap.ctypes.data, self._bitmap.shape[0], self._border,
             (ctypes.c_double * 8)(*corners.ravel()), s.tag_black_grey, s.tag_white_grey,
-            view.range_m, (ctypes.c_double * 2)(*streak), image.ctypes.data)
+            view.range_m, streak, image.ctypes.data)
         return image
