@@ -24,6 +24,7 @@ extern "C" {
 using caves_test::Quad;
 using caves_test::flat;
 using caves_vision::CodeCheck;
+using caves_vision::Detection;
 using caves_vision::DetectorParams;
 using caves_vision::TagDetectorCore;
 
@@ -95,6 +96,25 @@ DetectorParams whitelisted(int id, bool acquisition) {
   p.low_contrast_frames = 1;  // frame by frame: the mean of frames would find some of them too
   p.code_acquisition = acquisition;
   return p;
+}
+
+// The same detections, corners equal to the bit.
+::testing::AssertionResult same_corners(const std::vector<Detection>& a,
+                                        const std::vector<Detection>& b) {
+  if (a.size() != b.size()) {
+    return ::testing::AssertionFailure() << a.size() << " detections against " << b.size();
+  }
+  for (size_t i = 0; i < a.size(); ++i) {
+    for (int k = 0; k < 4; ++k) {
+      if (a[i].corners[k].x != b[i].corners[k].x || a[i].corners[k].y != b[i].corners[k].y) {
+        return ::testing::AssertionFailure() << "detection " << i << ", corner " << k << ": ("
+                                             << a[i].corners[k].x << ", " << a[i].corners[k].y
+                                             << ") against (" << b[i].corners[k].x << ", "
+                                             << b[i].corners[k].y << ")";
+      }
+    }
+  }
+  return ::testing::AssertionSuccess();
 }
 
 }  // namespace
@@ -281,10 +301,7 @@ TEST(CodeAcquisition, OnePlaceSampledOnceServesEveryWhitelistedId) {
   ASSERT_EQ(a.size(), 1u);
   ASSERT_EQ(b.size(), 1u);
   EXPECT_EQ(b[0].id, 0);
-  for (int k = 0; k < 4; ++k) {
-    EXPECT_EQ(b[0].corners[k].x, a[0].corners[k].x);
-    EXPECT_EQ(b[0].corners[k].y, a[0].corners[k].y);
-  }
+  EXPECT_TRUE(same_corners(b, a));
 }
 
 // Tag-free frames searched whole: for the first low_contrast_frames all four of the
@@ -400,13 +417,7 @@ TEST(Lost, FramesKnownWithoutTheTagSkipTheSearchesAndLeaveTheStateAsSearched) {
         EXPECT_GE(searched.stats().whole_stages, 1) << "seed " << seed << ", frame " << frame;
         EXPECT_EQ(told.stats().in_turn, searched.stats().in_turn) << "frame " << frame;
       }
-      ASSERT_EQ(told_found.size(), found.size()) << "seed " << seed << ", frame " << frame;
-      for (size_t i = 0; i < found.size(); ++i) {
-        for (int k = 0; k < 4; ++k) {
-          EXPECT_EQ(told_found[i].corners[k].x, found[i].corners[k].x) << "frame " << frame;
-          EXPECT_EQ(told_found[i].corners[k].y, found[i].corners[k].y) << "frame " << frame;
-        }
-      }
+      ASSERT_TRUE(same_corners(told_found, found)) << "seed " << seed << ", frame " << frame;
       compared += static_cast<int>(found.size());
     }
   }
@@ -434,13 +445,7 @@ TEST(Lost, TheMeanIsSearchedWhileAFrameInItShowedTheTag) {
       }
       const auto told_found = told.detect(caves_test::view(image), !shown);
       const auto& found = searched.detect(caves_test::view(image));
-      ASSERT_EQ(told_found.size(), found.size()) << "seed " << seed << ", frame " << frame;
-      for (size_t i = 0; i < found.size(); ++i) {
-        for (int k = 0; k < 4; ++k) {
-          EXPECT_EQ(told_found[i].corners[k].x, found[i].corners[k].x) << "frame " << frame;
-          EXPECT_EQ(told_found[i].corners[k].y, found[i].corners[k].y) << "frame " << frame;
-        }
-      }
+      ASSERT_TRUE(same_corners(told_found, found)) << "seed " << seed << ", frame " << frame;
       held += !shown && !found.empty();
     }
   }
