@@ -224,15 +224,17 @@ def test_a_rendered_campaign_in_murky_water(short_scenario, tmp_path):
     assert not (tmp_path / "lake" / "campaign.csv").exists()
 
 
-def test_a_campaign_in_a_bisected_water(short_scenario, tmp_path):
+def test_a_campaign_in_a_bisected_water(short_scenario, tmp_path, capsys):
     """The water campaign's bisected waters (caves_experiments.water_campaign.between) are
     mappings: every variant carries it, and a mapping the water model refuses stops the
-    campaign before anything runs."""
+    campaign before anything runs. A water past U's view's reach is warned of once, and run."""
     from caves_common.validation import ConfigError
     from caves_experiments.campaign import run_campaign
     water = {"beam_attenuation_per_m": 4.24, "backscatter_per_m": 4.24}
     found, summary = run_campaign(short_scenario, 1, 1, tmp_path / "c", 5, water=water)
     assert [r["status"] for r in found] == ["ok"] * 3 and summary["vet"]["runs"] == 1
+    warnings = [line for line in capsys.readouterr().err.splitlines() if "warning" in line]
+    assert len(warnings) == 1 and "U's view, 0.90 m long, is c r = 3.8" in warnings[0]
     variant = yaml.safe_load((tmp_path / "c" / "trials" / "trial_000" / "scenario.yaml")
                              .read_text())
     assert variant["water"] == water

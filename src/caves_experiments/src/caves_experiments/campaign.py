@@ -51,6 +51,7 @@ from caves_experiments.runner import (
 from caves_sim import closed_loop
 from caves_sim.scenario import load_scenario, parse_scenario
 from caves_sim.sim_config import load_sim_config
+from caves_sim.water_reach import warn_of_water
 from caves_vision.detector import load_params
 
 ENGINES = ("inprocess", "ros")
@@ -211,7 +212,8 @@ def run_campaign(scenario: Path, trials: int, jobs: int, out: Path, seed: int = 
         base["camera_mode"] = camera_mode
     if water:
         base["water"] = water
-    load_sim_config(str(SIM_CONFIG)).water(parse_scenario(base).water)   # refused here
+    sim = load_sim_config(str(SIM_CONFIG))
+    warn_of_water(parse_config(vet_tree("vet")), sim, sim.water(parse_scenario(base).water))
     with exclusive(prepare_out(out)):
         return _locked_campaign(base, trials, jobs, out, seed, engine, cluster)
 

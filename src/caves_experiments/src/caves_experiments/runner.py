@@ -41,6 +41,7 @@ from caves_common.validation import ConfigError
 from caves_control.controller import CONTROLLERS
 from caves_sim.scenario import Scenario, load_scenario
 from caves_sim.sim_config import load_sim_config
+from caves_sim.water_reach import warn_of_water
 from caves_sim.world import check_in_tank
 
 ROOT = Path(__file__).resolve().parents[4]   # the workspace: out/ for the demo
@@ -328,6 +329,7 @@ def run(scenario_path: Path, controller: str, out: Path, camera_mode: str = "",
     check_in_tank(scenario, sim)
     chosen = sim.water(water or scenario.water)
     config = load_config(str(vet_config))
+    warn_of_water(config, sim, chosen)
     with exclusive(prepare_out(out)):
         return _locked_run(scenario_path, scenario, config, controller, out, camera_mode,
                            real_time, figures_title, fcu, vet_config, water, chosen.name,
