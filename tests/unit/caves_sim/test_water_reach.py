@@ -43,14 +43,14 @@ def test_very_murky_water_at_the_papers_depth_loses_both_views(config, sim_confi
     warning = water_warning(config, sim_config, sim_config.water("very_murky"))
     assert "U's view, 0.90 m long, is c r = 5.4" in warning
     assert "S's view, 0.85 m long, is c r = 5.1" in warning
-    assert "no controller keeps the formation" in warning
+    assert "both views fade" in warning
 
 
 def test_a_water_past_us_reach_only_names_us_view_and_the_depth_that_keeps_it(config,
                                                                                sim_config):
     water = sim_config.water({"beam_attenuation_per_m": 3.57})
     warning = water_warning(config, sim_config, water)
-    assert "S's view," not in warning and "only VET with recovery" in warning
+    assert "S's view," not in warning and "only VET with recovery holds" in warning
     limit = reach(sim_config.cameras.water_detection["auv"])
     deepest = 1.0 - 0.90 + limit / 3.57
     assert "U at most %.2f m deep keeps it" % deepest in warning

@@ -62,8 +62,8 @@ def water_warning(config: VetConfig, sim: SimConfig, water: Water) -> Optional[s
                               depth - length + limit / c))
     if not lost:
         return None
-    outcome = ("no controller keeps the formation" if "asv" in lost else
-               "only VET with recovery keeps the formation, on S's view alone")
+    outcome = ("both views fade" if "asv" in lost else
+               "S's view alone remains, on which only VET with recovery holds the formation")
     return ("water %s (c = %.2f 1/m), U held %.2f m deep (auv.setpoint.z): %s; %s "
             "(docs/simulation.md, \"How deep U can hold in a given water\")"
             % (water.name, c, depth, "; ".join(lost.values()), outcome))
