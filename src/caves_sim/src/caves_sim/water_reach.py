@@ -14,7 +14,6 @@ import numpy as np
 from caves_common.config import VetConfig
 from caves_common.frames import Pose
 from caves_control.connectivity import aligned_offset
-from caves_sim.cameras import rate_at
 from caves_sim.sim_config import SimConfig
 from caves_sim.water import Water
 
@@ -37,11 +36,9 @@ def aligned_view_lengths(config: VetConfig) -> Dict[str, float]:
 
 def reach(curve: Sequence[Sequence[float]]) -> float:
     """The largest optical depth before the curve's rate first falls under KEPT_RATE."""
-    depths = [float(p[0]) for p in curve]
-    if rate_at(curve, depths[0]) < KEPT_RATE:
+    if curve[0][1] < KEPT_RATE:
         return 0.0
-    for lo, hi in zip(depths, depths[1:]):
-        r_lo, r_hi = rate_at(curve, lo), rate_at(curve, hi)
+    for (lo, r_lo), (hi, r_hi) in zip(curve, curve[1:]):
         if r_hi < KEPT_RATE:   # linear between the points, as rate_at interpolates
             return lo + (hi - lo) * (r_lo - KEPT_RATE) / (r_lo - r_hi)
     return float("inf")
