@@ -64,3 +64,13 @@ def test_the_warning_goes_to_stderr(config, sim_config, capsys):
     warn_of_water(config, sim_config, sim_config.water("very_murky"))
     err = capsys.readouterr().err
     assert err.startswith("warning: water very_murky (c = 6.00 1/m)") and err.count("\n") == 1
+
+
+def test_a_curve_that_reads_us_view_further_leaves_only_ss_view_named(config, sim_config):
+    far = ((0.0, 1.0), (9.0, 1.0))   # U's view read at every c r
+    curves = dict(sim_config.cameras.water_detection, auv=far)
+    sim = dataclasses.replace(sim_config, cameras=dataclasses.replace(sim_config.cameras,
+                                                                 water_detection=curves))
+    warning = water_warning(config, sim, sim_config.water("very_murky"))
+    assert "S's view, 0.85 m long" in warning and "U's view," not in warning
+    assert "U's view alone remains" in warning and "both views fade" not in warning

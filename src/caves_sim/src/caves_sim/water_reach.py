@@ -59,8 +59,12 @@ def water_warning(config: VetConfig, sim: SimConfig, water: Water) -> Optional[s
                               depth - length + limit / c))
     if not lost:
         return None
-    outcome = ("both views fade" if "asv" in lost else
-               "S's view alone remains, on which only VET with recovery holds the formation")
+    if len(lost) == 2:
+        outcome = "both views fade"
+    elif "auv" in lost:
+        outcome = "S's view alone remains, on which only VET with recovery holds the formation"
+    else:
+        outcome = "U's view alone remains"
     return ("water %s (c = %.2f 1/m), U held %.2f m deep (auv.setpoint.z): %s; %s "
             "(docs/simulation.md, \"How deep U can hold in a given water\")"
             % (water.name, c, depth, "; ".join(lost.values()), outcome))
