@@ -59,12 +59,13 @@ cameras:                      # intrinsics and mountings come from config/vet.ya
   min_side_px: 12.0           # smaller tags are not detected
   border_px: 2.0              # every corner this far inside the image to count as seen
   # geometric mode in water: a tag in view is detected with the render mode's measured rate at
-  # the water's optical depth c r ([c r, rate], interpolated; scripts/measure_water_curve.py)
+  # the optical depth c r of the patch it is seen through ([c r, rate], interpolated;
+  # scripts/measure_water_curve.py)
   water_detection:
-    auv: [[0.25, 1.0], [0.5, 1.0], [1.0, 1.0], [1.5, 1.0], [2.0, 1.0], [2.5, 0.983], [3.0, 0.983],
+    auv: [[0.25, 1.0], [0.5, 1.0], [1.0, 1.0], [1.5, 1.0], [2.0, 1.0], [2.5, 1.0], [3.0, 0.983],
           [3.5, 0.0], [4.0, 0.0], [4.5, 0.0], [5.0, 0.0], [5.5, 0.0], [6.0, 0.0]]
     asv: [[0.25, 1.0], [0.5, 1.0], [1.0, 1.0], [1.5, 1.0], [2.0, 1.0], [2.5, 1.0], [3.0, 1.0],
-          [3.5, 1.0], [4.0, 1.0], [4.5, 0.433], [5.0, 0.0], [5.5, 0.0], [6.0, 0.0]]
+          [3.5, 1.0], [4.0, 1.0], [4.5, 0.417], [5.0, 0.0], [5.5, 0.0], [6.0, 0.0]]
   render:                     # render mode: the images the detector nodelets read (docs/simulation.md)
     lens_blur_px: 0.7         # Gaussian sigma of the lens
     read_noise_grey: 2.0      # sensor noise variance = read^2 + shot_noise_gain * grey level

@@ -8,7 +8,8 @@ import pytest
 
 from caves_common.validation import ConfigError
 from caves_sim.cameras import Camera
-from caves_sim.render import Formation, Renderer, background_range, patch_field, smooth_unit_field
+from caves_sim.medium import patch_field, smooth_unit_field
+from caves_sim.render import Formation, Renderer, background_range
 from caves_sim.water import parse_water
 
 U = (0.1, 0.0, -1.0, 0.0, 0.0, 0.0)

@@ -107,8 +107,9 @@ def write_report(path: Path, scenarios: Dict[str, str],
         parts.append("<h2>Survival against the water</h2><p>The same campaign in each water "
                      "preset of config/sim.yaml, and in waters of c bisected between the last "
                      "a controller holds and the first it breaks in (c=...), the geometric "
-                     "cameras detecting at the render mode's measured rate for the water's "
-                     "optical depth (docs/simulation.md).</p>")
+                     "cameras detecting at the render mode's measured rate for the optical "
+                     "depth of the patch of water each tag is seen through "
+                     "(docs/simulation.md).</p>")
         parts.append("<pre>%s</pre>%s" % (html.escape("\n".join(lines)),
                                           _img(png) if Path(png).exists() else "no figure"))
     parts.append("</body></html>")

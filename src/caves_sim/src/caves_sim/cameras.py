@@ -3,7 +3,8 @@
 geometric  the tag's corners projected with the pinhole model and the configured mountings, with
            Gaussian corner noise; seen only if every corner is `border_px` inside the image, the
            tag faces the camera and its mean side is at least `min_side_px`, and then detected
-           with the render mode's measured rate at the water's optical depth c r;
+           with the render mode's measured rate at the optical depth c r of the patch of water
+           it is seen through (the render mode's medium for the camera's seed, caves_sim.medium);
 render     a mono8 image through the water (caves_sim.render); the detector decides.
 Dropouts (scheduled bursts or random per-frame loss) blank the geometric detections and, in
 render mode, wash the whole frame out, so that the detector fails for real.
@@ -13,9 +14,10 @@ from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from caves_common.config import RobotConfig, VetConfig
+from caves_common.config import ROBOTS, RobotConfig, VetConfig
 from caves_common.frames import Pose, project_tag, rotation_from_rpy
 from caves_control.tag_geometry import tag_geometry
+from caves_sim.medium import draw_fields
 from caves_sim.scenario import Dropout
 from caves_sim.sim_config import CameraParams
 from caves_sim.water import Water
@@ -25,6 +27,11 @@ def rate_at(curve: Sequence[Sequence[float]], depth: float) -> float:
     """The detection rate at an optical depth c r, interpolated (flat beyond the table's ends)."""
     xs, ys = zip(*curve)
     return float(np.interp(depth, xs, ys))
+
+
+def camera_seed(scenario_seed: int, robot: str) -> int:
+    """The seed of a robot's camera in a scenario: its medium and, in render mode, its images."""
+    return scenario_seed + ROBOTS.index(robot)
 
 
 def body_pose(eta: Sequence[float]) -> Pose:
@@ -42,9 +49,15 @@ class View:
 
 class Camera:
     def __init__(self, vet: VetConfig, params: CameraParams, robot: str,
-                 dropouts: Sequence[Dropout], water: Optional[Water] = None) -> None:
+                 dropouts: Sequence[Dropout], water: Optional[Water] = None,
+                 seed: Optional[int] = None) -> None:
+        """``seed`` (camera_seed): the patchy medium the render mode would draw for it, read by
+        the geometric mode's detections; without it, the water's c everywhere."""
         self.vet = vet
         self.water = water
+        self.c_map: Optional[np.ndarray] = None
+        if water is not None and seed is not None and water.patchiness > 0.0:
+            self.c_map = draw_fields(water, seed, vet.camera.height, vet.camera.width)[1]
         self.params = params
         self.robot: RobotConfig = vet.robot(robot)
         self.target: RobotConfig = vet.other(robot)
@@ -79,6 +92,19 @@ class Camera:
         inside = all(b <= x <= w - 1 - b and b <= y <= h - 1 - b for x, y in corners)
         return inside and tag_geometry(corners).side_px >= self.params.min_side_px
 
+    def optical_depth(self, view: View) -> float:
+        """c r to the tag, c that of the medium at the tag's centre in the image (the water's c
+        without a medium; 0 without water)."""
+        if self.water is None:
+            return 0.0
+        c = self.water.beam_attenuation_per_m
+        if self.c_map is not None and view.corners is not None:
+            h, w = self.c_map.shape
+            x, y = view.corners.mean(axis=0)
+            c = float(self.c_map[min(h - 1, max(0, int(round(y)))),
+                                 min(w - 1, max(0, int(round(x))))])
+        return c * view.range_m
+
     def detections(self, view: View, dropped: bool, rng: np.random.Generator
                    ) -> List[Tuple[int, List[Tuple[float, float]]]]:
         """Geometric mode: [(tag id, corners a..d)], empty when not seen or dropped. Noise is
@@ -87,8 +113,7 @@ class Camera:
         if dropped or view.corners is None or not self.visible(view):
             return []
         if self.water is not None:
-            rate = rate_at(self.params.water_detection[self.robot.name],
-                           self.water.beam_attenuation_per_m * view.range_m)
+            rate = rate_at(self.params.water_detection[self.robot.name], self.optical_depth(view))
             if rate < 1.0 and rng.random() >= rate:   # drawn only in water that hides the tag
                 return []
         corners = view.corners + noise

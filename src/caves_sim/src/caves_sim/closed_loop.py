@@ -18,7 +18,7 @@ from caves_common.config import ROBOTS, VetConfig
 from caves_control.controller import AsvController, AuvController, make_controller
 from caves_control.planner import mission_waypoints
 from caves_control.tether import Detection, zone_of
-from caves_sim.cameras import Camera
+from caves_sim.cameras import Camera, camera_seed
 from caves_sim.frame import Frame, observe
 from caves_sim.scenario import Scenario
 from caves_sim.sim_config import SimConfig
@@ -67,8 +67,8 @@ class RenderedCameras:
                  search_out_of_view: bool = False) -> None:
         from caves_sim.render import Renderer  # OpenCV and libapriltag
         from caves_vision.detector import Detector  # the C++ core
-        self.renderers = {r: Renderer(cameras[r], sim, water, scenario.seed + i)
-                          for i, r in enumerate(ROBOTS)}
+        self.renderers = {r: Renderer(cameras[r], sim, water, camera_seed(scenario.seed, r))
+                          for r in ROBOTS}
         self.detectors = {r: Detector(dict(detector, id_whitelist=str(vet.other(r).tag_id)))
                           for r in ROBOTS}
         self.search_out_of_view = search_out_of_view
@@ -96,7 +96,8 @@ def run(vet: VetConfig, sim: SimConfig, scenario: Scenario, controller: str,
     cost: tests and `make bench` hold the two equal)."""
     world = World(sim, scenario)
     water = water or sim.water(scenario.water)
-    cameras = {r: Camera(vet, sim.cameras, r, scenario.dropouts, water) for r in ROBOTS}
+    cameras = {r: Camera(vet, sim.cameras, r, scenario.dropouts, water,
+                         camera_seed(scenario.seed, r)) for r in ROBOTS}
     rendered = None
     if camera_mode == "render":
         if detector is None:

@@ -1,6 +1,8 @@
 """The render mode's detection rate against the water's optical depth c r, measured: the other
 robot's tag in each camera's view at the formation's range, filmed through water of rising c and
-read by a detector frame by frame (its tracking included, as on the robot).
+read by a detector frame by frame (its tracking included, as on the robot). c r is that of the
+patch of water the tag is seen through (its centre in the first frame), as the geometric mode
+reads it.
 
 The geometric camera mode takes the robots' detector's curve from config/sim.yaml
 (cameras.water_detection, written by `scripts/measure_water_curve.py`); `make bench` sets ours
@@ -47,11 +49,13 @@ def _poses(frames: int, rng: np.random.Generator) -> List[Tuple[float, ...]]:
 def measure(vet: VetConfig, sim: SimConfig, detector: Mapping[str, str], robot: str,
             depths: Sequence[float] = DEPTHS, frames: int = 60, seed: int = 1,
             base: Optional[Water] = None) -> List[Point]:
-    """``robot``'s camera: the rate and CPU per frame at each optical depth (the water's c set
-    to depth / range, the other properties those of ``base``, the sim's default water)."""
+    """``robot``'s camera: the rate and CPU per frame at each optical depth c r, c that of the
+    medium at the tag's centre in the first frame, as the geometric mode reads it
+    (Camera.optical_depth); the other properties those of ``base``, the sim's default water."""
     from caves_vision.detector import Detector
     base = base or sim.water()
     camera = Camera(vet, sim.cameras, robot, [])
+    medium = Camera(vet, sim.cameras, robot, [], base, seed)   # the renderers' medium (seed)
     other = dict(VIEWS)[robot]
     target = vet.robot(other)
     points = []
@@ -59,9 +63,10 @@ def measure(vet: VetConfig, sim: SimConfig, detector: Mapping[str, str], robot: 
         rng = np.random.default_rng(seed)
         poses = _poses(frames, rng)
         first = camera.view(U_POSE, poses[0]) if robot == "auv" else camera.view(poses[0], U_POSE)
-        water = dataclasses.replace(base, name="c r = %g" % depth,
-                                    beam_attenuation_per_m=depth / first.range_m,
-                                    backscatter_per_m=depth / first.range_m)
+        # the medium scales with c: c = depth / (range x its factor at the tag's centre)
+        c = depth / medium.optical_depth(first) * base.beam_attenuation_per_m
+        water = dataclasses.replace(base, name="c r = %g" % depth, beam_attenuation_per_m=c,
+                                    backscatter_per_m=c)
         renderer = Renderer(camera, sim, water, seed)
         found = 0
         cpu = 0.0

@@ -15,7 +15,8 @@ import numpy as np
 
 from caves_common.paths import config_file
 from caves_control.tag_geometry import tag_geometry
-from caves_sim.render import degrade, patch_field
+from caves_sim.medium import patch_field
+from caves_sim.render import degrade
 from caves_sim.sim_config import RenderParams
 from caves_sim.water import Water, parse_water
 from caves_vision.detector import Detector, load_params

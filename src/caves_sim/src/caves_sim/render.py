@@ -20,7 +20,6 @@ the frame's bookkeeping): a campaign forms two cameras' crops every frame.
 """
 import ctypes
 import functools
-import math
 from typing import List, Optional, Tuple
 
 import cv2
@@ -29,14 +28,13 @@ import numpy as np
 from caves_common.native import load_library
 from caves_common.validation import ConfigError
 from caves_sim.cameras import Camera, View
+from caves_sim.medium import draw_fields, patch_field
 from caves_sim.sim_config import RenderParams, SimConfig
 from caves_sim.water import Water
 
 NOISE_BANK = 8
 JPEG_BLOCK = 8                # the crop is cut along MJPEG's 8x8 blocks: the frame is whole blocks
 BACKGROUND_TOLERANCE = 0.02   # relative change of the background's range
-PATCH_SCALE = 0.2             # the patchy medium's blobs: this fraction of the image width
-FIELD_SHRINK_SIGMAS = 32.0    # a smooth field is blurred on cells that keep sigma >= 32 cells
 GLARE_GREY = 245.0            # a dropped frame: glare, 2 % of the contrast left
 MIN_RANGE_M, MAX_RANGE_M = 0.05, 20.0
 
@@ -87,28 +85,6 @@ def background_range(view: View, tank_depth: float) -> float:
     return min(MAX_RANGE_M, max(MIN_RANGE_M, r))
 
 
-def smooth_unit_field(rng: np.random.Generator, h: int, w: int, sigma: float) -> np.ndarray:
-    """White noise blurred by G_sigma (sigma px), to zero mean and unit spread. A field that smooth
-    is blurred at 1/s of the resolution, s the largest power of two <= sigma / FIELD_SHRINK_SIGMAS:
-    the noise is averaged over s x s cells (a box of variance s^2 / 12 px^2), blurred by the rest,
-    sqrt(sigma^2 - s^2 / 12) / s cells, and enlarged; the full-resolution blur of the same noise
-    within 2e-4 in correlation at a 15th of its cost (sigma 128 px: 1025 taps per pixel). The
-    border mirrors the edge pixel too (BORDER_REFLECT): its period, twice the side, is the same at
-    both resolutions, so a kernel wider than the image folds back alike."""
-    noise = rng.normal(0.0, 1.0, (h, w)).astype(np.float32)
-    s = 1
-    while 2 * s <= sigma / FIELD_SHRINK_SIGMAS and min(h, w) >= 2 * s * FIELD_SHRINK_SIGMAS:
-        s *= 2
-    if s == 1:
-        field = cv2.GaussianBlur(noise, (0, 0), sigma, borderType=cv2.BORDER_REFLECT)
-    else:
-        small = cv2.resize(noise, (max(1, w // s), max(1, h // s)), interpolation=cv2.INTER_AREA)
-        small = cv2.GaussianBlur(small, (0, 0), math.sqrt(sigma * sigma - s * s / 12.0) / s,
-                                 borderType=cv2.BORDER_REFLECT)
-        field = cv2.resize(small, (w, h), interpolation=cv2.INTER_LINEAR)
-    return (field - field.mean()) / max(float(field.std()), 1e-9)
-
-
 class Formation:
     """caves_sim.water's image formation for one camera and one direction of view."""
 
@@ -153,13 +129,6 @@ class Formation:
         return out
 
 
-def patch_field(water: Water, rng: np.random.Generator, h: int, w: int) -> np.ndarray:
-    """c across the view: c (1 + patchiness n), n a smooth unit field fixed in the image."""
-    n = smooth_unit_field(rng, h, w, PATCH_SCALE * w)
-    return (water.beam_attenuation_per_m * np.maximum(0.0, 1.0 + water.patchiness * n)
-            ).astype(np.float32)
-
-
 def degrade(scene: np.ndarray, range_m: float, water: Water, veil_grey: float,
             params: RenderParams, fx: float, rng: np.random.Generator,
             c: Optional[np.ndarray] = None) -> np.ndarray:
@@ -191,12 +160,11 @@ class Renderer:
             raise ConfigError("render mode: the camera's width and height must be multiples of "
                               "%d (MJPEG's blocks), got %dx%d" % (JPEG_BLOCK, self.w, self.h))
         self.form = Formation(water, self.scene.veil_grey, self.params, camera.vet.camera.fx)
-        rng = np.random.default_rng(seed)
-        texture = cv2.GaussianBlur(rng.normal(0.0, 1.0, (self.h, self.w)).astype(np.float32),
-                                   (0, 0), 6.0)
+        texture_noise, c_map, rng = draw_fields(water, seed, self.h, self.w)
+        texture = cv2.GaussianBlur(texture_noise, (0, 0), 6.0)
         texture *= self.scene.texture_grey / max(float(texture.std()), 1e-9)
         self.radiance = _dense(np.clip(self.scene.background_grey + texture, 0.0, 255.0))  # J
-        self.c_map = _dense(patch_field(water, rng, self.h, self.w))
+        self.c_map = _dense(c_map)
         self.noise = [rng.normal(0.0, 1.0, (self.h, self.w)).astype(np.float32)
                       for _ in range(NOISE_BANK)]
         self._bank: List[np.ndarray] = []      # finished frames without the tag

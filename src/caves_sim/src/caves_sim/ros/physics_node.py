@@ -47,7 +47,7 @@ from caves_common.config import (
 )
 from caves_control.ros.startup import release_clock
 from caves_msgs.msg import TagDetectionArray, TetherState
-from caves_sim.cameras import Camera
+from caves_sim.cameras import Camera, camera_seed
 from caves_sim.frame import observe
 from caves_sim.render import Renderer
 from caves_sim.ros import messages
@@ -79,11 +79,11 @@ class PhysicsNode:
             self.fcu = fcu_mode(rospy.get_param("~fcu", "ros"), rospy.get_param("~fcu_urls", {}),
                                 rospy.get_param("~autopilots", {}), self.vet, self.answers,
                                 self.timeout)
+            seeds = {r: camera_seed(self.scenario.seed, r) for r in ROBOTS}
             self.cameras = {r: Camera(self.vet, self.sim.cameras, r, self.scenario.dropouts,
-                                      self.water) for r in ROBOTS}
-            seed = self.scenario.seed
-            self.renderers = ({r: Renderer(self.cameras[r], self.sim, self.water, seed + i)
-                               for i, r in enumerate(ROBOTS)} if self.mode == "render" else {})
+                                      self.water, seeds[r]) for r in ROBOTS}
+            self.renderers = ({r: Renderer(self.cameras[r], self.sim, self.water, seeds[r])
+                               for r in ROBOTS} if self.mode == "render" else {})
         except (ConfigError, KeyError, OSError) as error:
             rospy.logfatal("physics: configuration refused: %s", error)
             sys.exit(1)
