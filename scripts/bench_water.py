@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """make bench, murky water: the robots' detector (config/detector.yaml) beside libapriltag at its
 stock settings, detection rate and CPU per frame against the water's optical depth c r:
-  - rendered: each robot's camera filming the other's tag (caves_sim.detection_curve);
+  - rendered: each robot's camera filming the other's tag (caves_sim.detection_curve; one
+    seed's 60 frames a depth for both detectors alike, the shipped curve five seeds' 300);
   - photographs: the repository's photographs through the same water (caves_sim.photographs),
     a still 10-frame video of each of 24 crops;
 the render campaigns' engine: exp2 in process with rendered cameras, real-time factor per core,
@@ -102,7 +103,7 @@ def main(out: str) -> int:
     stock_params = stock(ours)
     result = {"rendered": {}, "photographs": {}, "render_engine": {}}
     for name, params in (("ours", ours), ("stock libapriltag", stock_params)):
-        for robot, points in detection_curve.curves(vet, sim, params, frames=60).items():
+        for robot, points in detection_curve.curves(vet, sim, params, 60, (1,)).items():
             result["rendered"]["%s/%s" % (name, robot)] = [dataclasses.asdict(p) for p in points]
         shots = photographs.shots(ROOT / "tests" / "data" / "apriltag-upstream", alone=True)[::2]
         rows = []

@@ -19,7 +19,8 @@ def main() -> int:
     vet = load_config(str(ROOT / "config" / "vet.yaml"))
     sim = load_sim_config(str(ROOT / "config" / "sim.yaml"))
     curves = detection_curve.curves(vet, sim, load_params(str(ROOT / "config" / "detector.yaml")),
-                                    frames=int(sys.argv[1]) if len(sys.argv) > 1 else 60)
+                                    frames=int(sys.argv[1]) if len(sys.argv) > 1
+                                    else detection_curve.FRAMES)
     print("  water_detection:            # render mode's measured rate against c r "
           "(scripts/measure_water_curve.py)")
     for robot, points in curves.items():

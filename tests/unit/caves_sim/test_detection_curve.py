@@ -17,13 +17,23 @@ S = (0.1, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 @pytest.mark.parametrize("robot", ["auv", "asv"])
 def test_the_shipped_curve_is_the_measured_one(config, sim_config, robot):
-    depths = (1.0, 2.5, 3.0, 3.5, 4.5)
-    measured = detection_curve.measure(config, sim_config,
-                                       load_params(str(ROOT / "config" / "detector.yaml")),
-                                       robot, depths, frames=20, seed=2)
+    # measured again where the curve falls most steeply: the same seeds and frames give the same
+    # rate to the shipped digits (the render and the detector are deterministic)
     shipped = sim_config.cameras.water_detection[robot]
-    for point in measured:
-        assert point.rate == pytest.approx(rate_at(shipped, point.depth), abs=0.3), point
+    (depth, _), _ = max(zip(shipped, shipped[1:]), key=lambda pair: pair[0][1] - pair[1][1])
+    assert depth in detection_curve.DEPTHS
+    (point,) = detection_curve.mean_curve(config, sim_config,
+                                          load_params(str(ROOT / "config" / "detector.yaml")),
+                                          robot, (depth,))
+    assert round(point.rate, 3) == rate_at(shipped, depth), point
+
+
+def test_a_detection_centred_on_the_tag_is_the_tag():
+    truth = np.array([[100.0, 100.0], [180.0, 100.0], [180.0, 180.0], [100.0, 180.0]])  # 80 px
+    off = truth + [[12.0, 0.0], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0]]   # a corner 12 px off
+    assert detection_curve.on_the_tag(off, truth)
+    assert detection_curve.on_the_tag(truth + [28.0, 28.0], truth)     # 39.6 px < 40
+    assert not detection_curve.on_the_tag(truth + [29.0, 29.0], truth)  # 41 px: beside it
 
 
 def test_the_geometric_camera_detects_at_the_curves_rate(config, sim_config):

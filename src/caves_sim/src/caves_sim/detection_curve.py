@@ -15,6 +15,7 @@ from typing import Dict, List, Mapping, Optional, Sequence, Tuple
 import numpy as np
 
 from caves_common.config import VIEWS, VetConfig
+from caves_control.tag_geometry import tag_geometry
 from caves_sim.cameras import Camera
 from caves_sim.render import Renderer
 from caves_sim.sim_config import SimConfig
@@ -22,7 +23,16 @@ from caves_sim.water import Water
 
 # Optical depths measured: from clear (e^-0.25 = 78 % transmission) to 0.25 % (c r = 6, very_murky
 # at 1 m): the geometric mode holds the last rate beyond the table, so it ends where both are ~0.
-DEPTHS = (0.25, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0, 4.5, 5.0, 5.5, 6.0)
+# Quarter steps from 2.5 to 5, where the views fall (each within 0.5-0.75 of c r, convex at its
+# foot: S's 4.75 reads a few % where the line from 4.5 to 5.0 gives about 20 %).
+DEPTHS = (0.25, 0.5, 1.0, 1.5, 2.0, 2.5, 2.75, 3.0, 3.25, 3.5, 3.75, 4.0, 4.25, 4.5, 4.75, 5.0,
+          5.5, 6.0)
+# Each depth: 10 s of frames on each of five seeds (a medium, a background, a noise bank and a
+# walk of S's poses each), averaged. At the margin one seed's rate spans 0.04-0.7 (U, c r 3.25)
+# and 0.2-0.8 (S, 4.5); a lost tag stays lost for runs of frames, so fewer frames weigh the
+# first acquisition, which every stage searches (docs/simulation.md).
+FRAMES = 300
+SEEDS = (1, 2, 3, 4, 5)
 U_POSE = (0.1, 0.0, -1.0, 0.0, 0.0, 0.0)   # exp1's start: S straight above U, 0.9 m apart
 SWAY_M = 0.1                               # S drifts at most this far from above U
 
@@ -30,7 +40,7 @@ SWAY_M = 0.1                               # S drifts at most this far from abov
 @dataclasses.dataclass(frozen=True)
 class Point:
     depth: float        # c r
-    rate: float         # share of frames with the tag found (id and corners within 3 px)
+    rate: float         # share of frames with the tag found (its id, on the tag: on_the_tag)
     cpu_ms: float       # detector CPU per frame
 
 
@@ -46,8 +56,18 @@ def _poses(frames: int, rng: np.random.Generator) -> List[Tuple[float, ...]]:
     return out
 
 
+def on_the_tag(corners: Sequence[Tuple[float, float]], truth: np.ndarray) -> bool:
+    """A detection of the id centred within half a side of the tag's centre: on the tag, as a
+    run's controller takes it. A run takes any detection of the partner's id (the whitelist), and
+    a faint or blurred tag's corners some pixels off still steer it, so a corner tolerance would
+    count frames as lost that a run keeps; the cut only refuses a detection elsewhere."""
+    side = tag_geometry([(float(x), float(y)) for x, y in truth]).side_px
+    return bool(np.hypot(*(np.mean(np.asarray(corners), axis=0) - truth.mean(axis=0)))
+                < side / 2.0)
+
+
 def measure(vet: VetConfig, sim: SimConfig, detector: Mapping[str, str], robot: str,
-            depths: Sequence[float] = DEPTHS, frames: int = 60, seed: int = 1,
+            depths: Sequence[float] = DEPTHS, frames: int = FRAMES, seed: int = 1,
             base: Optional[Water] = None) -> List[Point]:
     """``robot``'s camera: the rate and CPU per frame at each optical depth c r, c that of the
     medium at the tag's centre in the first frame, as the geometric mode reads it
@@ -77,8 +97,8 @@ def measure(vet: VetConfig, sim: SimConfig, detector: Mapping[str, str], robot: 
             start = time.process_time()
             seen = reader.detect(image)
             cpu += time.process_time() - start
-            found += any(f.id == target.tag_id and np.max(np.abs(
-                np.array(f.corners) - view.corners)) < 3.0 for f in seen)
+            found += view.corners is not None and any(
+                f.id == target.tag_id and on_the_tag(f.corners, view.corners) for f in seen)
         points.append(Point(depth, found / frames, 1e3 * cpu / frames))
     return points
 
@@ -88,6 +108,16 @@ def table(points: Sequence[Point]) -> List[List[float]]:
     return [[p.depth, round(p.rate, 3)] for p in points]
 
 
-def curves(vet: VetConfig, sim: SimConfig, detector: Mapping[str, str], frames: int = 60
-           ) -> Dict[str, List[Point]]:
-    return {robot: measure(vet, sim, detector, robot, frames=frames) for robot, _ in VIEWS}
+def mean_curve(vet: VetConfig, sim: SimConfig, detector: Mapping[str, str], robot: str,
+               depths: Sequence[float] = DEPTHS, frames: int = FRAMES,
+               seeds: Sequence[int] = SEEDS) -> List[Point]:
+    """measure() on each seed, the rates and CPU averaged depth by depth."""
+    runs = [measure(vet, sim, detector, robot, depths, frames, seed) for seed in seeds]
+    return [Point(points[0].depth, float(np.mean([p.rate for p in points])),
+                  float(np.mean([p.cpu_ms for p in points]))) for points in zip(*runs)]
+
+
+def curves(vet: VetConfig, sim: SimConfig, detector: Mapping[str, str], frames: int = FRAMES,
+           seeds: Sequence[int] = SEEDS) -> Dict[str, List[Point]]:
+    return {robot: mean_curve(vet, sim, detector, robot, frames=frames, seeds=seeds)
+            for robot, _ in VIEWS}
