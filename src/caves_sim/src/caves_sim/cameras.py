@@ -10,6 +10,7 @@ Dropouts (scheduled bursts or random per-frame loss) blank the geometric detecti
 render mode, wash the whole frame out, so that the detector fails for real.
 """
 from dataclasses import dataclass
+from functools import cached_property
 from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
@@ -55,9 +56,7 @@ class Camera:
         the geometric mode's detections; without it, the water's c everywhere."""
         self.vet = vet
         self.water = water
-        self.c_map: Optional[np.ndarray] = None
-        if water is not None and seed is not None and water.patchiness > 0.0:
-            self.c_map = draw_fields(water, seed, vet.camera.height, vet.camera.width)[1]
+        self.seed = seed
         self.params = params
         self.robot: RobotConfig = vet.robot(robot)
         self.target: RobotConfig = vet.other(robot)
@@ -91,6 +90,15 @@ class Camera:
         corners = [(float(x), float(y)) for x, y in view.corners]
         inside = all(b <= x <= w - 1 - b and b <= y <= h - 1 - b for x, y in corners)
         return inside and tag_geometry(corners).side_px >= self.params.min_side_px
+
+    @cached_property
+    def c_map(self) -> Optional[np.ndarray]:
+        """The medium's c across the image (medium.draw_fields for the seed), drawn when first
+        read: only the geometric mode's detections read it, the render mode's Renderer draws its
+        own."""
+        if self.water is None or self.seed is None or self.water.patchiness <= 0.0:
+            return None
+        return draw_fields(self.water, self.seed, self.vet.camera.height, self.vet.camera.width)[1]
 
     def optical_depth(self, view: View) -> float:
         """c r to the tag, c that of the medium at the tag's centre in the image (the water's c

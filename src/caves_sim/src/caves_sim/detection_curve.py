@@ -74,8 +74,7 @@ def measure(vet: VetConfig, sim: SimConfig, detector: Mapping[str, str], robot: 
     (Camera.optical_depth); the other properties those of ``base``, the sim's default water."""
     from caves_vision.detector import Detector
     base = base or sim.water()
-    camera = Camera(vet, sim.cameras, robot, [])
-    medium = Camera(vet, sim.cameras, robot, [], base, seed)   # the renderers' medium (seed)
+    camera = Camera(vet, sim.cameras, robot, [], base, seed)   # the renderers' medium (seed)
     other = dict(VIEWS)[robot]
     target = vet.robot(other)
     points = []
@@ -84,7 +83,7 @@ def measure(vet: VetConfig, sim: SimConfig, detector: Mapping[str, str], robot: 
         poses = _poses(frames, rng)
         first = camera.view(U_POSE, poses[0]) if robot == "auv" else camera.view(poses[0], U_POSE)
         # the medium scales with c: c = depth / (range x its factor at the tag's centre)
-        c = depth / medium.optical_depth(first) * base.beam_attenuation_per_m
+        c = depth / camera.optical_depth(first) * base.beam_attenuation_per_m
         water = dataclasses.replace(base, name="c r = %g" % depth, beam_attenuation_per_m=c,
                                     backscatter_per_m=c)
         renderer = Renderer(camera, sim, water, seed)

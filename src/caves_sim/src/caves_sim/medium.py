@@ -37,12 +37,12 @@ def smooth_unit_field(rng: np.random.Generator, h: int, w: int, sigma: float) ->
         field = cv2.resize(small, (w, h), interpolation=cv2.INTER_LINEAR)
     return (field - field.mean()) / max(float(field.std()), 1e-9)
 
+
 def patch_field(water: Water, rng: np.random.Generator, h: int, w: int) -> np.ndarray:
     """c across the view: c (1 + patchiness n), n a smooth unit field fixed in the image."""
     n = smooth_unit_field(rng, h, w, PATCH_SCALE * w)
     return (water.beam_attenuation_per_m * np.maximum(0.0, 1.0 + water.patchiness * n)
             ).astype(np.float32)
-
 
 
 def draw_fields(water: Water, seed: int, h: int, w: int
